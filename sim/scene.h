@@ -1,0 +1,165 @@
+#pragma once
+/// @file
+/// A scene: the room, its lights and obstacles, the robot, its camera, the goal, noise and the
+/// expectations a run must meet. Read from YAML (docs/scene-format.md) by LoadScene().
+///
+/// Frames: world W is REP-103 (x forward, y left, z up) with the floor the plane z = 0 and the
+/// room centred on the origin: x ∈ [−size_x/2, size_x/2], y ∈ [−size_y/2, size_y/2].
+/// Angles are stored in radians (the file says degrees, keys ending in _deg). Yaw is
+/// counter-clockwise seen from above (REP-103).
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace fbn::sim {
+
+enum class FloorTexture { kCarpet, kTile };
+
+/// The seeded procedural floor texture (sim/floor_texture.h makes it).
+struct FloorSpec {
+  FloorTexture texture = FloorTexture::kCarpet;
+  std::uint64_t seed = 1;
+  double tile_size_m = 0.30;    ///< tile edge (tile texture) or blob scale ×10 (carpet)
+  double mean_intensity = 0.55;  ///< albedo in [0, 1]
+  double contrast = 0.35;       ///< peak-to-peak albedo variation in [0, 1]
+};
+
+struct WallSpec {
+  double height_m = 1.0;
+  double thickness_m = 0.05;
+  double intensity = 0.75;  ///< albedo in [0, 1]
+};
+
+struct RoomSpec {
+  double size_x_m = 7.0;
+  double size_y_m = 5.0;
+  FloorSpec floor;
+  std::optional<WallSpec> walls;  ///< absent: an open floor, nothing beyond its edge
+};
+
+enum class LightType { kAmbient, kDirectional, kPoint };
+
+struct LightSpec {
+  LightType type = LightType::kAmbient;
+  double intensity = 1.0;
+  Eigen::Vector3d direction_W = -Eigen::Vector3d::UnitZ();  ///< directional: where light goes
+  Eigen::Vector3d position_W = Eigen::Vector3d(0, 0, 2.5);  ///< point light
+};
+
+enum class ShapeType { kBox, kCylinder, kSphere };
+
+/// Surface appearance of an obstacle.
+enum class SurfacePattern { kUniform, kChecker, kNoise };
+
+/// One obstacle. Every obstacle rests on the floor: its lowest point is at z = 0.
+struct ObstacleSpec {
+  int id = 0;            ///< 1-based index in the file; labels.png shows it as kLabelObstacle0+id−1
+  std::string name;      ///< optional, for messages and reports
+  ShapeType shape = ShapeType::kBox;
+  Eigen::Vector2d position_W = Eigen::Vector2d::Zero();  ///< centre of the footprint, metres
+  double yaw_rad = 0.0;
+  Eigen::Vector3d size_m = Eigen::Vector3d(0.3, 0.3, 0.3);  ///< box: full extents x, y, z
+  double radius_m = 0.1;   ///< cylinder, sphere
+  double length_m = 0.3;   ///< cylinder: height if upright, length if lying
+  bool lying = false;      ///< cylinder axis horizontal, along the obstacle's x (after yaw)
+  double mass_kg = 0.0;    ///< 0: fixed (static body); > 0: Bullet moves it when pushed
+  double intensity = 0.8;  ///< albedo in [0, 1]
+  SurfacePattern pattern = SurfacePattern::kNoise;
+  double pattern_scale_m = 0.03;
+  std::uint64_t pattern_seed = 0;  ///< 0: derived from the scene seed and the id
+  int line = 0;                    ///< 1-based line in the scene file, for messages
+};
+
+/// A planar pose in W: position in metres, yaw in radians (CCW from +x).
+struct Pose2 {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double yaw_rad = 0.0;
+};
+
+/// Limits of the B12's two axes.
+struct DriveLimits {
+  double max_translate_velocity_mps = 0.40;
+  double translate_acceleration_mps2 = 0.50;
+  double max_rotate_velocity_radps = 1.50;
+  double rotate_acceleration_radps2 = 3.00;
+};
+
+struct RobotSpec {
+  Pose2 start;
+  double radius_m = 0.17;  ///< the paper's B12
+  double height_m = 0.46;
+  double mass_kg = 18.0;
+  DriveLimits limits;
+};
+
+/// The camera on the top plate; it turns with the steering (hardware notes §3).
+struct CameraMountSpec {
+  std::string model = "WAT-902A";
+  int width_px = 320;
+  int height_px = 240;
+  double height_m = 0.50;   ///< optical centre above the floor
+  double tilt_rad = 0.5235987755982988;  ///< down from horizontal (30°)
+  double forward_m = 0.10;  ///< optical centre ahead of the robot's axis
+};
+
+struct OdometryNoiseSpec {
+  /// Standard deviation of the translation error after 1 m driven, in metres; the error is a
+  /// random walk, so its std grows as translation_sigma_m·sqrt(distance / 1 m).
+  double translation_sigma_m = 0.0;
+  /// Standard deviation of the heading error after 1 rad turned, in radians (random walk too).
+  double rotation_sigma_rad = 0.0;
+};
+
+struct NoiseSpec {
+  std::uint64_t seed = 1;
+  double image_sigma = 2.0;  ///< additive Gaussian sensor noise, 8-bit grey levels
+  OdometryNoiseSpec odometry;
+};
+
+/// What a run of this scene must achieve (checked by the scenario suite).
+struct Expectations {
+  bool goal_reachable = true;  ///< false: the run must end reporting no path
+  double goal_radius_m = 0.25;
+  int max_collisions = 0;
+  int max_cycles = 20;
+};
+
+struct Scene {
+  std::string name;
+  std::string description;
+  std::filesystem::path source;  ///< the file it came from (empty when parsed from text)
+  RoomSpec room;
+  std::vector<LightSpec> lights;
+  std::vector<ObstacleSpec> obstacles;
+  RobotSpec robot;
+  CameraMountSpec camera;
+  Eigen::Vector2d goal_W = Eigen::Vector2d::Zero();
+  NoiseSpec noise;
+  Expectations expect;
+};
+
+/// Bad scene input. what() holds every problem found in the file, one per line, each as
+/// "FILE:LINE:COLUMN: KEY: expected …, found …".
+class SceneError : public std::runtime_error {
+ public:
+  SceneError(std::vector<std::string> problems);
+  const std::vector<std::string>& problems() const { return problems_; }
+
+ private:
+  std::vector<std::string> problems_;
+};
+
+/// Reads and validates a scene file. Throws SceneError listing all of the file's problems.
+Scene LoadScene(const std::filesystem::path& path);
+
+/// Same, from YAML text; source_name stands for the file name in messages.
+Scene ParseScene(const std::string& yaml_text, const std::string& source_name);
+
+}  // namespace fbn::sim
