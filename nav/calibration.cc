@@ -9,7 +9,7 @@ namespace fbn::nav {
 namespace {
 
 // WAT-902A: 1/2" interline CCD, nominal active area, and the short CS lens of the paper's rig
-// (docs/camera.md derives these from ../hardware notes).
+// (derived in docs/camera.md).
 constexpr double kWat902aSensorWidth_m = 6.4e-3;
 constexpr double kWat902aSensorHeight_m = 4.8e-3;
 constexpr double kWat902aFocalLength_m = 3.6e-3;
@@ -54,8 +54,7 @@ PinholeCamera PinholeCamera::Wat902a(int width_px, int height_px) {
                        kWat902aSensorHeight_m);
 }
 
-PinholeCamera PinholeCamera::FromModelName(const std::string& model, int width_px,
-                                           int height_px) {
+PinholeCamera PinholeCamera::FromModelName(const std::string& model, int width_px, int height_px) {
   if (model == "WAT-902A") return Wat902a(width_px, height_px);
   throw std::invalid_argument("unknown camera model '" + model + "' (known: WAT-902A)");
 }
@@ -89,8 +88,7 @@ Eigen::Vector3d PinholeCamera::Normalized(double k_px, double l_px) const {
 
 Eigen::Vector2d PinholeCamera::Project(const Eigen::Vector3d& p_CQ_C) const {
   if (!(p_CQ_C.z() > 0.0)) {
-    std::fprintf(stderr, "PinholeCamera::Project: point behind the camera (z = %g)\n",
-                 p_CQ_C.z());
+    std::fprintf(stderr, "PinholeCamera::Project: point behind the camera (z = %g)\n", p_CQ_C.z());
     std::abort();
   }
   return {alpha_x_px_ * p_CQ_C.x() / p_CQ_C.z() + c_x_px_,

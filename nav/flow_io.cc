@@ -68,8 +68,8 @@ cv::Mat ReadFlo(const std::filesystem::path& path) {
     float* dst = flow.ptr<float>(l);
     in.read(reinterpret_cast<char*>(dst), static_cast<std::streamsize>(2 * w * sizeof(float)));
     if (!in) {
-      throw std::runtime_error(path.string() + ": truncated at row " + std::to_string(l) +
-                               " of " + std::to_string(h));
+      throw std::runtime_error(path.string() + ": truncated at row " + std::to_string(l) + " of " +
+                               std::to_string(h));
     }
     for (int k = 0; k < w; ++k) {
       if (!(std::abs(dst[2 * k]) < kFloUnknownThreshold) ||

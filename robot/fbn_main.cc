@@ -1,9 +1,43 @@
-// The fbn program. Subcommands are added as the modules land (docs/cli.md).
+// The fbn program: see `fbn --help` and docs/cli.md.
+#include <cstdio>
+#include <exception>
+
 #include <CLI/CLI.hpp>
 
+#include "robot/cli.h"
+#include "sim/scene.h"
+
 int main(int argc, char** argv) {
-  CLI::App app{"fbn — the Field Based Navigator testbed"};
+  using namespace fbn::robot;
+  CLI::App app{
+      "fbn — the Field Based Navigator testbed: a simulated B12 robot with a WAT-902A camera,\n"
+      "scene files, rendering and ground truth.\n"
+      "Exit status: 0 success, 2 bad input, 1 internal failure."};
   app.set_version_flag("--version", "fbn 0.1.0");
-  CLI11_PARSE(app, argc, argv);
-  return 0;
+  app.require_subcommand(1);
+  AddSceneCommand(app);
+  AddRenderCommand(app);
+  AddSimulateCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitBadInput;
+  } catch (const fbn::sim::SceneError& e) {
+    std::fprintf(stderr, "fbn: bad scene:\n%s\n", e.what());
+    return kExitBadInput;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "fbn: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fbn: internal error: %s\n", e.what());
+    return kExitInternal;
+  }
+  return kExitOk;
 }

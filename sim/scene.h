@@ -25,9 +25,9 @@ enum class FloorTexture { kCarpet, kTile };
 struct FloorSpec {
   FloorTexture texture = FloorTexture::kCarpet;
   std::uint64_t seed = 1;
-  double tile_size_m = 0.30;    ///< tile edge (tile texture) or blob scale ×10 (carpet)
+  double tile_size_m = 0.30;     ///< tile edge (tile texture) or blob scale ×10 (carpet)
   double mean_intensity = 0.55;  ///< albedo in [0, 1]
-  double contrast = 0.35;       ///< peak-to-peak albedo variation in [0, 1]
+  double contrast = 0.35;        ///< peak-to-peak albedo variation in [0, 1]
 };
 
 struct WallSpec {
@@ -59,13 +59,13 @@ enum class SurfacePattern { kUniform, kChecker, kNoise };
 
 /// One obstacle. Every obstacle rests on the floor: its lowest point is at z = 0.
 struct ObstacleSpec {
-  int id = 0;            ///< 1-based index in the file; labels.png shows it as kLabelObstacle0+id−1
-  std::string name;      ///< optional, for messages and reports
+  int id = 0;        ///< 1-based index in the file; labels.png shows it as kLabelObstacle0+id−1
+  std::string name;  ///< optional, for messages and reports
   ShapeType shape = ShapeType::kBox;
   Eigen::Vector2d position_W = Eigen::Vector2d::Zero();  ///< centre of the footprint, metres
   double yaw_rad = 0.0;
   Eigen::Vector3d size_m = Eigen::Vector3d(0.3, 0.3, 0.3);  ///< box: full extents x, y, z
-  double radius_m = 0.1;   ///< cylinder, sphere
+  double radius_m = 0.1;                                    ///< cylinder, sphere
   double length_m = 0.3;   ///< cylinder: height if upright, length if lying
   bool lying = false;      ///< cylinder axis horizontal, along the obstacle's x (after yaw)
   double mass_kg = 0.0;    ///< 0: fixed (static body); > 0: Bullet moves it when pushed
@@ -104,9 +104,9 @@ struct CameraMountSpec {
   std::string model = "WAT-902A";
   int width_px = 320;
   int height_px = 240;
-  double height_m = 0.50;   ///< optical centre above the floor
+  double height_m = 0.50;                ///< optical centre above the floor
   double tilt_rad = 0.5235987755982988;  ///< down from horizontal (30°)
-  double forward_m = 0.10;  ///< optical centre ahead of the robot's axis
+  double forward_m = 0.10;               ///< optical centre ahead of the robot's axis
 };
 
 struct OdometryNoiseSpec {

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The README's test command: installs what is missing, builds with warnings as errors, runs every
+# test (unit tests, the dependency rule, one smoke run of each benchmark), then builds again with
+# AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests there.
+#   FBN_SKIP_SANITIZERS=1 scripts/test.sh   skips the sanitizer build (quicker local runs)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+jobs="$(nproc)"
+
+scripts/deps.sh
+
+echo "== build (Release, -Werror) =="
+FBN_BUILD_DIR="$root/build" scripts/build.sh
+echo "== tests =="
+ctest --test-dir "$root/build" --output-on-failure -j "$jobs" --timeout 600
+
+if [ "${FBN_SKIP_SANITIZERS:-0}" = "1" ]; then
+  echo "== sanitizer build skipped (FBN_SKIP_SANITIZERS=1) =="
+  exit 0
+fi
+
+echo "== build (ASan + UBSan) =="
+FBN_BUILD_DIR="$root/build-asan" scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DFBN_SANITIZE=ON -DFBN_BUILD_BENCHMARKS=OFF
+echo "== unit tests under ASan + UBSan =="
+# Mesa's llvmpipe keeps a few process-lifetime allocations; tests/lsan.supp names them.
+ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1" \
+LSAN_OPTIONS="suppressions=$root/tests/lsan.supp:print_suppressions=0" \
+UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+  ctest --test-dir "$root/build-asan" -L unit --output-on-failure -j "$jobs" --timeout 900

@@ -1,0 +1,128 @@
+// The fbn program as a user runs it: exit codes, messages, and nothing written on bad input.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 2;
+constexpr int kMinBadScenes = 15;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result Run(const std::string& args) {
+  const std::string cmd = std::string(FBN_BINARY_PATH) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buf{};
+  size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path FreshTempDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("fbn_cli_test_" + std::to_string(getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+bool IsEmptyDir(const fs::path& dir) { return fs::is_empty(dir); }
+
+TEST(Cli, HelpAndVersionExitZero) {
+  for (const char* args : {"--help", "--version", "scene --help", "scene check --help",
+                           "render --help", "simulate --help"}) {
+    const Result r = Run(args);
+    EXPECT_EQ(r.exit_code, kExitOk) << args << "\n" << r.output;
+    EXPECT_FALSE(r.output.empty()) << args;
+  }
+}
+
+TEST(Cli, BadArgumentsExitTwo) {
+  for (const char* args : {"", "frobnicate", "render", "render /nonexistent.yaml --out /tmp/x",
+                           "scene check /nonexistent.yaml"}) {
+    const Result r = Run(args);
+    EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << args << "\n" << r.output;
+  }
+}
+
+TEST(Cli, EveryLibrarySceneChecksOk) {
+  int count = 0;
+  std::string args = "scene check";
+  for (const auto& entry : fs::directory_iterator(fs::path(FBN_SOURCE_DIR) / "scenes")) {
+    if (entry.path().extension() != ".yaml") continue;
+    args += " " + entry.path().string();
+    ++count;
+  }
+  EXPECT_GE(count, 12);
+  const Result r = Run(args);
+  EXPECT_EQ(r.exit_code, kExitOk) << r.output;
+}
+
+// Each tests/data/bad_scenes/*.yaml starts with "# expect: LINE: KEY". Rendering it must exit 2
+// with a message naming FILE:LINE: and KEY, and must leave the output folder untouched.
+TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
+  const fs::path bad_dir = fs::path(FBN_SOURCE_DIR) / "tests" / "data" / "bad_scenes";
+  const std::regex expect_re(R"(^#\s*expect:\s*(\d+):\s*(.+?)\s*$)");
+  const fs::path out_root = FreshTempDir("bad_scenes");
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(bad_dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    std::ifstream in(entry.path());
+    std::string first;
+    std::getline(in, first);
+    std::smatch m;
+    ASSERT_TRUE(std::regex_match(first, m, expect_re))
+        << entry.path() << ": first line must be '# expect: LINE: KEY'";
+    const std::string file = entry.path().string();
+    const std::string where = file + ":" + m[1].str() + ":";
+    const std::string key = m[2].str();
+    const fs::path out = out_root / entry.path().stem();
+    for (const std::string& cmd :
+         {"render " + file + " --out " + out.string(), "scene check " + file}) {
+      const Result r = Run(cmd);
+      EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find(where), std::string::npos)
+          << "fbn " << cmd << ": message does not name " << where << "\n"
+          << r.output;
+      EXPECT_NE(r.output.find(key), std::string::npos)
+          << "fbn " << cmd << ": message does not name key " << key << "\n"
+          << r.output;
+    }
+    EXPECT_FALSE(fs::exists(out)) << out << " was written for a bad scene";
+    ++count;
+  }
+  EXPECT_GE(count, kMinBadScenes);
+  EXPECT_TRUE(IsEmptyDir(out_root)) << "something was written under " << out_root;
+  fs::remove_all(out_root.parent_path());
+}
+
+TEST(Cli, BadMotionScriptExitsTwoAndWritesNothing) {
+  const fs::path out = FreshTempDir("bad_motion") / "out";
+  const std::string scene = std::string(FBN_SOURCE_DIR) + "/scenes/paper_room.yaml";
+  const Result r =
+      Run("render " + scene + " --motion \"rotate 90; translate 0.05\" --out " + out.string());
+  EXPECT_EQ(r.exit_code, kExitBadInput) << r.output;
+  EXPECT_NE(r.output.find("step 1"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
