@@ -30,6 +30,9 @@ struct FloorSpec {
   double contrast = 0.35;       ///< peak-to-peak albedo variation in [0, 1]
 };
 
+/// Walls stand on the room's edges, inside it: their outer faces lie on x = ±size_x/2 and
+/// y = ±size_y/2, so the free floor is (size_x − 2·thickness) × (size_y − 2·thickness)
+/// (sim/scene_geometry.h).
 struct WallSpec {
   double height_m = 1.0;
   double thickness_m = 0.05;
@@ -48,7 +51,8 @@ enum class LightType { kAmbient, kDirectional, kPoint };
 struct LightSpec {
   LightType type = LightType::kAmbient;
   double intensity = 1.0;
-  Eigen::Vector3d direction_W = -Eigen::Vector3d::UnitZ();  ///< directional: where light goes
+  /// Directional: where the light goes, a unit vector (the loader normalises it) with z < 0.
+  Eigen::Vector3d direction_W = -Eigen::Vector3d::UnitZ();
   Eigen::Vector3d position_W = Eigen::Vector3d(0, 0, 2.5);  ///< point light
 };
 
@@ -156,10 +160,13 @@ class SceneError : public std::runtime_error {
   std::vector<std::string> problems_;
 };
 
-/// Reads and validates a scene file. Throws SceneError listing all of the file's problems.
+/// Reads and validates a scene file (format: docs/scene-format.md) and sets Scene::source.
+/// Throws SceneError listing all of the file's problems, or naming the file when it cannot be
+/// read. Writes nothing.
 Scene LoadScene(const std::filesystem::path& path);
 
-/// Same, from YAML text; source_name stands for the file name in messages.
+/// Same, from YAML text; source_name stands for the file name in messages. Scene::source stays
+/// empty.
 Scene ParseScene(const std::string& yaml_text, const std::string& source_name);
 
 }  // namespace fbn::sim

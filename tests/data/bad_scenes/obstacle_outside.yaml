@@ -1,0 +1,11 @@
+# expect: 11: obstacles[1].position_m
+name: bad
+room:
+  size_m: [7.0, 5.0]
+  walls: {thickness_m: 0.05}
+robot:
+  start: {x_m: -2.5, y_m: 0.0}
+goal: {x_m: 2.5, y_m: 0.0}
+obstacles:
+  - {shape: sphere, position_m: [0.0, 1.0], radius_m: 0.1}
+  - {shape: box, position_m: [3.4, 0.0], size_m: [0.4, 0.4, 0.4]}

@@ -1,0 +1,10 @@
+# expect: 7: robot.start
+name: bad
+room:
+  size_m: [7.0, 5.0]
+  walls: {thickness_m: 0.05}
+robot:
+  start: {x_m: -2.5, y_m: 0.0}
+goal: {x_m: 2.5, y_m: 0.0}
+obstacles:
+  - {shape: box, name: crate, position_m: [-2.2, 0.1], size_m: [0.3, 0.3, 0.3]}

@@ -1,0 +1,9 @@
+# expect: 9: unknown key 'colour' at the top level
+name: bad
+room:
+  size_m: [7.0, 5.0]
+  walls: {thickness_m: 0.05}
+robot:
+  start: {x_m: -2.5, y_m: 0.0}
+goal: {x_m: 2.5, y_m: 0.0}
+colour: red

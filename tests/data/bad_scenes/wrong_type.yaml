@@ -1,0 +1,9 @@
+# expect: 8: robot.radius_m
+name: bad
+room:
+  size_m: [7.0, 5.0]
+  walls: {thickness_m: 0.05}
+robot:
+  start: {x_m: -2.5, y_m: 0.0}
+  radius_m: wide
+goal: {x_m: 2.5, y_m: 0.0}
