@@ -1,0 +1,241 @@
+#include "sim/motion_script.h"
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+namespace fbn::sim {
+namespace {
+
+constexpr double kMetresPerCentimetre = 0.01;
+constexpr double kMetresPerMillimetre = 0.001;
+constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
+/// A wait shorter than a physics step by this fraction of a step still takes no step.
+constexpr double kWaitStepRounding = 1e-9;
+
+bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+
+/// A word of a step and where it starts in the script (0-based offset).
+struct Token {
+  std::string_view text;
+  std::size_t offset = 0;
+};
+
+std::vector<Token> Tokenize(std::string_view script, std::size_t begin, std::size_t end) {
+  std::vector<Token> tokens;
+  std::size_t i = begin;
+  while (i < end) {
+    while (i < end && IsSpace(script[i])) ++i;
+    if (i == end) break;
+    const std::size_t start = i;
+    while (i < end && !IsSpace(script[i])) ++i;
+    tokens.push_back({script.substr(start, i - start), start});
+  }
+  return tokens;
+}
+
+struct Unit {
+  std::string_view name;
+  double factor;
+};
+
+/// Parses one step from its tokens. step_text is the trimmed step for messages.
+class StepParser {
+ public:
+  StepParser(int step_number, std::string_view step_text, std::vector<Token> tokens)
+      : step_number_(step_number), step_text_(step_text), tokens_(std::move(tokens)) {}
+
+  MotionStep Parse() {
+    const Token& keyword = tokens_.front();
+    if (keyword.text == "halt") {
+      if (tokens_.size() > 1) Fail(tokens_[1], Expected("nothing after 'halt'", tokens_[1]));
+      return {MotionKind::kHalt, 0.0};
+    }
+    if (keyword.text == "translate") {
+      static constexpr Unit kUnits[] = {
+          {"m", 1.0}, {"cm", kMetresPerCentimetre}, {"mm", kMetresPerMillimetre}};
+      return {MotionKind::kTranslate,
+              ParseQuantity("a distance", kUnits, "a length unit, m, cm or mm", "")};
+    }
+    if (keyword.text == "rotate") {
+      static constexpr Unit kUnits[] = {{"deg", kRadiansPerDegree}, {"rad", 1.0}};
+      return {MotionKind::kRotate, ParseQuantity("an angle", kUnits, "an angle unit, deg or rad",
+                                                 "rotation needs a unit, deg or rad")};
+    }
+    if (keyword.text == "wait") {
+      static constexpr Unit kUnits[] = {{"s", 1.0}};
+      const double duration_s = ParseQuantity("a duration", kUnits, "a time unit, s", "");
+      if (duration_s < 0.0) Fail(tokens_[1], Expected("a duration of at least 0 s", tokens_[1]));
+      return {MotionKind::kWait, duration_s};
+    }
+    Fail(keyword, Expected("translate, rotate, wait or halt", keyword));
+  }
+
+ private:
+  static std::string Expected(std::string_view what, const Token& found) {
+    return "expected " + std::string(what) + ", found '" + std::string(found.text) + "'";
+  }
+
+  /// The value after the keyword: a number and a unit, touching it or as the next word.
+  /// missing_unit is the message when a unit is required and absent (empty: the unit is
+  /// optional and the bare number is already in the base unit).
+  template <std::size_t N>
+  double ParseQuantity(std::string_view what, const Unit (&units)[N],
+                       std::string_view unit_expected, std::string_view missing_unit) {
+    const Token& keyword = tokens_.front();
+    if (tokens_.size() < 2) {
+      Fail(Token{"", keyword.offset},
+           "expected " + std::string(what) + " after '" + std::string(keyword.text) + "'");
+    }
+    const Token& number = tokens_[1];
+    std::string_view digits = number.text;
+    if (!digits.empty() && digits.front() == '+') digits.remove_prefix(1);
+    const bool plausible =
+        !digits.empty() &&
+        (std::isdigit(static_cast<unsigned char>(digits.front())) != 0 || digits.front() == '.' ||
+         (digits.front() == '-' && digits.data() == number.text.data()));
+    double value = 0.0;
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (!plausible || error != std::errc()) {
+      Fail(number, Expected(std::string(what) + " as a number", number));
+    }
+    if (!std::isfinite(value))
+      Fail(number, Expected(std::string(what) + " as a finite number", number));
+
+    std::string_view unit_text(end, static_cast<std::size_t>(digits.data() + digits.size() - end));
+    Token unit_token{unit_text, number.offset + number.text.size() - unit_text.size()};
+    std::size_t used = 2;
+    if (unit_text.empty() && tokens_.size() > 2) {
+      unit_token = tokens_[2];
+      unit_text = unit_token.text;
+      used = 3;
+    }
+    if (unit_text.empty()) {
+      if (!missing_unit.empty()) Fail(number, std::string(missing_unit));
+      return value;
+    }
+    const Unit* unit = nullptr;
+    for (const Unit& candidate : units) {
+      if (candidate.name == unit_text) unit = &candidate;
+    }
+    if (unit == nullptr) Fail(unit_token, Expected(unit_expected, unit_token));
+    if (tokens_.size() > used) {
+      Fail(tokens_[used], Expected("the end of the step", tokens_[used]));
+    }
+    return value * unit->factor;
+  }
+
+  [[noreturn]] void Fail(const Token& at, const std::string& message) const {
+    throw MotionScriptError(step_number_, static_cast<int>(at.offset) + 1, std::string(step_text_),
+                            message);
+  }
+
+  int step_number_;
+  std::string_view step_text_;
+  std::vector<Token> tokens_;
+};
+
+std::string_view Trim(std::string_view text) {
+  while (!text.empty() && IsSpace(text.front())) text.remove_prefix(1);
+  while (!text.empty() && IsSpace(text.back())) text.remove_suffix(1);
+  return text;
+}
+
+}  // namespace
+
+MotionScriptError::MotionScriptError(int step_number, int column, std::string step_text,
+                                     std::string message)
+    : std::runtime_error("motion step " + std::to_string(step_number) + " (column " +
+                         std::to_string(column) + "): '" + step_text + "': " + message),
+      step_number_(step_number),
+      column_(column),
+      step_text_(std::move(step_text)) {}
+
+std::vector<MotionStep> ParseMotionScript(std::string_view script) {
+  std::vector<MotionStep> steps;
+  std::size_t begin = 0;
+  int step_number = 0;
+  while (begin <= script.size()) {
+    std::size_t end = script.find(';', begin);
+    const bool last = end == std::string_view::npos;
+    if (last) end = script.size();
+    ++step_number;
+    std::vector<Token> tokens = Tokenize(script, begin, end);
+    if (tokens.empty()) {
+      // One trailing ';' may end a non-empty script.
+      if (last && !steps.empty() && begin > 0) break;
+      const std::string expected = steps.empty() && last && step_number == 1
+                                       ? "expected at least one step, the script is empty"
+                                       : "expected a step between ';' separators, found nothing";
+      throw MotionScriptError(step_number, static_cast<int>(begin) + 1, "", expected);
+    }
+    const std::string_view text = Trim(script.substr(begin, end - begin));
+    steps.push_back(StepParser(step_number, text, std::move(tokens)).Parse());
+    if (last) break;
+    begin = end + 1;
+  }
+  return steps;
+}
+
+std::vector<MotionStepResult> RunMotionScript(
+    World& world, const std::vector<MotionStep>& steps,
+    const std::function<void(const MotionStepResult&)>& on_step, const MotionRunOptions& options) {
+  std::vector<MotionStepResult> results;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    MotionStepResult result;
+    result.index = i;
+    result.step = steps[i];
+    result.start_time_s = world.time_s();
+    RunResult run;
+    switch (steps[i].kind) {
+      case MotionKind::kTranslate:
+        world.TranslateRelative(steps[i].value);
+        run = world.RunUntilIdle(options.step_timeout_s);
+        break;
+      case MotionKind::kRotate:
+        world.RotateRelative(steps[i].value);
+        run = world.RunUntilIdle(options.step_timeout_s);
+        break;
+      case MotionKind::kHalt:
+        world.Halt();
+        run = world.RunUntilIdle(options.step_timeout_s);
+        break;
+      case MotionKind::kWait: {
+        const auto step_count =
+            static_cast<long long>(std::ceil(steps[i].value / world.step_s() - kWaitStepRounding));
+        for (long long k = 0; k < step_count; ++k) {
+          if (std::optional<BumpEvent> bump = world.Step()) {
+            run.outcome = RunOutcome::kBumped;
+            run.bump = bump;
+            break;
+          }
+        }
+        break;
+      }
+    }
+    switch (run.outcome) {
+      case RunOutcome::kDone:
+        result.outcome = MotionOutcome::kReached;
+        break;
+      case RunOutcome::kBumped:
+        result.outcome = MotionOutcome::kBumped;
+        result.bump = run.bump;
+        break;
+      case RunOutcome::kTimeout:
+        result.outcome = MotionOutcome::kTimeout;
+        world.Halt();
+        break;
+    }
+    result.end_time_s = world.time_s();
+    result.ground_truth_pose_W = world.ground_truth_pose();
+    result.odometry_pose_W = world.odometry_pose();
+    results.push_back(result);
+    if (on_step) on_step(result);
+    if (result.outcome != MotionOutcome::kReached) break;
+  }
+  return results;
+}
+
+}  // namespace fbn::sim
