@@ -291,6 +291,29 @@ INSTANTIATE_TEST_SUITE_P(AllSixSwitches, BumpSwitchTest, ::testing::Range(0, kBu
                                kBumpSwitchNames[static_cast<std::size_t>(param_info.param)]);
                          });
 
+TEST(World, RoundObstaclesStopTheRobotAtTheirSurface) {
+  constexpr double kRound_m = 0.12;
+  constexpr double kCentreDistance_m = 0.9;
+  const std::vector<ObstacleSpec> round = {
+      test::Cylinder(1, {kCentreDistance_m, 0.0}, 0.0, kRound_m, 0.5, false),
+      test::Cylinder(1, {kCentreDistance_m, 0.0}, 0.5 * kPi, kRound_m, 0.8, true),
+      test::Sphere(1, {kCentreDistance_m, 0.0}, kRound_m)};
+  for (const ObstacleSpec& obstacle : round) {
+    Scene scene = test::OpenFloorScene();
+    scene.obstacles.push_back(obstacle);
+    World world(scene);
+    world.TranslateRelative(2.0);
+    const RunResult result = world.RunUntilIdle(kLongTimeout_s);
+    ASSERT_EQ(result.outcome, RunOutcome::kBumped) << obstacle.name;
+    EXPECT_EQ(result.bump->switch_name, "front") << obstacle.name;
+    // Side against side: the axes are r_robot + r apart at contact.
+    const double penetration_m =
+        scene.robot.radius_m + kRound_m - (kCentreDistance_m - world.ground_truth_pose().x_m);
+    EXPECT_LE(penetration_m, kMaxPenetration_m) << obstacle.name;
+    EXPECT_GE(penetration_m, -kMaxBumpGap_m) << obstacle.name;
+  }
+}
+
 TEST(World, BumpIsEdgeTriggeredAndEachTouchCounts) {
   Scene scene = test::OpenFloorScene();
   scene.obstacles.push_back(test::Box(1, {0.8, 0.0}, 0.0, {0.2, 1.0, 0.5}));
