@@ -108,6 +108,16 @@ TEST(World, BackwardsAndClockwiseMovesEndOnTarget) {
   EXPECT_LE(pose.yaw_rad, kPi);
 }
 
+TEST(World, ANewCommandWhileMovingBlendsAndStillEndsOnTarget) {
+  World world(test::OpenFloorScene());
+  world.TranslateRelative(1.0);
+  StepFor(world, 1.5);  // at full speed now
+  const double commanded_at_x = world.ground_truth_pose().x_m;
+  world.TranslateRelative(-0.1);  // behind the robot: it brakes, reverses and comes back
+  ASSERT_EQ(world.RunUntilIdle(kLongTimeout_s).outcome, RunOutcome::kDone);
+  EXPECT_NEAR(world.ground_truth_pose().x_m, commanded_at_x - 0.1, kExactPose_m);
+}
+
 TEST(World, ShortMoveIsATriangularProfile) {
   World world(test::OpenFloorScene());
   constexpr double kDistance_m = 0.05;  // below v²/a: the velocity limit is never reached
