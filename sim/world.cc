@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -29,9 +28,9 @@ constexpr double kFloorFriction = 0.8;
 /// A relative move's last step is planned when its velocity covers the remaining distance up to
 /// this much (metres or radians): far below any physical tolerance, far above rounding.
 constexpr double kArrivalSlack = 1e-12;
-/// The translate axis counts a planned last step as done when the robot actually moved this
-/// close to the plan (it moves less only when Bullet's contacts hold it back).
-constexpr double kArrivalTolerance_m = 1e-9;
+/// An axis counts a planned last step as done when it actually moved this close to the plan
+/// (metres or radians; the robot moves less only when Bullet's contacts hold it back).
+constexpr double kArrivalTolerance = 1e-9;
 
 /// Collision groups: the robot ignores the floor; obstacles and walls meet everything.
 constexpr int kGroupFloor = 1 << 6;
@@ -141,7 +140,7 @@ class AxisController {
         if (target_velocity_ == 0.0 && velocity_ == 0.0) mode_ = Mode::kIdle;
         return;
       case Mode::kPosition:
-        if (pending_last_ && std::abs(actual_displacement - remaining_) <= kArrivalTolerance_m) {
+        if (pending_last_ && std::abs(actual_displacement - remaining_) <= kArrivalTolerance) {
           remaining_ = 0.0;
           velocity_ = 0.0;
           mode_ = Mode::kIdle;
