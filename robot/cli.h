@@ -6,10 +6,16 @@
 /// message naming what and where; 1 an internal failure. Subcommands report bad input by
 /// throwing InputError (or fbn::sim::SceneError), which main() maps to 2.
 
+#include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "sim/motion_script.h"
+#include "sim/scene.h"
 
 namespace fbn::robot {
 
@@ -31,5 +37,21 @@ void AddSimulateCommand(CLI::App& app);
 
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
 std::pair<int, int> ParseSize(const std::string& text, const std::string& what);
+
+/// Command-line overrides of a scene's camera and noise, shared by the commands that render.
+struct SceneOverrides {
+  std::string resolution;          ///< "WxH"; empty keeps the scene's
+  std::optional<std::uint64_t> seed;
+  std::optional<double> image_sigma;
+  /// Registers --resolution, --seed and --noise on `command`.
+  void AddOptions(CLI::App& command);
+};
+
+/// Loads a scene file (SceneError on bad input) and applies the overrides (InputError on bad
+/// values).
+sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides& overrides);
+
+/// Parses a motion script, turning its error into an InputError that names the option.
+std::vector<sim::MotionStep> ParseMotionOption(const std::string& script, const std::string& option);
 
 }  // namespace fbn::robot

@@ -15,7 +15,10 @@ OutputDir::OutputDir(fs::path target) : target_(std::move(target)) {
   }
   const fs::path absolute = fs::absolute(target_).lexically_normal();
   const fs::path parent = absolute.parent_path();
-  staging_ = parent / ("." + absolute.filename().string() + ".partial-" + std::to_string(getpid()));
+  std::string name = absolute.filename().string();
+  name.insert(0, 1, '.');
+  name.append(".partial-").append(std::to_string(getpid()));
+  staging_ = parent / name;
   std::error_code ec;
   fs::remove_all(staging_, ec);
   fs::create_directories(staging_, ec);

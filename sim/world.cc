@@ -322,11 +322,12 @@ struct World::Impl {
     struct Slab {
       double x, y, size_x, size_y;
     };
-    // The walls along x run over the corners; those along y fit between them.
-    const Slab slabs[] = {{0.0, half_y + t / 2.0, 2.0 * half_x + 2.0 * t, t},
-                          {0.0, -half_y - t / 2.0, 2.0 * half_x + 2.0 * t, t},
-                          {half_x + t / 2.0, 0.0, t, 2.0 * half_y},
-                          {-half_x - t / 2.0, 0.0, t, 2.0 * half_y}};
+    // Walls stand inside the room, outer faces on its edges (sim/scene_geometry.h). The walls
+    // along x run the room's full length; those along y fit between them.
+    const Slab slabs[] = {{0.0, half_y - t / 2.0, 2.0 * half_x, t},
+                          {0.0, -half_y + t / 2.0, 2.0 * half_x, t},
+                          {half_x - t / 2.0, 0.0, t, 2.0 * half_y - 2.0 * t},
+                          {-half_x + t / 2.0, 0.0, t, 2.0 * half_y - 2.0 * t}};
     int index = 0;
     for (const Slab& slab : slabs) {
       auto shape =

@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -77,11 +80,13 @@ TEST(Cli, EveryLibrarySceneChecksOk) {
   EXPECT_EQ(r.exit_code, kExitOk) << r.output;
 }
 
-// Each tests/data/bad_scenes/*.yaml starts with "# expect: LINE: KEY". Rendering it must exit 2
-// with a message naming FILE:LINE: and KEY, and must leave the output folder untouched.
+// Each tests/data/bad_scenes/*.yaml starts with "# expect: LINE: KEY[; LINE: KEY ...]". Rendering
+// it must exit 2 with one message naming FILE:LINE: and KEY for every entry, and must leave the
+// output folder untouched.
 TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
   const fs::path bad_dir = fs::path(FBN_SOURCE_DIR) / "tests" / "data" / "bad_scenes";
-  const std::regex expect_re(R"(^#\s*expect:\s*(\d+):\s*(.+?)\s*$)");
+  const std::regex header_re(R"(^#\s*expect:\s*(.+)$)");
+  const std::regex entry_re(R"(^\s*(\d+):\s*(.+?)\s*$)");
   const fs::path out_root = FreshTempDir("bad_scenes");
   int count = 0;
   for (const auto& entry : fs::directory_iterator(bad_dir)) {
@@ -89,23 +94,28 @@ TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
     std::ifstream in(entry.path());
     std::string first;
     std::getline(in, first);
-    std::smatch m;
-    ASSERT_TRUE(std::regex_match(first, m, expect_re))
+    std::smatch header;
+    ASSERT_TRUE(std::regex_match(first, header, header_re))
         << entry.path() << ": first line must be '# expect: LINE: KEY'";
+    std::vector<std::pair<std::string, std::string>> expected;  // (FILE:LINE:, KEY)
+    std::stringstream entries(header[1].str());
+    for (std::string item; std::getline(entries, item, ';');) {
+      std::smatch m;
+      ASSERT_TRUE(std::regex_match(item, m, entry_re)) << entry.path() << ": bad entry " << item;
+      expected.emplace_back(entry.path().string() + ":" + m[1].str() + ":", m[2].str());
+    }
     const std::string file = entry.path().string();
-    const std::string where = file + ":" + m[1].str() + ":";
-    const std::string key = m[2].str();
     const fs::path out = out_root / entry.path().stem();
     for (const std::string& cmd :
          {"render " + file + " --out " + out.string(), "scene check " + file}) {
       const Result r = Run(cmd);
       EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find(where), std::string::npos)
-          << "fbn " << cmd << ": message does not name " << where << "\n"
-          << r.output;
-      EXPECT_NE(r.output.find(key), std::string::npos)
-          << "fbn " << cmd << ": message does not name key " << key << "\n"
-          << r.output;
+      for (const auto& [where, key] : expected) {
+        EXPECT_NE(r.output.find(where), std::string::npos)
+            << "fbn " << cmd << ": message does not name " << where << "\n" << r.output;
+        EXPECT_NE(r.output.find(key), std::string::npos)
+            << "fbn " << cmd << ": message does not name " << key << "\n" << r.output;
+      }
     }
     EXPECT_FALSE(fs::exists(out)) << out << " was written for a bad scene";
     ++count;

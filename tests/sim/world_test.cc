@@ -347,12 +347,14 @@ TEST(World, WallsStopTheRobotAtTheRoomEdge) {
   scene.room.size_y_m = 5.0;
   scene.room.walls = WallSpec{};
   World world(scene);
-  world.TranslateRelative(5.0);  // towards y = +2.5
+  world.TranslateRelative(5.0);  // towards the wall whose outer face is y = +2.5
   const RunResult result = world.RunUntilIdle(kLongTimeout_s);
   ASSERT_EQ(result.outcome, RunOutcome::kBumped);
   EXPECT_EQ(result.bump->switch_name, "front");
+  // Walls stand inside the room: the inner face is one thickness in from the edge.
+  const double inner_face_y_m = scene.room.size_y_m / 2.0 - scene.room.walls->thickness_m;
   const double penetration_m =
-      scene.robot.radius_m - (scene.room.size_y_m / 2.0 - world.ground_truth_pose().y_m);
+      scene.robot.radius_m - (inner_face_y_m - world.ground_truth_pose().y_m);
   EXPECT_LE(penetration_m, kMaxPenetration_m);
   EXPECT_GE(penetration_m, -kMaxBumpGap_m);
 }

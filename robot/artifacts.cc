@@ -1,0 +1,88 @@
+#include "robot/artifacts.h"
+
+#include <fstream>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "robot/pictures.h"
+#include "sim/ground_truth.h"
+
+namespace fbn::robot {
+
+std::uint64_t FrameNoiseSeed(std::uint64_t scene_seed, std::uint64_t frame_index) {
+  std::uint64_t z = scene_seed + 0x9E3779B97F4A7C15ULL * (frame_index + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+nlohmann::json PoseJson(const Eigen::Isometry3d& X_AB) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) {
+    rows.push_back({X_AB.matrix()(r, 0), X_AB.matrix()(r, 1), X_AB.matrix()(r, 2),
+                    X_AB.matrix()(r, 3)});
+  }
+  const Eigen::Matrix3d R = X_AB.linear();
+  // Z-Y-X (yaw, pitch, roll) Euler angles.
+  const double yaw = std::atan2(R(1, 0), R(0, 0));
+  const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  const double roll = std::atan2(R(2, 1), R(2, 2));
+  const Eigen::Vector3d t = X_AB.translation();
+  return {{"matrix", rows}, {"translation_m", {t.x(), t.y(), t.z()}},
+          {"rpy_rad", {roll, pitch, yaw}}};
+}
+
+nlohmann::json Pose2Json(const sim::Pose2& pose) {
+  return {{"x_m", pose.x_m}, {"y_m", pose.y_m}, {"yaw_rad", pose.yaw_rad}};
+}
+
+nlohmann::json CameraJson(const nav::PinholeCamera& camera) {
+  return {{"width_px", camera.width_px()},   {"height_px", camera.height_px()},
+          {"alpha_x_px", camera.alpha_x_px()}, {"alpha_y_px", camera.alpha_y_px()},
+          {"c_x_px", camera.c_x_px()},         {"c_y_px", camera.c_y_px()},
+          {"hfov_rad", camera.hfov_rad()},     {"vfov_rad", camera.vfov_rad()}};
+}
+
+void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path.string(), image);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path.string() + ": image write failed: " + e.what());
+  }
+  if (!ok) throw std::runtime_error(path.string() + ": image write failed");
+}
+
+void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) {
+  std::ofstream out(path);
+  out << json.dump(2) << "\n";
+  if (!out) throw std::runtime_error(path.string() + ": write failed");
+}
+
+void WriteFrame(const std::filesystem::path& folder, const sim::RenderedFrame& frame,
+                const nav::PinholeCamera& camera, const FrameInfo& info) {
+  std::filesystem::create_directories(folder);
+  WriteImage(folder / "image.png", frame.image);
+  sim::WriteDepthPng(folder / "depth_mm.png", frame.depth_m);
+  WriteImage(folder / "depth_m.tiff", frame.depth_m);
+  WriteImage(folder / "labels.png", frame.labels);
+  WriteImage(folder / "labels_color.png", ColourLabels(frame.labels));
+  WriteJson(folder / "pose.json",
+            {{"camera", CameraJson(camera)},
+             {"X_WC", PoseJson(frame.X_WC)},
+             {"X_WB", PoseJson(info.X_WB)},
+             {"robot_ground_truth_W", Pose2Json(info.ground_truth_W)},
+             {"robot_odometry_W", Pose2Json(info.odometry_W)},
+             {"time_s", info.time_s},
+             {"noise_seed", info.noise_seed},
+             {"labels",
+              {{"none", sim::kLabelNone},
+               {"floor", sim::kLabelFloor},
+               {"wall", sim::kLabelWall},
+               {"obstacle_id_1", sim::kLabelObstacle0}}},
+             {"depth", "depth_mm.png: uint16 millimetres, depth_m.tiff: float32 metres; Z along "
+                       "the optical axis; 0 = no return"}});
+}
+
+}  // namespace fbn::robot
