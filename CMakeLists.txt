@@ -15,6 +15,10 @@ option(FBN_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
                     -Wcast-align -Woverloaded-virtual)
+# GCC 12's -Wrestrict misfires on std::string concatenation at -O2/-O3 (GCC bug 105651).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(FBN_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -20,8 +20,8 @@ std::uint64_t FrameNoiseSeed(std::uint64_t scene_seed, std::uint64_t frame_index
 nlohmann::json PoseJson(const Eigen::Isometry3d& X_AB) {
   nlohmann::json rows = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) {
-    rows.push_back({X_AB.matrix()(r, 0), X_AB.matrix()(r, 1), X_AB.matrix()(r, 2),
-                    X_AB.matrix()(r, 3)});
+    rows.push_back(
+        {X_AB.matrix()(r, 0), X_AB.matrix()(r, 1), X_AB.matrix()(r, 2), X_AB.matrix()(r, 3)});
   }
   const Eigen::Matrix3d R = X_AB.linear();
   // Z-Y-X (yaw, pitch, roll) Euler angles.
@@ -29,8 +29,8 @@ nlohmann::json PoseJson(const Eigen::Isometry3d& X_AB) {
   const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
   const double roll = std::atan2(R(2, 1), R(2, 2));
   const Eigen::Vector3d t = X_AB.translation();
-  return {{"matrix", rows}, {"translation_m", {t.x(), t.y(), t.z()}},
-          {"rpy_rad", {roll, pitch, yaw}}};
+  return {
+      {"matrix", rows}, {"translation_m", {t.x(), t.y(), t.z()}}, {"rpy_rad", {roll, pitch, yaw}}};
 }
 
 nlohmann::json Pose2Json(const sim::Pose2& pose) {
@@ -38,7 +38,7 @@ nlohmann::json Pose2Json(const sim::Pose2& pose) {
 }
 
 nlohmann::json CameraJson(const nav::PinholeCamera& camera) {
-  return {{"width_px", camera.width_px()},   {"height_px", camera.height_px()},
+  return {{"width_px", camera.width_px()},     {"height_px", camera.height_px()},
           {"alpha_x_px", camera.alpha_x_px()}, {"alpha_y_px", camera.alpha_y_px()},
           {"c_x_px", camera.c_x_px()},         {"c_y_px", camera.c_y_px()},
           {"hfov_rad", camera.hfov_rad()},     {"vfov_rad", camera.vfov_rad()}};
@@ -81,8 +81,9 @@ void WriteFrame(const std::filesystem::path& folder, const sim::RenderedFrame& f
                {"floor", sim::kLabelFloor},
                {"wall", sim::kLabelWall},
                {"obstacle_id_1", sim::kLabelObstacle0}}},
-             {"depth", "depth_mm.png: uint16 millimetres, depth_m.tiff: float32 metres; Z along "
-                       "the optical axis; 0 = no return"}});
+             {"depth",
+              "depth_mm.png: uint16 millimetres, depth_m.tiff: float32 metres; Z along "
+              "the optical axis; 0 = no return"}});
 }
 
 }  // namespace fbn::robot

@@ -40,7 +40,7 @@ std::pair<int, int> ParseSize(const std::string& text, const std::string& what);
 
 /// Command-line overrides of a scene's camera and noise, shared by the commands that render.
 struct SceneOverrides {
-  std::string resolution;          ///< "WxH"; empty keeps the scene's
+  std::string resolution;  ///< "WxH"; empty keeps the scene's
   std::optional<std::uint64_t> seed;
   std::optional<double> image_sigma;
   /// Registers --resolution, --seed and --noise on `command`.
@@ -52,6 +52,7 @@ struct SceneOverrides {
 sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides& overrides);
 
 /// Parses a motion script, turning its error into an InputError that names the option.
-std::vector<sim::MotionStep> ParseMotionOption(const std::string& script, const std::string& option);
+std::vector<sim::MotionStep> ParseMotionOption(const std::string& script,
+                                               const std::string& option);
 
 }  // namespace fbn::robot

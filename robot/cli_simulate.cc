@@ -70,14 +70,14 @@ void Simulate(const SimulateArgs& args) {
 
   auto record = [&](int index, const std::string& caption) {
     const std::uint64_t seed = FrameNoiseSeed(scene.noise.seed, static_cast<std::uint64_t>(index));
-    const sim::RenderedFrame frame = renderer.Render(
-        sim::CameraInWorld(world.ground_truth_pose(), scene.camera), world.obstacle_poses_W(),
-        seed);
+    const sim::RenderedFrame frame =
+        renderer.Render(sim::CameraInWorld(world.ground_truth_pose(), scene.camera),
+                        world.obstacle_poses_W(), seed);
     char folder[32];
     std::snprintf(folder, sizeof folder, "frames/%02d", index);
-    WriteFrame(out.File(folder), frame, camera,
-               {world.ground_truth_pose(), world.odometry_pose(), world.X_WB(), world.time_s(),
-                seed});
+    WriteFrame(
+        out.File(folder), frame, camera,
+        {world.ground_truth_pose(), world.odometry_pose(), world.X_WB(), world.time_s(), seed});
     images.push_back(frame.image);
     captions.push_back(caption);
     const sim::Pose2 gt = world.ground_truth_pose();
@@ -125,11 +125,10 @@ void Simulate(const SimulateArgs& args) {
   if (!csv) throw std::runtime_error("trajectory.csv: write failed");
 
   const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
-  WriteImage(out.File("topdown.png"),
-             DrawTopDown(scene, grid,
-                         {{truth_W, kGroundTruthColour, "ground truth"},
-                          {odometry_W, kOdometryColour, "odometry"}},
-                         kTopDownPixelsPerMetre));
+  WriteImage(out.File("topdown.png"), DrawTopDown(scene, grid,
+                                                  {{truth_W, kGroundTruthColour, "ground truth"},
+                                                   {odometry_W, kOdometryColour, "odometry"}},
+                                                  kTopDownPixelsPerMetre));
   WriteImage(out.File("contact_sheet.png"), ContactSheet(images, captions, kContactSheetColumns));
   const sim::Pose2 gt = world.ground_truth_pose();
   const sim::Pose2 odo = world.odometry_pose();

@@ -27,7 +27,7 @@ struct Result {
   std::string output;  // stdout and stderr together
 };
 
-Result Run(const std::string& args) {
+Result RunFbn(const std::string& args) {
   const std::string cmd = std::string(FBN_BINARY_PATH) + " " + args + " 2>&1";
   Result r;
   FILE* pipe = popen(cmd.c_str(), "r");
@@ -53,7 +53,7 @@ bool IsEmptyDir(const fs::path& dir) { return fs::is_empty(dir); }
 TEST(Cli, HelpAndVersionExitZero) {
   for (const char* args : {"--help", "--version", "scene --help", "scene check --help",
                            "render --help", "simulate --help"}) {
-    const Result r = Run(args);
+    const Result r = RunFbn(args);
     EXPECT_EQ(r.exit_code, kExitOk) << args << "\n" << r.output;
     EXPECT_FALSE(r.output.empty()) << args;
   }
@@ -62,7 +62,7 @@ TEST(Cli, HelpAndVersionExitZero) {
 TEST(Cli, BadArgumentsExitTwo) {
   for (const char* args : {"", "frobnicate", "render", "render /nonexistent.yaml --out /tmp/x",
                            "scene check /nonexistent.yaml"}) {
-    const Result r = Run(args);
+    const Result r = RunFbn(args);
     EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << args << "\n" << r.output;
   }
 }
@@ -76,7 +76,7 @@ TEST(Cli, EveryLibrarySceneChecksOk) {
     ++count;
   }
   EXPECT_GE(count, 12);
-  const Result r = Run(args);
+  const Result r = RunFbn(args);
   EXPECT_EQ(r.exit_code, kExitOk) << r.output;
 }
 
@@ -108,7 +108,7 @@ TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
     const fs::path out = out_root / entry.path().stem();
     for (const std::string& cmd :
          {"render " + file + " --out " + out.string(), "scene check " + file}) {
-      const Result r = Run(cmd);
+      const Result r = RunFbn(cmd);
       EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << cmd << "\n" << r.output;
       for (const auto& [where, key] : expected) {
         EXPECT_NE(r.output.find(where), std::string::npos)
@@ -129,7 +129,7 @@ TEST(Cli, BadMotionScriptExitsTwoAndWritesNothing) {
   const fs::path out = FreshTempDir("bad_motion") / "out";
   const std::string scene = std::string(FBN_SOURCE_DIR) + "/scenes/paper_room.yaml";
   const Result r =
-      Run("render " + scene + " --motion \"rotate 90; translate 0.05\" --out " + out.string());
+      RunFbn("render " + scene + " --motion \"rotate 90; translate 0.05\" --out " + out.string());
   EXPECT_EQ(r.exit_code, kExitBadInput) << r.output;
   EXPECT_NE(r.output.find("step 1"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
