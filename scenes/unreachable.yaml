@@ -1,5 +1,5 @@
-# The goal stands inside a ring of eight boxes (radius 0.6 m); the gaps between them (≤ 0.2 m) are
-# narrower than the robot (0.34 m). The run must end reporting that there is no path.
+# The goal stands inside a ring of eight boxes (radius 0.6 m); the gaps between them (at most
+# 0.12 m) are narrower than the robot (0.34 m). The run must end reporting that there is no path.
 name: unreachable
 description: The goal is enclosed by a ring of eight boxes; no path exists.
 room:

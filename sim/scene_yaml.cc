@@ -388,6 +388,12 @@ class MapView {
     std::string best;
     std::size_t best_edits = kMaxSuggestionEdits + 1;
     for (const auto& k : known_) {
+      // A known key that is this one plus a unit suffix: the unit was left out.
+      if (k.size() > name.size() && k.substr(0, name.size()) == name && k[name.size()] == '_') {
+        return " (did you mean '" + std::string(k) + "'? keys name their unit)";
+      }
+    }
+    for (const auto& k : known_) {
       const std::size_t edits = EditDistance(name, k);
       if (edits < best_edits && edits < k.size()) {
         best_edits = edits;

@@ -260,13 +260,24 @@ obstacles:
 TEST(SceneErrors, UnknownKeyListsTheKnownKeysAndSuggestsANearOne) {
   const auto problems = ProblemsOf(R"(name: x
 room: {size_m: [4, 3]}
-robot: {start: {x_m: 0, y_m: 0}, radius: 0.2}
+robot: {start: {x_m: 0, y_m: 0}, radius_n: 0.2}
 goal: {x_m: 1, y_m: 0}
 )");
   ASSERT_EQ(problems.size(), 1u) << JoinLines(problems);
-  EXPECT_NE(problems[0].find("t.yaml:3:34: robot.radius: unknown key 'radius' in robot "
-                             "(did you mean 'radius_m'?); known keys: start, radius_m"),
+  EXPECT_NE(problems[0].find("t.yaml:3:34: robot.radius_n: unknown key 'radius_n' in robot "
+                             "(did you mean 'radius_m'?); known keys: start, radius_m, height_m"),
             std::string::npos)
+      << problems[0];
+}
+
+TEST(SceneErrors, UnknownKeyMissingItsUnitSuggestsTheKeyWithTheUnit) {
+  const auto problems = ProblemsOf(R"(name: x
+room: {size_m: [4, 3]}
+robot: {start: {x_m: 0, y_m: 0}, limits: {max_rotate_velocity: 1}}
+goal: {x_m: 1, y_m: 0}
+)");
+  ASSERT_EQ(problems.size(), 1u) << JoinLines(problems);
+  EXPECT_NE(problems[0].find("(did you mean 'max_rotate_velocity_radps'?"), std::string::npos)
       << problems[0];
 }
 
@@ -399,6 +410,24 @@ TEST(SceneLoad, RecordsTheSourceFile) {
   const Scene s = LoadScene(path);
   EXPECT_EQ(s.source, path);
   EXPECT_EQ(s.name, "paper_room");
+}
+
+TEST(SceneDocs, AnnotatedExampleParses) {
+  std::ifstream in(std::filesystem::path(FBN_SOURCE_DIR) / "docs" / "scene-format.md");
+  std::stringstream doc;
+  doc << in.rdbuf();
+  const std::string text = doc.str();
+  const std::string open = "## Annotated example\n\n```yaml\n";
+  const auto begin = text.find(open);
+  ASSERT_NE(begin, std::string::npos);
+  const auto end = text.find("```", begin + open.size());
+  ASSERT_NE(end, std::string::npos);
+  const std::string example = text.substr(begin + open.size(), end - begin - open.size());
+  Scene s;
+  ASSERT_NO_THROW(s = ParseScene(example, "docs/scene-format.md")) << example;
+  EXPECT_EQ(s.name, "paper_room");
+  EXPECT_EQ(s.obstacles.size(), 3u);
+  EXPECT_NEAR(s.camera.tilt_rad, 30.0 * kRadPerDeg, kTightTol);
 }
 
 /// One expectation of a corpus file: the file line and a text the same problem must contain.
