@@ -172,10 +172,13 @@ void AddRenderCommand(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
       "render",
-      "Render the scene's camera view from the robot's start pose with ground truth: image.png, "
+      "Render the camera view and its ground truth, or a before/after pair with exact flow");
+  cmd->footer(
+      "Renders the scene's camera view from the robot's start pose with ground truth: image.png, "
       "depth_mm.png (16-bit mm), depth_m.tiff (float m), labels.png, labels_color.png, "
       "pose.json. With --motion, render before/ and after/ the motion and write flow_gt.flo "
-      "(exact flow before -> after, Middlebury), flow_gt.png, occlusion.png and motion.json.");
+      "(exact flow before -> after, Middlebury), flow_gt.png, occlusion.png and motion.json.\n"
+      "Exit status: 0 success, 2 bad input (nothing is written), 1 internal failure.");
   cmd->add_option("scene", args->scene, "Scene YAML file")->required();
   cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
   cmd->add_option("--motion", args->motion,

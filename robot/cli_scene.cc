@@ -59,9 +59,9 @@ void AddSceneCommand(CLI::App& app) {
   scene->require_subcommand(1);
 
   auto files = std::make_shared<std::vector<std::string>>();
-  CLI::App* check = scene->add_subcommand(
-      "check",
-      "Validate scene files. Prints 'FILE: ok' for each good one; for bad ones every problem "
+  CLI::App* check = scene->add_subcommand("check", "Validate scene files");
+  check->footer(
+      "Prints 'FILE: ok' for each good one; for bad ones every problem "
       "as FILE:LINE:COLUMN: KEY: expected ..., found ...; exits 2 if any is bad.");
   check->add_option("files", *files, "Scene YAML files")->required();
   check->callback([files] { CheckScenes(*files); });

@@ -24,6 +24,8 @@ constexpr double kTopDownGridResolution_m = 0.01;
 constexpr int kContactSheetColumns = 3;
 const cv::Scalar kGroundTruthColour(0, 160, 0);
 const cv::Scalar kOdometryColour(0, 0, 220);
+constexpr int kGroundTruthWidth_px = 5;
+constexpr int kOdometryWidth_px = 2;
 
 struct SimulateArgs {
   std::string scene;
@@ -125,10 +127,11 @@ void Simulate(const SimulateArgs& args) {
   if (!csv) throw std::runtime_error("trajectory.csv: write failed");
 
   const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
-  WriteImage(out.File("topdown.png"), DrawTopDown(scene, grid,
-                                                  {{truth_W, kGroundTruthColour, "ground truth"},
-                                                   {odometry_W, kOdometryColour, "odometry"}},
-                                                  kTopDownPixelsPerMetre));
+  WriteImage(out.File("topdown.png"),
+             DrawTopDown(scene, grid,
+                         {{truth_W, kGroundTruthColour, "ground truth", kGroundTruthWidth_px},
+                          {odometry_W, kOdometryColour, "odometry", kOdometryWidth_px}},
+                         kTopDownPixelsPerMetre));
   WriteImage(out.File("contact_sheet.png"), ContactSheet(images, captions, kContactSheetColumns));
   const sim::Pose2 gt = world.ground_truth_pose();
   const sim::Pose2 odo = world.odometry_pose();
@@ -154,11 +157,13 @@ void Simulate(const SimulateArgs& args) {
 void AddSimulateCommand(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "simulate",
-      "Drive the simulated B12 through a motion script in the scene's Bullet world, rendering "
+      "simulate", "Drive the simulated B12 through a motion script, a frame after every step");
+  cmd->footer(
+      "Drives the simulated B12 through a motion script in the scene's Bullet world, rendering "
       "the camera after every step: frames/NN/ (as fbn render writes a frame), contact_sheet.png, "
       "topdown.png (ground-truth and odometry paths), trajectory.csv, summary.json. A bump stops "
-      "the script (an expected outcome: exit 0, reported in summary.json).");
+      "the script (an expected outcome: exit 0, reported in summary.json).\n"
+      "Exit status: 0 success, 2 bad input (nothing is written), 1 internal failure.");
   cmd->add_option("scene", args->scene, "Scene YAML file")->required();
   cmd->add_option("--script", args->script,
                   "Motion script, e.g. \"translate 1.0; rotate 90deg; translate 0.5\"")

@@ -50,7 +50,7 @@ cv::Mat DrawTopDown(const sim::Scene& scene, const sim::OccupancyGrid& grid,
   for (const Track& track : tracks) {
     for (size_t i = 1; i < track.points_W.size(); ++i) {
       cv::line(out, fix(to_px(track.points_W[i - 1])), fix(to_px(track.points_W[i])),
-               track.colour_bgr, 2, cv::LINE_AA, shift);
+               track.colour_bgr, track.thickness_px, cv::LINE_AA, shift);
     }
     if (!track.label.empty()) {
       cv::putText(out, track.label, cv::Point(8, legend_y), cv::FONT_HERSHEY_SIMPLEX, 0.5,

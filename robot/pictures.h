@@ -19,6 +19,7 @@ struct Track {
   std::vector<Eigen::Vector2d> points_W;
   cv::Scalar colour_bgr;
   std::string label;
+  int thickness_px = 2;
 };
 
 /// The room from above (+x right, +y up): free floor white, obstacles grey, the start (blue

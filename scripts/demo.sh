@@ -16,7 +16,7 @@ scene="$root/scenes/paper_room.yaml"
 
 "$fbn" scene check "$root"/scenes/*.yaml
 "$fbn" simulate "$scene" \
-  --script "translate 0.8; rotate 30deg; translate 0.5; rotate -60deg; translate 0.5" \
+  --script "translate 0.6; rotate -60deg; translate 0.9; rotate 60deg; translate 1.2; rotate 15deg; translate 0.5" \
   --out "$out/drive"
 "$fbn" render "$scene" --motion "rotate -90deg; translate 0.05; rotate 90deg" --out "$out/pair"
 "$fbn" scene grid "$scene" --resolution 0.02 --out "$out/occupancy.png"
