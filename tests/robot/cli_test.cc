@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -112,9 +113,11 @@ TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
       EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << cmd << "\n" << r.output;
       for (const auto& [where, key] : expected) {
         EXPECT_NE(r.output.find(where), std::string::npos)
-            << "fbn " << cmd << ": message does not name " << where << "\n" << r.output;
+            << "fbn " << cmd << ": message does not name " << where << "\n"
+            << r.output;
         EXPECT_NE(r.output.find(key), std::string::npos)
-            << "fbn " << cmd << ": message does not name " << key << "\n" << r.output;
+            << "fbn " << cmd << ": message does not name " << key << "\n"
+            << r.output;
       }
     }
     EXPECT_FALSE(fs::exists(out)) << out << " was written for a bad scene";
@@ -133,6 +136,42 @@ TEST(Cli, BadMotionScriptExitsTwoAndWritesNothing) {
   EXPECT_EQ(r.exit_code, kExitBadInput) << r.output;
   EXPECT_NE(r.output.find("step 1"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+
+namespace {
+
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The same scene and seed, rendered by two runs of the program, give the same bytes in every
+// image, depth and flow file; another seed gives another image.
+TEST(Cli, SameSceneAndSeedGiveByteIdenticalFiles) {
+  const fs::path root = FreshTempDir("determinism");
+  const std::string scene = std::string(FBN_SOURCE_DIR) + "/scenes/paper_room.yaml";
+  const std::string motion = " --motion \"rotate -90deg; translate 0.05; rotate 90deg\"";
+  for (const char* run : {"a", "b"}) {
+    const Result r = RunFbn("render " + scene + motion + " --out " + (root / run).string());
+    ASSERT_EQ(r.exit_code, kExitOk) << r.output;
+  }
+  const Result other =
+      RunFbn("render " + scene + motion + " --seed 99 --out " + (root / "c").string());
+  ASSERT_EQ(other.exit_code, kExitOk) << other.output;
+  for (const char* file : {"before/image.png", "before/depth_mm.png", "before/depth_m.tiff",
+                           "before/labels.png", "after/image.png", "after/depth_mm.png",
+                           "after/depth_m.tiff", "flow_gt.flo", "occlusion.png", "motion.json"}) {
+    const std::string a = ReadBytes(root / "a" / file);
+    ASSERT_FALSE(a.empty()) << file;
+    EXPECT_EQ(a, ReadBytes(root / "b" / file)) << file << " differs between identical runs";
+  }
+  EXPECT_NE(ReadBytes(root / "a" / "before/image.png"), ReadBytes(root / "c" / "before/image.png"))
+      << "a different noise seed must change the image";
+  EXPECT_EQ(ReadBytes(root / "a" / "flow_gt.flo"), ReadBytes(root / "c" / "flow_gt.flo"))
+      << "the noise seed must not change the geometry";
+  fs::remove_all(root.parent_path());
 }
 
 }  // namespace
