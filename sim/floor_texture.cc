@@ -73,8 +73,7 @@ cv::Mat PeriodicLatticeNoise(std::mt19937_64& rng, int cells, int spacing_texels
   constexpr int kPadCells = 2;
   const cv::Mat lattice = RandomLattice(rng, cells, cells);
   cv::Mat padded;
-  cv::copyMakeBorder(lattice, padded, kPadCells, kPadCells, kPadCells, kPadCells,
-                     cv::BORDER_WRAP);
+  cv::copyMakeBorder(lattice, padded, kPadCells, kPadCells, kPadCells, kPadCells, cv::BORDER_WRAP);
   cv::Mat upsampled;
   cv::resize(padded, upsampled,
              cv::Size(padded.cols * spacing_texels, padded.rows * spacing_texels), 0, 0,
@@ -105,8 +104,9 @@ cv::Mat NormalizeSpan(const cv::Mat& noise) {
   return out;
 }
 
-cv::Mat ToAlbedo8(const cv::Mat& albedo01) {
-  cv::Mat clamped = cv::max(cv::min(albedo01, 1.0), 0.0);
+/// Albedo clamped to [lo, hi] ∩ [0, 1], as 8-bit grey.
+cv::Mat ToAlbedo8(const cv::Mat& albedo, double lo = 0.0, double hi = 1.0) {
+  cv::Mat clamped = cv::max(cv::min(albedo, std::min(hi, 1.0)), std::max(lo, 0.0));
   cv::Mat out;
   clamped.convertTo(out, CV_8U, 255.0);
   return out;
@@ -126,7 +126,8 @@ cv::Mat CarpetAlbedo(const FloorSpec& spec, int rows, int cols, double texels_pe
   }
   cv::GaussianBlur(sum, sum, cv::Size(0, 0), kAntiAliasSigma_texels);
   cv::Mat albedo = NormalizeSpan(sum) * spec.contrast + spec.mean_intensity;
-  return ToAlbedo8(albedo);
+  return ToAlbedo8(albedo, spec.mean_intensity - 0.5 * spec.contrast,
+                   spec.mean_intensity + 0.5 * spec.contrast);
 }
 
 cv::Mat TileAlbedo(const FloorSpec& spec, int rows, int cols, double texels_per_m) {
@@ -158,13 +159,13 @@ cv::Mat TileAlbedo(const FloorSpec& spec, int rows, int cols, double texels_per_
           SplitMix64(tile_seed ^ SplitMix64(static_cast<std::uint64_t>(tile_i) * 0x100000001B3ULL +
                                             static_cast<std::uint64_t>(tile_j)));
       const double offset = static_cast<double>(h >> 11) * (2.0 / 9007199254740992.0) - 1.0;
-      row[i] = static_cast<float>(spec.mean_intensity +
-                                  spec.contrast * (kTileOffsetShare * offset +
-                                                   2.0 * kTileNoiseShare * fine_row[i]));
+      row[i] = static_cast<float>(
+          spec.mean_intensity +
+          spec.contrast * (kTileOffsetShare * offset + 2.0 * kTileNoiseShare * fine_row[i]));
     }
   }
   cv::GaussianBlur(albedo, albedo, cv::Size(0, 0), kAntiAliasSigma_texels);
-  return ToAlbedo8(albedo);
+  return ToAlbedo8(albedo, grout_albedo, spec.mean_intensity + 0.5 * spec.contrast);
 }
 
 }  // namespace
@@ -208,8 +209,8 @@ SurfacePatternMap MakeObstaclePattern(const ObstacleSpec& obstacle, std::uint64_
   switch (obstacle.pattern) {
     case SurfacePattern::kUniform: {
       map.period_m = obstacle.pattern_scale_m;
-      map.albedo = ToAlbedo8(cv::Mat(kUniformPattern_texels, kUniformPattern_texels, CV_32FC1,
-                                     cv::Scalar(intensity)));
+      map.albedo = ToAlbedo8(
+          cv::Mat(kUniformPattern_texels, kUniformPattern_texels, CV_32FC1, cv::Scalar(intensity)));
       break;
     }
     case SurfacePattern::kChecker: {

@@ -44,10 +44,11 @@ struct FloorTextureMap {
 /// - kTile: square tiles of tile_size_m aligned with (x_min, y_min), dark grout lines
 ///   kGroutWidth_m wide, a per-tile albedo offset, and fine band-limited noise on each tile.
 ///
-/// Both are rescaled so that their albedo spans mean_intensity ± contrast/2 (clamped to [0, 1])
-/// and are smoothed by a Gaussian of kAntiAliasSigma_texels so no energy sits at the texel
-/// Nyquist frequency. texels_per_m is lowered, if needed, so no edge exceeds
-/// kMaxFloorTextureEdge_texels. Throws std::invalid_argument for non-positive sizes or density.
+/// Both span mean_intensity ± contrast/2 (noise scaled so ±2.5σ fill it, the rare excess
+/// clamped; then clamped to [0, 1] as well) and are smoothed by a Gaussian of
+/// kAntiAliasSigma_texels so no energy sits at the texel Nyquist frequency. texels_per_m is
+/// lowered, if needed, so no edge exceeds kMaxFloorTextureEdge_texels. Throws std::invalid_argument
+/// for non-positive sizes or density.
 FloorTextureMap MakeFloorTexture(const FloorSpec& spec, double x_min_m, double y_min_m,
                                  double size_x_m, double size_y_m,
                                  double texels_per_m = kDefaultFloorTexelsPerMetre);

@@ -49,7 +49,8 @@ cv::Mat FlowFromDepth(const cv::Mat& depth1_m, const nav::PinholeCamera& camera,
       const Eigen::Vector3d p_C2 = X_C2C1 * (z * camera.Normalized(k, l));
       if (!(p_C2.z() > 0.0)) continue;
       const Eigen::Vector2d pixel2 = camera.Project(p_C2);
-      flow_row[k] = cv::Vec2f(static_cast<float>(pixel2.x() - k), static_cast<float>(pixel2.y() - l));
+      flow_row[k] =
+          cv::Vec2f(static_cast<float>(pixel2.x() - k), static_cast<float>(pixel2.y() - l));
     }
   }
   return flow;
@@ -109,19 +110,27 @@ cv::Mat WarpByFlow(const cv::Mat& image2, const cv::Mat& flow) {
   cv::Mat image2_f;
   image2.convertTo(image2_f, CV_32F);
   cv::Mat map(flow.size(), CV_32FC2);
+  cv::Mat unknown(flow.size(), CV_8UC1, cv::Scalar(0));
+  const float k_max = static_cast<float>(flow.cols - 1);
+  const float l_max = static_cast<float>(flow.rows - 1);
   for (int l = 0; l < flow.rows; ++l) {
     const cv::Vec2f* flow_row = flow.ptr<cv::Vec2f>(l);
     cv::Vec2f* map_row = map.ptr<cv::Vec2f>(l);
+    std::uint8_t* unknown_row = unknown.ptr<std::uint8_t>(l);
     for (int k = 0; k < flow.cols; ++k) {
       const cv::Vec2f f = flow_row[k];
-      const bool known = std::isfinite(f[0]) && std::isfinite(f[1]);
-      map_row[k] = known ? cv::Vec2f(static_cast<float>(k) + f[0], static_cast<float>(l) + f[1])
-                         : cv::Vec2f(-2.0f, -2.0f);  // outside: the NaN border
+      const float k2 = static_cast<float>(k) + f[0];
+      const float l2 = static_cast<float>(l) + f[1];
+      // NaN fails every comparison, so unknown flow lands here too.
+      const bool inside = k2 >= 0.0f && k2 <= k_max && l2 >= 0.0f && l2 <= l_max;
+      map_row[k] = inside ? cv::Vec2f(k2, l2) : cv::Vec2f(0.0f, 0.0f);
+      unknown_row[k] = inside ? 0 : 1;
     }
   }
+  // Replicated borders only feed zero-weight taps on the last row and column.
   cv::Mat warped;
-  cv::remap(image2_f, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-            cv::Scalar(kNaN));
+  cv::remap(image2_f, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  warped.setTo(cv::Scalar(kNaN), unknown);
   return warped;
 }
 
@@ -133,8 +142,8 @@ cv::Mat DepthToMillimetres(const cv::Mat& depth_m) {
     std::uint16_t* out = mm.ptr<std::uint16_t>(l);
     for (int k = 0; k < depth_m.cols; ++k) {
       const double value_mm = std::round(static_cast<double>(in[k]) * kMillimetresPerMetre);
-      const bool valid = in[k] != nav::kInvalidDepth_m && std::isfinite(in[k]) &&
-                         value_mm > 0.0 && value_mm <= kMaxPngDepth_m * kMillimetresPerMetre;
+      const bool valid = in[k] != nav::kInvalidDepth_m && std::isfinite(in[k]) && value_mm > 0.0 &&
+                         value_mm <= kMaxPngDepth_m * kMillimetresPerMetre;
       out[k] = valid ? static_cast<std::uint16_t>(value_mm) : 0;
     }
   }

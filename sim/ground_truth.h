@@ -44,7 +44,7 @@ cv::Mat OcclusionMask(const cv::Mat& flow, const cv::Mat& depth1_m, const cv::Ma
 
 /// Image 2 warped back into view 1 by the flow: out(l, k) = I2(l + v, k + u), bilinear
 /// (cv::remap). CV_32FC1 (any single-channel input, values unscaled); NaN where the flow is NaN
-/// or the bilinear support leaves image 2.
+/// or (k + u, l + v) lies outside [0, W−1] × [0, H−1] (the region OcclusionMask keeps).
 cv::Mat WarpByFlow(const cv::Mat& image2, const cv::Mat& flow);
 
 /// Largest depth a 16-bit millimetre PNG holds: 65.535 m.

@@ -10,11 +10,11 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <stdexcept>
-#include <limits>
 #include <tuple>
 #include <unordered_map>
 #include <vector>
@@ -69,8 +69,9 @@ std::string VertexShader(const std::vector<LightSpec>& lights) {
                  vec3(-light.direction_W.normalized()) + "));\n";
         break;
       case LightType::kPoint:
-        terms += "  d = " + vec3(light.position_W) + " - p_W;\n  r2 = dot(d, d);\n  e += " +
-                 num(light.intensity) + " * max(0.0, dot(n, d)) * inversesqrt(r2) / r2;\n";
+        terms += "  d = " + vec3(light.position_W) +
+                 " - p_W;\n  r2 = dot(d, d);\n  e += " + num(light.intensity) +
+                 " * max(0.0, dot(n, d)) * inversesqrt(r2) / r2;\n";
         break;
     }
   }
@@ -91,7 +92,8 @@ void main() {
   vec3 n = normalize(mat3(u_X_WO) * a_n_O);
   vec3 d;
   float r2;
-  float e = )" + num(ambient) + ";\n" + terms + R"(  v_irradiance = e;
+  float e = )" +
+         num(ambient) + ";\n" + terms + R"(  v_irradiance = e;
   v_uv = a_uv * u_uv_scale;
   v_z_C = p_C.z;
   gl_Position = u_P * p_C;
@@ -320,10 +322,10 @@ struct DrawItem {
 nav::PinholeCamera MakeCamera(const Scene& scene, const RendererOptions& options) {
   if (options.width_px < 0 || options.height_px < 0 ||
       (options.width_px == 0) != (options.height_px == 0)) {
-    throw std::invalid_argument("RendererOptions: width_px and height_px must both be 0 or both "
-                                "positive, got " +
-                                std::to_string(options.width_px) + "x" +
-                                std::to_string(options.height_px));
+    throw std::invalid_argument(
+        "RendererOptions: width_px and height_px must both be 0 or both "
+        "positive, got " +
+        std::to_string(options.width_px) + "x" + std::to_string(options.height_px));
   }
   const int w = options.width_px > 0 ? options.width_px : scene.camera.width_px;
   const int h = options.height_px > 0 ? options.height_px : scene.camera.height_px;
@@ -437,23 +439,31 @@ Eigen::Isometry3d ObstacleInWorld(const ObstacleSpec& o) {
 
 namespace {
 
-void AddNoise(cv::Mat& image, const RoundedGaussian& noise, std::uint64_t seed) {
+/// Draws the frame's noise, pixel by pixel in row-major order, into offsets (CV_16SC1): two
+/// samples per 64-bit draw, low half first.
+void SampleNoise(cv::Mat& offsets, int rows, int cols, const RoundedGaussian& noise,
+                 std::uint64_t seed) {
+  offsets.create(rows, cols, CV_16SC1);
   std::mt19937_64 rng(seed);
-  for (int l = 0; l < image.rows; ++l) {
-    std::uint8_t* row = image.ptr<std::uint8_t>(l);
+  for (int l = 0; l < rows; ++l) {
+    std::int16_t* row = offsets.ptr<std::int16_t>(l);
     int k = 0;
-    for (; k + 1 < image.cols; k += 2) {
+    for (; k + 1 < cols; k += 2) {
       const std::uint64_t bits = rng();
-      const int a = row[k] + noise.Sample(static_cast<std::uint32_t>(bits));
-      const int b = row[k + 1] + noise.Sample(static_cast<std::uint32_t>(bits >> 32));
-      row[k] = static_cast<std::uint8_t>(std::clamp(a, 0, 255));
-      row[k + 1] = static_cast<std::uint8_t>(std::clamp(b, 0, 255));
+      row[k] = static_cast<std::int16_t>(noise.Sample(static_cast<std::uint32_t>(bits)));
+      row[k + 1] = static_cast<std::int16_t>(noise.Sample(static_cast<std::uint32_t>(bits >> 32)));
     }
-    if (k < image.cols) {
-      const int a = row[k] + noise.Sample(static_cast<std::uint32_t>(rng()));
-      row[k] = static_cast<std::uint8_t>(std::clamp(a, 0, 255));
-    }
+    if (k < cols)
+      row[k] = static_cast<std::int16_t>(noise.Sample(static_cast<std::uint32_t>(rng())));
   }
+}
+
+/// image ← clamp(image + offsets, 0, 255); the offsets are integers, so this is the rounding
+/// and clamping of renderer.h.
+void ApplyNoise(cv::Mat& image, const cv::Mat& offsets) {
+  cv::Mat noisy;
+  cv::add(image, offsets, noisy, cv::noArray(), CV_8U);
+  noisy.copyTo(image);
 }
 
 }  // namespace
@@ -463,7 +473,9 @@ void AddSensorNoise(cv::Mat& image, double sigma, std::uint64_t seed) {
   if (image.type() != CV_8UC1) {
     throw std::invalid_argument("AddSensorNoise: image must be CV_8UC1");
   }
-  AddNoise(image, RoundedGaussian(sigma), seed);
+  cv::Mat offsets;
+  SampleNoise(offsets, image.rows, image.cols, RoundedGaussian(sigma), seed);
+  ApplyNoise(image, offsets);
 }
 
 struct Renderer::Impl {
@@ -520,8 +532,8 @@ struct Renderer::Impl {
     const auto* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
     gl_renderer = renderer != nullptr ? renderer : "unknown";
     if (options.log_gl_renderer) {
-      std::fprintf(stderr, "fbn renderer: GL_RENDERER = %s, GL_VERSION = %s\n",
-                   gl_renderer.c_str(), version != nullptr ? version : "unknown");
+      std::fprintf(stderr, "fbn renderer: GL_RENDERER = %s, GL_VERSION = %s\n", gl_renderer.c_str(),
+                   version != nullptr ? version : "unknown");
     }
   }
 
@@ -564,8 +576,7 @@ struct Renderer::Impl {
     for (std::size_t i = 0; i < formats.size(); ++i) {
       glBindRenderbuffer(GL_RENDERBUFFER, renderbuffers[i]);
       glRenderbufferStorage(GL_RENDERBUFFER, formats[i], camera.width_px(), camera.height_px());
-      glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachments[i], GL_RENDERBUFFER,
-                                renderbuffers[i]);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachments[i], GL_RENDERBUFFER, renderbuffers[i]);
     }
     const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1,
                                    GL_COLOR_ATTACHMENT2};
@@ -646,12 +657,11 @@ struct Renderer::Impl {
     }
     const RoomSpec& room = scene.room;
     const double margin_m = room.walls ? room.walls->thickness_m : 0.0;
-    const FloorTextureMap floor =
-        MakeFloorTexture(room.floor, -0.5 * room.size_x_m - margin_m,
-                         -0.5 * room.size_y_m - margin_m, room.size_x_m + 2.0 * margin_m,
-                         room.size_y_m + 2.0 * margin_m,
-                         options.floor_texels_per_m > 0.0 ? options.floor_texels_per_m
-                                                          : kDefaultFloorTexelsPerMetre);
+    const FloorTextureMap floor = MakeFloorTexture(
+        room.floor, -0.5 * room.size_x_m - margin_m, -0.5 * room.size_y_m - margin_m,
+        room.size_x_m + 2.0 * margin_m, room.size_y_m + 2.0 * margin_m,
+        options.floor_texels_per_m > 0.0 ? options.floor_texels_per_m
+                                         : kDefaultFloorTexelsPerMetre);
     DrawItem floor_item;
     floor_item.mesh = UploadMesh(FloorMesh(floor));
     floor_item.texture = UploadTexture(floor.albedo, false);
@@ -691,8 +701,8 @@ struct Renderer::Impl {
                        std::uint64_t noise_seed) {
     if (!X_WO.empty() && X_WO.size() != scene.obstacles.size()) {
       throw std::invalid_argument("Renderer::Render: " + std::to_string(X_WO.size()) +
-                                  " obstacle poses for " +
-                                  std::to_string(scene.obstacles.size()) + " obstacles");
+                                  " obstacle poses for " + std::to_string(scene.obstacles.size()) +
+                                  " obstacles");
     }
     const std::span<const Eigen::Isometry3d> poses =
         X_WO.empty() ? std::span<const Eigen::Isometry3d>(rest_poses) : X_WO;
@@ -713,9 +723,8 @@ struct Renderer::Impl {
     draw_order.clear();
     for (std::size_t i = 0; i < items.size(); ++i) {
       const int o = items[i].obstacle_index;
-      const double distance_m =
-          o < 0 ? std::numeric_limits<double>::infinity()
-                : (poses[o].translation() - X_WC.translation()).norm();
+      const double distance_m = o < 0 ? std::numeric_limits<double>::infinity()
+                                      : (poses[o].translation() - X_WC.translation()).norm();
       draw_order.emplace_back(o < 0 ? 1.0 + (items[i].label == kLabelFloor) : 0.0, distance_m, i);
     }
     std::sort(draw_order.begin(), draw_order.end());
@@ -733,10 +742,13 @@ struct Renderer::Impl {
       glBindVertexArray(item.mesh.vao);
       glDrawElements(GL_TRIANGLES, item.mesh.count, GL_UNSIGNED_INT, nullptr);
     }
-    RenderedFrame frame;
-    frame.X_WC = X_WC;
+    // llvmpipe rasterises in its own threads once flushed: draw this frame's noise meanwhile.
+    glFlush();
     const int w = camera.width_px();
     const int h = camera.height_px();
+    if (noise) SampleNoise(noise_offsets, h, w, *noise, noise_seed);
+    RenderedFrame frame;
+    frame.X_WC = X_WC;
     frame.image.create(h, w, CV_8UC1);
     frame.depth_m.create(h, w, CV_32FC1);
     frame.labels.create(h, w, CV_8UC1);
@@ -747,7 +759,7 @@ struct Renderer::Impl {
     glReadBuffer(GL_COLOR_ATTACHMENT2);
     glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_BYTE, frame.labels.data);
     CheckGl("render and read-back");
-    if (noise) AddNoise(frame.image, *noise, noise_seed);
+    if (noise) ApplyNoise(frame.image, noise_offsets);
     return frame;
   }
 
@@ -770,6 +782,7 @@ struct Renderer::Impl {
   std::vector<std::tuple<double, double, std::size_t>> draw_order;
   float anisotropy = 1.0f;
   std::optional<RoundedGaussian> noise;
+  cv::Mat noise_offsets;
 };
 
 Renderer::Renderer(const Scene& scene, RendererOptions options)
@@ -780,8 +793,8 @@ Renderer::Renderer(const Scene& scene, RendererOptions options)
         "RendererOptions: need 0 < near_m < far_m, segments_per_turn >= 3, max_anisotropy >= 1 "
         "(got near_m " +
         std::to_string(options.near_m) + ", far_m " + std::to_string(options.far_m) +
-        ", segments_per_turn " + std::to_string(options.segments_per_turn) +
-        ", max_anisotropy " + std::to_string(options.max_anisotropy) + ")");
+        ", segments_per_turn " + std::to_string(options.segments_per_turn) + ", max_anisotropy " +
+        std::to_string(options.max_anisotropy) + ")");
   }
   impl_->CreateContext();
   impl_->CreateProgram();
@@ -794,8 +807,7 @@ Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
 RenderedFrame Renderer::Render(const Eigen::Isometry3d& X_WC,
-                               std::span<const Eigen::Isometry3d> X_WO,
-                               std::uint64_t noise_seed) {
+                               std::span<const Eigen::Isometry3d> X_WO, std::uint64_t noise_seed) {
   return impl_->Render(X_WC, X_WO, noise_seed);
 }
 

@@ -22,7 +22,10 @@
 /// Shading: Lambertian, monochrome, grey = 255·albedo·E clipped to 255, where the irradiance E
 /// sums the scene's lights: ambient I; directional I·max(0, n·(−d̂)); point
 /// I·max(0, n·l̂)/r² with r the distance in metres (so I is the irradiance at 1 m, normal
-/// incidence). No shadows. Albedo comes from sim/floor_texture.h: the floor texture, the
+/// incidence). E is evaluated per vertex (the lights are compiled into the shader) and
+/// interpolated perspective-correctly, which keeps it attached to the surface, so shading is
+/// view-independent and brightness constancy holds between views; the floor is tessellated in
+/// 0.5 m cells for this. No shadows. Albedo comes from sim/floor_texture.h: the floor texture, the
 /// obstacles' surface patterns (mapped in metres along their faces), the walls' intensity.
 /// Textures are mipmapped and sampled trilinearly, anisotropically where GL offers it.
 ///
@@ -74,8 +77,9 @@ struct RendererOptions {
   double far_m = 100.0;
   /// Floor texture density (sim/floor_texture.h).
   double floor_texels_per_m = 0.0;  ///< 0: kDefaultFloorTexelsPerMetre
-  /// Anisotropic filtering cap; 1 disables it. Ignored where GL lacks the extension.
-  double max_anisotropy = 16.0;
+  /// Anisotropic filtering cap; 1 disables it. Ignored where GL lacks the extension. Off by
+  /// default: llvmpipe's anisotropic path costs ≈4.5× the frame time for any cap > 1.
+  double max_anisotropy = 1.0;
   /// Sphere and cylinder tessellation: segments around a full turn.
   int segments_per_turn = 32;
   /// Print GL_RENDERER and GL_VERSION to stderr once when the context is created.

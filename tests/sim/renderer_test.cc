@@ -20,14 +20,14 @@ namespace fbn::sim {
 namespace {
 
 // Named tolerances (measured figures are printed by the tests and quoted in docs).
-constexpr double kMaxFloorDepthRelError = 0.005;       // the acceptance bound (0.5 %)
-constexpr double kMaxRayCastDepthRelError = 1e-4;      // box faces vs analytic ray casting
-constexpr double kMaxProjectionErrorPx = 0.5;          // centroid vs Project(centre)
-constexpr double kMaxCentroidVsRayCastPx = 0.1;        // centroid vs analytic-mask centroid
-constexpr int kMaxLabelMismatchPixels = 4;             // pixels whose centre grazes an edge
-constexpr double kMinFloorFraction = 0.4;              // the floor test must see enough floor
-constexpr double kNoiseSigmaRelTol = 0.03;             // measured noise σ vs the scene's
-constexpr double kNoiseMeanTol = 0.05;                 // grey levels
+constexpr double kMaxFloorDepthRelError = 0.005;   // the acceptance bound (0.5 %)
+constexpr double kMaxRayCastDepthRelError = 1e-4;  // box faces vs analytic ray casting
+constexpr double kMaxProjectionErrorPx = 0.5;      // centroid vs Project(centre)
+constexpr double kMaxCentroidVsRayCastPx = 0.1;    // centroid vs analytic-mask centroid
+constexpr int kMaxLabelMismatchPixels = 4;         // pixels whose centre grazes an edge
+constexpr double kMinFloorFraction = 0.4;          // the floor test must see enough floor
+constexpr double kNoiseSigmaRelTol = 0.03;         // measured noise σ vs the scene's
+constexpr double kNoiseMeanTol = 0.05;             // grey levels
 
 using test_scenes::Box;
 using test_scenes::PaperRoom;
@@ -254,8 +254,8 @@ TEST_P(Projection, SphereCentroidsLandWhereTheCameraModelSays) {
     const int k0 = static_cast<int>(std::lround(expected.x()));
     const int l0 = static_cast<int>(std::lround(expected.y()));
     auto in_window = [&](int k, int l) {
-      return std::abs(k - k0) <= window_px && std::abs(l - l0) <= window_px && k >= 0 &&
-             l >= 0 && k < width && l < height;
+      return std::abs(k - k0) <= window_px && std::abs(l - l0) <= window_px && k >= 0 && l >= 0 &&
+             k < width && l < height;
     };
     const Centroid label = CentroidOf(width, height, [&](int k, int l) {
       return in_window(k, l) && frame.labels.at<std::uint8_t>(l, k) == ObstacleLabel(o.id);
@@ -310,16 +310,14 @@ TEST(Renderer, ObstaclesAndWallsCarryTheirLabels) {
   // A level camera sees the far wall above the obstacles.
   CameraMountSpec level = scene.camera;
   level.tilt_rad = 0.0;
-  const RenderedFrame level_frame =
-      renderer.Render(CameraInWorld(scene.robot.start, level), {}, 1);
+  const RenderedFrame level_frame = renderer.Render(CameraInWorld(scene.robot.start, level), {}, 1);
   EXPECT_EQ(label_at(level_frame, {3.5, 2.0, 0.9}), kLabelWall);
   // Every label in the frame is one the scene can produce.
   for (int l = 0; l < frame.labels.rows; ++l) {
     for (int k = 0; k < frame.labels.cols; ++k) {
       const int label = frame.labels.at<std::uint8_t>(l, k);
-      const bool obstacle =
-          label >= kLabelObstacle0 &&
-          label < kLabelObstacle0 + static_cast<int>(scene.obstacles.size());
+      const bool obstacle = label >= kLabelObstacle0 &&
+                            label < kLabelObstacle0 + static_cast<int>(scene.obstacles.size());
       ASSERT_TRUE(label == kLabelNone || label == kLabelFloor || label == kLabelWall || obstacle)
           << label;
     }
