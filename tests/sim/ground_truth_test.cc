@@ -27,9 +27,9 @@ constexpr double kNoisySigma = 2.0;               // grey levels
 // what is left is resampling (bilinear warp of the rendered texture) and texture-filter LOD
 // differences between the views. With noise, the residual I1 − warp(I2) carries σ from I1 and
 // ≤ σ from the bilinearly averaged I2, so ≤ √2·σ plus the noise-free part.
-// Measured (320×240 / 640×480): 0.75 / 0.63 overall (the checkered box and silhouettes of
+// Measured (320×240 / 640×480): 0.80 / 0.70 overall (the checkered box and silhouettes of
 // curved obstacles dominate), 0.40 / 0.34 on the floor alone (8-bit quantisation of both
-// images accounts for ≈0.37), 2.72 / 2.69 with σ = 2.
+// images accounts for ≈0.37), 2.73 / 2.71 with σ = 2.
 constexpr double kMaxNoiseFreeWarpRms = 0.9;
 constexpr double kMaxNoiseFreeFloorWarpRms = 0.5;
 constexpr double kMaxNoisyWarpRms = 1.25 * std::numbers::sqrt2 * kNoisySigma;
