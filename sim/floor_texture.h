@@ -61,7 +61,8 @@ struct SurfacePatternMap {
 };
 
 /// The seed an obstacle's pattern is drawn from: its pattern_seed, or when that is 0 a SplitMix64
-/// mix of the scene seed (noise.seed) and the obstacle's id.
+/// mix of the scene's appearance seed (the renderer passes room.floor.seed, so the sensor-noise
+/// seed never changes how the world looks) and the obstacle's id.
 std::uint64_t ObstaclePatternSeed(const ObstacleSpec& obstacle, std::uint64_t scene_seed);
 
 /// The pattern of an obstacle, albedo around obstacle.intensity:

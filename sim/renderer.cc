@@ -257,7 +257,8 @@ Mesh FloorMesh(const FloorTextureMap& map) {
   return mesh;
 }
 
-/// Four wall boxes just outside the room's edges.
+/// Four wall boxes standing inside the room, outer faces on its edges (sim/scene_geometry.h):
+/// the walls along y run the room's full width, those along x fit between them.
 Mesh WallMesh(const RoomSpec& room, const WallSpec& wall) {
   Mesh mesh;
   const double hx = 0.5 * room.size_x_m;
@@ -265,10 +266,10 @@ Mesh WallMesh(const RoomSpec& room, const WallSpec& wall) {
   const double t = wall.thickness_m;
   const double z = 0.5 * wall.height_m;
   for (double sign : {-1.0, 1.0}) {
-    AppendBox(mesh, Eigen::Vector3d(sign * (hx + 0.5 * t), 0.0, z),
-              Eigen::Vector3d(t, room.size_y_m + 2.0 * t, wall.height_m));
-    AppendBox(mesh, Eigen::Vector3d(0.0, sign * (hy + 0.5 * t), z),
-              Eigen::Vector3d(room.size_x_m, t, wall.height_m));
+    AppendBox(mesh, Eigen::Vector3d(sign * (hx - 0.5 * t), 0.0, z),
+              Eigen::Vector3d(t, room.size_y_m, wall.height_m));
+    AppendBox(mesh, Eigen::Vector3d(0.0, sign * (hy - 0.5 * t), z),
+              Eigen::Vector3d(room.size_x_m - 2.0 * t, t, wall.height_m));
   }
   return mesh;
 }
@@ -656,10 +657,8 @@ struct Renderer::Impl {
       anisotropy = std::min(static_cast<float>(options.max_anisotropy), max_aniso);
     }
     const RoomSpec& room = scene.room;
-    const double margin_m = room.walls ? room.walls->thickness_m : 0.0;
     const FloorTextureMap floor = MakeFloorTexture(
-        room.floor, -0.5 * room.size_x_m - margin_m, -0.5 * room.size_y_m - margin_m,
-        room.size_x_m + 2.0 * margin_m, room.size_y_m + 2.0 * margin_m,
+        room.floor, -0.5 * room.size_x_m, -0.5 * room.size_y_m, room.size_x_m, room.size_y_m,
         options.floor_texels_per_m > 0.0 ? options.floor_texels_per_m
                                          : kDefaultFloorTexelsPerMetre);
     DrawItem floor_item;
@@ -685,7 +684,7 @@ struct Renderer::Impl {
                                     std::to_string(kMaxLabelledObstacleId));
       }
       const SurfacePatternMap pattern =
-          MakeObstaclePattern(o, ObstaclePatternSeed(o, scene.noise.seed));
+          MakeObstaclePattern(o, ObstaclePatternSeed(o, scene.room.floor.seed));
       DrawItem item;
       item.mesh = UploadMesh(ObstacleMesh(o, options.segments_per_turn));
       item.texture = UploadTexture(pattern.albedo, true);

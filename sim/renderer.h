@@ -11,13 +11,13 @@
 /// already top-down.
 ///
 /// Geometry (frame W, the floor z = 0, the room centred on the origin): the floor, a rectangle
-/// covering the room (and the walls' footprint); the walls, if any, four boxes of the wall
-/// height standing just outside the room's edges (their inner faces on x = ±size_x/2,
-/// y = ±size_y/2); the obstacles. Obstacle frame O: origin at the shape's centre (box centre,
-/// cylinder centre, sphere centre), z up at rest, x along the obstacle's yaw; a lying cylinder's
-/// axis is O's x, an upright one's O's z. ObstacleInWorld() gives the rest pose from the scene
-/// (resting on the floor: lowest point at z = 0); Render() takes current poses X_WO (e.g. from
-/// Bullet, whose rigid bodies share this origin) so pushed obstacles can move.
+/// covering the room; the walls, if any, four boxes of the wall height standing inside the
+/// room (their outer faces on x = ±size_x/2, y = ±size_y/2, as sim/scene_geometry.h and the
+/// Bullet world have them); the obstacles. Obstacle frame O: origin at the shape's centre (box
+/// centre, cylinder centre, sphere centre), z up at rest, x along the obstacle's yaw; a lying
+/// cylinder's axis is O's x, an upright one's O's z. ObstacleInWorld() gives the rest pose from the
+/// scene (resting on the floor: lowest point at z = 0); Render() takes current poses X_WO (e.g.
+/// from Bullet, whose rigid bodies share this origin) so pushed obstacles can move.
 ///
 /// Shading: Lambertian, monochrome, grey = 255·albedo·E clipped to 255, where the irradiance E
 /// sums the scene's lights: ambient I; directional I·max(0, n·(−d̂)); point

@@ -1,24 +1,24 @@
-/// Physics speed: the paper-like room (7 × 5 m, walls, ten obstacles in three groups, two of
-/// them dynamic), the robot driving a square loop from a motion script. The counter
-/// real_time_factor is simulated seconds per wall-clock second (target ≥ 50).
+/// Physics speed: the paper's room (scenes/paper_room.yaml: 7 × 5 m, walls, seven boxes in three
+/// groups), the robot driving a 1.0 × 0.6 m rectangle in the free floor behind its start, from a
+/// motion script, for ever. The counter real_time_factor is simulated seconds per wall-clock
+/// second (target ≥ 50).
 
 #include <benchmark/benchmark.h>
 
 #include <string>
 
 #include "sim/motion_script.h"
+#include "sim/scene.h"
 #include "sim/world.h"
-#include "tests/sim/world_test_scenes.h"
 
 namespace fbn::sim {
 namespace {
 
 void BM_PaperRoomLoop(benchmark::State& state) {
-  World world(test::PaperRoomScene());
-  const std::string side = "translate " + std::to_string(test::kPaperRoomLoopSide_m) + "; ";
-  const std::vector<MotionStep> loop =
-      ParseMotionScript(side + "rotate 90deg; " + side + "rotate 90deg; " + side +
-                        "rotate 90deg; " + side + "rotate 90deg");
+  World world(LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml"));
+  const std::vector<MotionStep> loop = ParseMotionScript(
+      "rotate 90deg; translate 1.0; rotate 90deg; translate 0.6; rotate 90deg; translate 1.0; "
+      "rotate 90deg; translate 0.6");
   double simulated_s = 0.0;
   for (auto _ : state) {
     const double start_s = world.time_s();

@@ -1,5 +1,6 @@
-// Full frames of the simulated WAT-902A in a paper-like room: draw, read back image + depth +
-// labels, add sensor noise. Wall-clock time (llvmpipe renders in its own threads).
+// Full frames of the simulated WAT-902A in the paper's room (scenes/paper_room.yaml): draw, read
+// back image + depth + labels, add sensor noise. Wall-clock time (llvmpipe renders in its own
+// threads). Target: >= 500 frames/s at 320x240.
 
 #include <benchmark/benchmark.h>
 
@@ -7,13 +8,13 @@
 
 #include "sim/camera_mount.h"
 #include "sim/renderer.h"
-#include "tests/sim/test_scenes.h"
+#include "sim/scene.h"
 
 namespace fbn::sim {
 namespace {
 
 void BM_RenderFrame(benchmark::State& state) {
-  const Scene scene = test_scenes::PaperRoom();
+  const Scene scene = LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
   Renderer renderer(scene, {.width_px = static_cast<int>(state.range(0)),
                             .height_px = static_cast<int>(state.range(1)),
                             .max_anisotropy = static_cast<double>(state.range(2))});
