@@ -16,7 +16,7 @@ namespace {
 constexpr double kCarpetBlobsPerTileSize = 0.1;  // blob scale = tile_size_m / 10 (scene format)
 constexpr double kCarpetCoarsestBlobs = 8.0;
 constexpr int kFinestLatticeSpacing_texels = 2;
-constexpr double kCarpetSpectralExponent = 0.5;
+constexpr double kCarpetSpectralExponent = 0.25;
 // Noise normalisation: ±kNoiseSpanSigmas standard deviations map onto the stated peak-to-peak.
 constexpr double kNoiseSpanSigmas = 2.5;
 // Tile: share of the contrast taken by the per-tile offset and by the fine noise; the grout sits

@@ -108,7 +108,7 @@ class Renderer {
   /// Renders the scene from camera pose X_WC. X_WO holds the obstacles' current poses in the
   /// scene's order (empty: their rest poses, ObstacleInWorld); any other size throws
   /// std::invalid_argument. Sensor noise: additive Gaussian of σ = scene.noise.image_sigma grey
-  /// levels from a local std::mt19937_64 seeded with noise_seed, rounded and clamped to 0..255
+  /// levels from a local SplitMix64 generator seeded with noise_seed, rounded and clamped to 0..255
   /// (sampled as the rounded Gaussian's exact integer distribution by inverse CDF, since the
   /// noise-free grey level is an integer). Same inputs → byte-identical outputs.
   RenderedFrame Render(const Eigen::Isometry3d& X_WC, std::span<const Eigen::Isometry3d> X_WO,
@@ -124,7 +124,8 @@ class Renderer {
 };
 
 /// Adds the camera's sensor noise to an 8-bit image in place: I ← clamp(round(I + n), 0, 255),
-/// n ~ N(0, sigma²), from std::mt19937_64(seed). sigma ≤ 0 leaves the image unchanged.
+/// n ~ N(0, sigma²), from a SplitMix64 generator seeded with seed. sigma ≤ 0 leaves the image
+/// unchanged.
 void AddSensorNoise(cv::Mat& image, double sigma, std::uint64_t seed);
 
 }  // namespace fbn::sim

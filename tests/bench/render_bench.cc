@@ -14,7 +14,8 @@ namespace fbn::sim {
 namespace {
 
 void BM_RenderFrame(benchmark::State& state) {
-  const Scene scene = LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
+  Scene scene = LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
+  if (state.range(3) == 0) scene.noise.image_sigma = 0.0;
   Renderer renderer(scene, {.width_px = static_cast<int>(state.range(0)),
                             .height_px = static_cast<int>(state.range(1)),
                             .max_anisotropy = static_cast<double>(state.range(2))});
@@ -37,15 +38,15 @@ void BM_RenderFrame(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// Arguments: width, height, anisotropic filtering cap.
+// Arguments: width, height, anisotropic filtering cap, sensor noise on (1) or off (0).
 BENCHMARK(BM_RenderFrame)
-    ->ArgNames({"w", "h", "aniso"})
-    ->Args({320, 240, 1})
-    ->Args({320, 240, 2})
-    ->Args({320, 240, 4})
-    ->Args({320, 240, 16})
-    ->Args({640, 480, 1})
-    ->Args({640, 480, 4})
+    ->ArgNames({"w", "h", "aniso", "noise"})
+    ->Args({320, 240, 1, 1})
+    ->Args({320, 240, 1, 0})
+    ->Args({320, 240, 4, 1})
+    ->Args({320, 240, 16, 1})
+    ->Args({640, 480, 1, 1})
+    ->Args({640, 480, 4, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

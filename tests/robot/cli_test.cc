@@ -3,11 +3,11 @@
 #include <unistd.h>
 
 #include <array>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -86,8 +86,6 @@ TEST(Cli, EveryLibrarySceneChecksOk) {
 // output folder untouched.
 TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
   const fs::path bad_dir = fs::path(FBN_SOURCE_DIR) / "tests" / "data" / "bad_scenes";
-  const std::regex header_re(R"(^#\s*expect:\s*(.+)$)");
-  const std::regex entry_re(R"(^\s*(\d+):\s*(.+?)\s*$)");
   const fs::path out_root = FreshTempDir("bad_scenes");
   int count = 0;
   for (const auto& entry : fs::directory_iterator(bad_dir)) {
@@ -95,15 +93,20 @@ TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
     std::ifstream in(entry.path());
     std::string first;
     std::getline(in, first);
-    std::smatch header;
-    ASSERT_TRUE(std::regex_match(first, header, header_re))
+    const std::string kHeader = "# expect:";
+    ASSERT_EQ(first.rfind(kHeader, 0), 0u)
         << entry.path() << ": first line must be '# expect: LINE: KEY'";
     std::vector<std::pair<std::string, std::string>> expected;  // (FILE:LINE:, KEY)
-    std::stringstream entries(header[1].str());
+    std::stringstream entries(first.substr(kHeader.size()));
     for (std::string item; std::getline(entries, item, ';');) {
-      std::smatch m;
-      ASSERT_TRUE(std::regex_match(item, m, entry_re)) << entry.path() << ": bad entry " << item;
-      expected.emplace_back(entry.path().string() + ":" + m[1].str() + ":", m[2].str());
+      int line = 0;
+      int consumed = 0;
+      ASSERT_EQ(std::sscanf(item.c_str(), " %d: %n", &line, &consumed), 1)
+          << entry.path() << ": bad entry " << item;
+      std::string key = item.substr(static_cast<std::size_t>(consumed));
+      while (!key.empty() && std::isspace(static_cast<unsigned char>(key.back()))) key.pop_back();
+      ASSERT_FALSE(key.empty()) << entry.path() << ": entry without a key: " << item;
+      expected.emplace_back(entry.path().string() + ":" + std::to_string(line) + ":", key);
     }
     const std::string file = entry.path().string();
     const fs::path out = out_root / entry.path().stem();
