@@ -17,6 +17,8 @@
 
 #include <Eigen/Core>
 
+#include "nav/pose2.h"
+
 namespace fbn::sim {
 
 enum class FloorTexture { kCarpet, kTile };
@@ -80,12 +82,8 @@ struct ObstacleSpec {
   int line = 0;                    ///< 1-based line in the scene file, for messages
 };
 
-/// A planar pose in W: position in metres, yaw in radians (CCW from +x).
-struct Pose2 {
-  double x_m = 0.0;
-  double y_m = 0.0;
-  double yaw_rad = 0.0;
-};
+/// A planar pose in W (nav/pose2.h): position in metres, yaw in radians (CCW from +x).
+using Pose2 = nav::Pose2;
 
 /// Limits of the B12's two axes.
 struct DriveLimits {

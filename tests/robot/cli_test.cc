@@ -53,7 +53,7 @@ bool IsEmptyDir(const fs::path& dir) { return fs::is_empty(dir); }
 
 TEST(Cli, HelpAndVersionExitZero) {
   for (const char* args : {"--help", "--version", "scene --help", "scene check --help",
-                           "render --help", "simulate --help"}) {
+                           "render --help", "simulate --help", "drive --help"}) {
     const Result r = RunFbn(args);
     EXPECT_EQ(r.exit_code, kExitOk) << args << "\n" << r.output;
     EXPECT_FALSE(r.output.empty()) << args;
@@ -62,7 +62,8 @@ TEST(Cli, HelpAndVersionExitZero) {
 
 TEST(Cli, BadArgumentsExitTwo) {
   for (const char* args : {"", "frobnicate", "render", "render /nonexistent.yaml --out /tmp/x",
-                           "scene check /nonexistent.yaml"}) {
+                           "scene check /nonexistent.yaml", "drive --robot b12 \"translate 1\"",
+                           "drive --robot sim:/nonexistent.yaml \"translate 1\""}) {
     const Result r = RunFbn(args);
     EXPECT_EQ(r.exit_code, kExitBadInput) << "fbn " << args << "\n" << r.output;
   }
@@ -129,6 +130,15 @@ TEST(Cli, MalformedScenesExitTwoNameFileLineKeyAndWriteNothing) {
   EXPECT_GE(count, kMinBadScenes);
   EXPECT_TRUE(IsEmptyDir(out_root)) << "something was written under " << out_root;
   fs::remove_all(out_root.parent_path());
+}
+
+TEST(Cli, DrivePrintsOdometryAfterEachStep) {
+  const std::string scene = std::string(FBN_SOURCE_DIR) + "/scenes/empty_room.yaml";
+  const Result r = RunFbn("drive --robot sim:" + scene + " \"translate 0.5; rotate 90deg\"");
+  EXPECT_EQ(r.exit_code, kExitOk) << r.output;
+  EXPECT_NE(r.output.find("[1/2] done"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("[2/2] done"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("90.00 deg"), std::string::npos) << r.output;
 }
 
 TEST(Cli, BadMotionScriptExitsTwoAndWritesNothing) {
