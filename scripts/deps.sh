@@ -8,6 +8,7 @@ packages=(
   libbullet-dev libeigen3-dev libopencv-dev libosmesa6-dev
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev
 )
 
 missing=()
