@@ -35,7 +35,7 @@ constexpr double kMaxNoiseFreeFloorWarpRms = 0.5;
 constexpr double kMaxNoisyWarpRms = 1.25 * std::numbers::sqrt2 * kNoisySigma;
 constexpr double kMinValidFraction = 0.5;
 
-using test_scenes::PaperRoom;
+using test::PaperRoom;
 
 /// The robot's pose after turning −90°, translating d, turning +90°: d to its right.
 Pose2 SidewaysRight(const Pose2& pose, double d_m) {

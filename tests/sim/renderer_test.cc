@@ -29,9 +29,9 @@ constexpr double kMinFloorFraction = 0.4;          // the floor test must see en
 constexpr double kNoiseSigmaRelTol = 0.03;         // measured noise σ vs the scene's
 constexpr double kNoiseMeanTol = 0.05;             // grey levels
 
-using test_scenes::Box;
-using test_scenes::PaperRoom;
-using test_scenes::Sphere;
+using test::Box;
+using test::PaperRoom;
+using test::Sphere;
 
 Eigen::Isometry3d StartPose(const Scene& scene) {
   return CameraInWorld(scene.robot.start, scene.camera);
@@ -178,7 +178,7 @@ INSTANTIATE_TEST_SUITE_P(Resolutions, FloorDepth,
 TEST(Renderer, LabelsAndDepthMatchRayCasting) {
   Scene scene = PaperRoom();
   scene.room.walls.reset();
-  scene.obstacles = {Box(3, -1.2, 0.2, 0.6, {0.35, 0.25, 0.30})};
+  scene.obstacles = {Box(3, {-1.2, 0.2}, 0.6, {0.35, 0.25, 0.30})};
   Renderer renderer(scene);
   const nav::PinholeCamera& camera = renderer.camera();
   const Eigen::Isometry3d X_WC = StartPose(scene);
@@ -236,7 +236,8 @@ TEST_P(Projection, SphereCentroidsLandWhereTheCameraModelSays) {
   int id = 1;
   for (double x : {-1.05, -0.35, 0.35, 1.05}) {
     for (double y : {-1.4, -0.7, 0.0, 0.7, 1.4}) {
-      scene.obstacles.push_back(Sphere(id++, x, y, kRadius_m, SurfacePattern::kUniform));
+      scene.obstacles.push_back(Sphere(id++, {x, y}, kRadius_m));
+      scene.obstacles.back().pattern = SurfacePattern::kUniform;
       scene.obstacles.back().intensity = 1.0;
     }
   }

@@ -1,51 +1,66 @@
 #pragma once
 /// @file
-/// Scenes built in code for the sim tests and benchmarks (the YAML loader lives elsewhere).
+/// Scenes and obstacles built in code for the sim tests (scenes/*.yaml are for users; these
+/// keep each test's geometry next to its assertions).
 
-#include <cmath>
 #include <numbers>
+#include <string>
+
+#include <Eigen/Core>
 
 #include "sim/scene.h"
 
-namespace fbn::sim::test_scenes {
+namespace fbn::sim::test {
 
-inline ObstacleSpec Box(int id, double x_m, double y_m, double yaw_rad, Eigen::Vector3d size_m,
-                        SurfacePattern pattern = SurfacePattern::kNoise) {
+inline constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+/// A large floor without walls or obstacles; the robot at the given start pose.
+inline Scene OpenFloorScene(const Pose2& start = {}) {
+  Scene scene;
+  scene.name = "open floor";
+  scene.room.size_x_m = 20.0;
+  scene.room.size_y_m = 20.0;
+  scene.robot.start = start;
+  return scene;
+}
+
+inline ObstacleSpec Box(int id, const Eigen::Vector2d& position_W, double yaw_rad,
+                        const Eigen::Vector3d& size_m, double mass_kg = 0.0) {
   ObstacleSpec o;
   o.id = id;
   o.name = "box" + std::to_string(id);
   o.shape = ShapeType::kBox;
-  o.position_W = {x_m, y_m};
+  o.position_W = position_W;
   o.yaw_rad = yaw_rad;
   o.size_m = size_m;
-  o.pattern = pattern;
+  o.mass_kg = mass_kg;
   return o;
 }
 
-inline ObstacleSpec Cylinder(int id, double x_m, double y_m, double radius_m, double length_m,
-                             bool lying = false, double yaw_rad = 0.0) {
+inline ObstacleSpec Cylinder(int id, const Eigen::Vector2d& position_W, double yaw_rad,
+                             double radius_m, double length_m, bool lying, double mass_kg = 0.0) {
   ObstacleSpec o;
   o.id = id;
   o.name = "cylinder" + std::to_string(id);
   o.shape = ShapeType::kCylinder;
-  o.position_W = {x_m, y_m};
+  o.position_W = position_W;
   o.yaw_rad = yaw_rad;
   o.radius_m = radius_m;
   o.length_m = length_m;
   o.lying = lying;
-  o.pattern = SurfacePattern::kNoise;
+  o.mass_kg = mass_kg;
   return o;
 }
 
-inline ObstacleSpec Sphere(int id, double x_m, double y_m, double radius_m,
-                           SurfacePattern pattern = SurfacePattern::kNoise) {
+inline ObstacleSpec Sphere(int id, const Eigen::Vector2d& position_W, double radius_m,
+                           double mass_kg = 0.0) {
   ObstacleSpec o;
   o.id = id;
   o.name = "sphere" + std::to_string(id);
   o.shape = ShapeType::kSphere;
-  o.position_W = {x_m, y_m};
+  o.position_W = position_W;
   o.radius_m = radius_m;
-  o.pattern = pattern;
+  o.mass_kg = mass_kg;
   return o;
 }
 
@@ -72,16 +87,17 @@ inline Scene PaperRoom() {
   lamp.position_W = Eigen::Vector3d(0.0, 0.0, 2.5);
   scene.lights = {ambient, sun, lamp};
   // Group 1, near: a box and an upright cylinder.
-  scene.obstacles.push_back(Box(1, -1.3, 0.35, 0.3, {0.30, 0.30, 0.40}));
-  scene.obstacles.push_back(Cylinder(2, -1.1, -0.45, 0.12, 0.5));
+  scene.obstacles.push_back(Box(1, {-1.3, 0.35}, 0.3, {0.30, 0.30, 0.40}));
+  scene.obstacles.push_back(Cylinder(2, {-1.1, -0.45}, 0.0, 0.12, 0.5, false));
   // Group 2, middle: a sphere, a checkered box, a lying cylinder.
-  scene.obstacles.push_back(Sphere(3, -0.2, 0.7, 0.15));
-  scene.obstacles.push_back(Box(4, 0.1, -0.3, -0.4, {0.4, 0.25, 0.3}, SurfacePattern::kChecker));
-  scene.obstacles.push_back(Cylinder(5, 0.0, -1.2, 0.1, 0.6, /*lying=*/true, 0.8));
+  scene.obstacles.push_back(Sphere(3, {-0.2, 0.7}, 0.15));
+  scene.obstacles.push_back(Box(4, {0.1, -0.3}, -0.4, {0.4, 0.25, 0.3}));
+  scene.obstacles.push_back(Cylinder(5, {0.0, -1.2}, 0.8, 0.1, 0.6, true));
   // Group 3, far: a tall box, a sphere and a cylinder.
-  scene.obstacles.push_back(Box(6, 1.6, 0.9, 0.0, {0.5, 0.5, 0.8}));
-  scene.obstacles.push_back(Sphere(7, 1.3, -0.6, 0.25));
-  scene.obstacles.push_back(Cylinder(8, 2.0, -0.1, 0.2, 0.9));
+  scene.obstacles.push_back(Box(6, {1.6, 0.9}, 0.0, {0.5, 0.5, 0.8}));
+  scene.obstacles.push_back(Sphere(7, {1.3, -0.6}, 0.25));
+  scene.obstacles.push_back(Cylinder(8, {2.0, -0.1}, 0.0, 0.2, 0.9, false));
+  scene.obstacles[3].pattern = SurfacePattern::kChecker;
   for (ObstacleSpec& o : scene.obstacles) o.intensity = 0.7;
   scene.robot.start = Pose2{-2.5, 0.0, 0.0};
   scene.camera.model = "WAT-902A";
@@ -96,4 +112,4 @@ inline Scene PaperRoom() {
   return scene;
 }
 
-}  // namespace fbn::sim::test_scenes
+}  // namespace fbn::sim::test

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/sim/world_test_scenes.h"
+#include "tests/sim/test_scenes.h"
 
 namespace fbn::sim {
 namespace {
