@@ -1,0 +1,113 @@
+#include "nav/depth.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "nav/floor_plane.h"
+
+namespace fbn::nav {
+namespace {
+
+constexpr double kGreyScale = 1.0 / 255.0;
+
+}  // namespace
+
+std::string DepthOptions::Problems() const {
+  std::ostringstream out;
+  if (!(min_parallax_px >= 0.0) || !std::isfinite(min_parallax_px)) {
+    out << "min_parallax_px must be finite and >= 0, is " << min_parallax_px << "\n";
+  }
+  if (!(min_texture_eigenvalue >= 0.0) || !std::isfinite(min_texture_eigenvalue)) {
+    out << "min_texture_eigenvalue must be finite and >= 0, is " << min_texture_eigenvalue << "\n";
+  }
+  if (!(texture_window_sigma_px > 0.0) || !std::isfinite(texture_window_sigma_px)) {
+    out << "texture_window_sigma_px must be finite and > 0, is " << texture_window_sigma_px << "\n";
+  }
+  if (!(texture_presmoothing_sigma_px >= 0.0) || !std::isfinite(texture_presmoothing_sigma_px)) {
+    out << "texture_presmoothing_sigma_px must be finite and >= 0, is "
+        << texture_presmoothing_sigma_px << "\n";
+  }
+  if (!(max_depth_m > 0.0)) out << "max_depth_m must be > 0, is " << max_depth_m << "\n";
+  return out.str();
+}
+
+void DepthOptions::Validate() const {
+  const std::string problems = Problems();
+  if (!problems.empty()) throw std::invalid_argument("bad DepthOptions:\n" + problems);
+}
+
+cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
+                          double presmoothing_sigma_px) {
+  cv::Mat i;
+  image.convertTo(i, CV_32F, kGreyScale);
+  if (presmoothing_sigma_px > 0.0) {
+    cv::GaussianBlur(i, i, cv::Size(0, 0), presmoothing_sigma_px, presmoothing_sigma_px,
+                     cv::BORDER_REPLICATE);
+  }
+  const cv::Mat kx = (cv::Mat_<float>(1, 5) << 1.0f / 12, -8.0f / 12, 0.0f, 8.0f / 12, -1.0f / 12);
+  cv::Mat ix, iy;
+  cv::filter2D(i, ix, CV_32F, kx, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  cv::filter2D(i, iy, CV_32F, kx.t(), cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  cv::Mat a = ix.mul(ix), b = ix.mul(iy), c = iy.mul(iy);
+  for (cv::Mat* m : {&a, &b, &c}) {
+    cv::GaussianBlur(*m, *m, cv::Size(0, 0), window_sigma_px, window_sigma_px,
+                     cv::BORDER_REPLICATE);
+  }
+  cv::Mat out(image.size(), CV_32FC1);
+  for (int l = 0; l < out.rows; ++l) {
+    for (int k = 0; k < out.cols; ++k) {
+      const double ja = a.at<float>(l, k), jb = b.at<float>(l, k), jc = c.at<float>(l, k);
+      const double half_trace = 0.5 * (ja + jc);
+      const double disc = std::sqrt(0.25 * (ja - jc) * (ja - jc) + jb * jb);
+      out.at<float>(l, k) = static_cast<float>(std::max(0.0, half_trace - disc));
+    }
+  }
+  return out;
+}
+
+DepthMap DepthFromFlow(const cv::Mat& flow, const cv::Mat& image1, const PinholeCamera& camera,
+                       const Eigen::Isometry3d& X_C2C1, const DepthOptions& options) {
+  options.Validate();
+  const cv::Size size(camera.width_px(), camera.height_px());
+  if (flow.type() != CV_32FC2 || flow.size() != size) {
+    throw std::invalid_argument("DepthFromFlow: flow must be CV_32FC2 of the camera's size");
+  }
+  if (image1.channels() != 1 || image1.size() != size) {
+    throw std::invalid_argument(
+        "DepthFromFlow: image 1 must be single-channel of the camera's size");
+  }
+  const Eigen::Matrix3d R = X_C2C1.rotation();
+  const Eigen::Vector3d T = X_C2C1.translation();
+  DepthMap out;
+  out.confidence = TextureEigenvalue(image1, options.texture_window_sigma_px,
+                                     options.texture_presmoothing_sigma_px);
+  out.depth_m = cv::Mat(size, CV_32FC1, cv::Scalar(kInvalidDepth_m));
+  for (int l = 0; l < size.height; ++l) {
+    const cv::Vec2f* f = flow.ptr<cv::Vec2f>(l);
+    float* z_row = out.depth_m.ptr<float>(l);
+    float* conf = out.confidence.ptr<float>(l);
+    for (int k = 0; k < size.width; ++k) {
+      const bool textured = conf[k] >= options.min_texture_eigenvalue;
+      if (!textured || !std::isfinite(f[k][0]) || !std::isfinite(f[k][1])) {
+        conf[k] = 0.0f;
+        continue;
+      }
+      const Eigen::Vector3d Rp = R * camera.Normalized(k, l);
+      const Eigen::Vector3d p2 = camera.Normalized(k + f[k][0], l + f[k][1]);
+      const Eigen::Vector3d c = p2.cross(Rp);
+      const double parallax_px = camera.alpha_x_px() * c.norm() / (p2.norm() * Rp.norm());
+      const double z = T.cross(p2).dot(c) / c.squaredNorm();
+      if (parallax_px < options.min_parallax_px || !(z > 0.0) || z > options.max_depth_m) {
+        conf[k] = 0.0f;
+        continue;
+      }
+      z_row[k] = static_cast<float>(z);
+    }
+  }
+  return out;
+}
+
+}  // namespace fbn::nav

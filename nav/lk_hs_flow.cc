@@ -1,0 +1,447 @@
+#include "nav/lk_hs_flow.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace fbn::nav {
+namespace {
+
+/// Grey levels 0…255 → the 0…1 scale of the model.
+constexpr double kGreyScale = 1.0 / 255.0;
+
+/// σ of the anti-alias Gaussian before resampling by a factor η: the σ that turns the
+/// remaining image blur of ~0.6 px into 0.6/η px.
+constexpr double kPyramidBlurBase_px = 0.6;
+
+cv::Mat ToUnitFloat(const cv::Mat& image) {
+  cv::Mat out;
+  image.convertTo(out, CV_32F, kGreyScale);
+  return out;
+}
+
+/// The 5-point first-derivative stencil of Bruhn et al.
+cv::Mat DerivativeKernelX() {
+  return (cv::Mat_<float>(1, 5) << 1.0f / 12, -8.0f / 12, 0.0f, 8.0f / 12, -1.0f / 12);
+}
+
+void Derivatives(const cv::Mat& image, cv::Mat& dx, cv::Mat& dy) {
+  const cv::Mat kx = DerivativeKernelX();
+  // filter2D correlates: out(k) = Σ kernel(j)·in(k + j − 2), so this is (I(k−2) − 8 I(k−1) +
+  // 8 I(k+1) − I(k+2))/12.
+  cv::filter2D(image, dx, CV_32F, kx, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  cv::filter2D(image, dy, CV_32F, kx.t(), cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+}
+
+void GaussianIfAny(cv::Mat& m, double sigma_px) {
+  if (sigma_px > 0.0)
+    cv::GaussianBlur(m, m, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REPLICATE);
+}
+
+/// Image 2 sampled at x + w (bilinear) and the mask of pixels whose x + w lies inside.
+void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& warped,
+          cv::Mat& valid) {
+  const int w = image2.cols, h = image2.rows;
+  cv::Mat map_x(h, w, CV_32FC1), map_y(h, w, CV_32FC1);
+  valid.create(h, w, CV_8UC1);
+  for (int l = 0; l < h; ++l) {
+    const float* pu = u.ptr<float>(l);
+    const float* pv = v.ptr<float>(l);
+    float* mx = map_x.ptr<float>(l);
+    float* my = map_y.ptr<float>(l);
+    unsigned char* ok = valid.ptr<unsigned char>(l);
+    for (int k = 0; k < w; ++k) {
+      mx[k] = static_cast<float>(k) + pu[k];
+      my[k] = static_cast<float>(l) + pv[k];
+      ok[k] = (mx[k] >= 0.0f && mx[k] <= static_cast<float>(w - 1) && my[k] >= 0.0f &&
+               my[k] <= static_cast<float>(h - 1))
+                  ? 1
+                  : 0;
+    }
+  }
+  cv::remap(image2, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+}
+
+/// Σ over 4-neighbour edges of (a_i − a_j)², for a continuous CV_32FC1.
+double EdgeSquares(const cv::Mat& a) {
+  double sum = 0.0;
+  for (int l = 0; l < a.rows; ++l) {
+    const float* row = a.ptr<float>(l);
+    const float* below = l + 1 < a.rows ? a.ptr<float>(l + 1) : nullptr;
+    for (int k = 0; k < a.cols; ++k) {
+      if (k + 1 < a.cols) sum += static_cast<double>(row[k + 1] - row[k]) * (row[k + 1] - row[k]);
+      if (below != nullptr) sum += static_cast<double>(below[k] - row[k]) * (below[k] - row[k]);
+    }
+  }
+  return sum;
+}
+
+/// out = L·x for the grid Laplacian with Neumann boundary, x interleaved (u, v) per pixel.
+/// Adds alpha·L·x to out (out must hold the data part already).
+void AddLaplacian(const float* x, float* out, int w, int h, float alpha) {
+  for (int l = 0; l < h; ++l) {
+    for (int k = 0; k < w; ++k) {
+      const int i = 2 * (l * w + k);
+      float su = 0.0f, sv = 0.0f;
+      int deg = 0;
+      if (k > 0) {
+        su += x[i - 2];
+        sv += x[i - 1];
+        ++deg;
+      }
+      if (k + 1 < w) {
+        su += x[i + 2];
+        sv += x[i + 3];
+        ++deg;
+      }
+      if (l > 0) {
+        su += x[i - 2 * w];
+        sv += x[i - 2 * w + 1];
+        ++deg;
+      }
+      if (l + 1 < h) {
+        su += x[i + 2 * w];
+        sv += x[i + 2 * w + 1];
+        ++deg;
+      }
+      out[i] += alpha * (static_cast<float>(deg) * x[i] - su);
+      out[i + 1] += alpha * (static_cast<float>(deg) * x[i + 1] - sv);
+    }
+  }
+}
+
+int Degree(int k, int l, int w, int h) { return (k > 0) + (k + 1 < w) + (l > 0) + (l + 1 < h); }
+
+/// The matrix-free operator on interleaved vectors.
+class ClgOperator {
+ public:
+  explicit ClgOperator(const ClgSystem& s)
+      : w_(s.j11.cols),
+        h_(s.j11.rows),
+        alpha_(static_cast<float>(s.alpha)),
+        j11_(s.j11.ptr<float>()),
+        j12_(s.j12.ptr<float>()),
+        j22_(s.j22.ptr<float>()) {}
+
+  int size() const { return 2 * w_ * h_; }
+
+  void Apply(const float* x, float* out) const {
+    const int n = w_ * h_;
+    for (int i = 0; i < n; ++i) {
+      out[2 * i] = j11_[i] * x[2 * i] + j12_[i] * x[2 * i + 1];
+      out[2 * i + 1] = j12_[i] * x[2 * i] + j22_[i] * x[2 * i + 1];
+    }
+    AddLaplacian(x, out, w_, h_, alpha_);
+  }
+
+  /// The inverse 2×2 diagonal blocks (a, b, c) of [[a, b], [b, c]], per pixel.
+  std::vector<float> BlockJacobiInverse() const {
+    std::vector<float> inv(3 * static_cast<std::size_t>(w_) * h_);
+    for (int l = 0; l < h_; ++l) {
+      for (int k = 0; k < w_; ++k) {
+        const int i = l * w_ + k;
+        const double d = alpha_ * Degree(k, l, w_, h_);
+        const double a = j11_[i] + d, b = j12_[i], c = j22_[i] + d;
+        const double det = a * c - b * b;
+        inv[3 * i] = static_cast<float>(c / det);
+        inv[3 * i + 1] = static_cast<float>(-b / det);
+        inv[3 * i + 2] = static_cast<float>(a / det);
+      }
+    }
+    return inv;
+  }
+
+ private:
+  int w_, h_;
+  float alpha_;
+  const float* j11_;
+  const float* j12_;
+  const float* j22_;
+};
+
+std::vector<float> Interleave(const cv::Mat& a, const cv::Mat& b) {
+  std::vector<float> out(2 * a.total());
+  const float* pa = a.ptr<float>();
+  const float* pb = b.ptr<float>();
+  for (std::size_t i = 0; i < a.total(); ++i) {
+    out[2 * i] = pa[i];
+    out[2 * i + 1] = pb[i];
+  }
+  return out;
+}
+
+void Deinterleave(const std::vector<float>& x, int w, int h, cv::Mat& a, cv::Mat& b) {
+  a.create(h, w, CV_32FC1);
+  b.create(h, w, CV_32FC1);
+  float* pa = a.ptr<float>();
+  float* pb = b.ptr<float>();
+  for (std::size_t i = 0; i < a.total(); ++i) {
+    pa[i] = x[2 * i];
+    pb[i] = x[2 * i + 1];
+  }
+}
+
+double Dot(const std::vector<float>& a, const std::vector<float>& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += static_cast<double>(a[i]) * b[i];
+  return s;
+}
+
+/// Resizes a flow field (two CV_32FC1) to size, scaling the components with the size ratio.
+cv::Mat Merge(const cv::Mat& u, const cv::Mat& v) {
+  cv::Mat flow;
+  cv::merge(std::vector<cv::Mat>{u, v}, flow);
+  return flow;
+}
+
+/// The smallest step fraction the safeguard tries before rejecting a warp's increment.
+constexpr double kMinStep = 0.5;
+
+void ResizeFlow(cv::Mat& u, cv::Mat& v, cv::Size size) {
+  const double sx = static_cast<double>(size.width) / u.cols;
+  const double sy = static_cast<double>(size.height) / u.rows;
+  const int interp = size.width < u.cols ? cv::INTER_AREA : cv::INTER_LINEAR;
+  cv::Mat u2, v2;
+  cv::resize(u, u2, size, 0, 0, interp);
+  cv::resize(v, v2, size, 0, 0, interp);
+  u = u2 * sx;
+  v = v2 * sy;
+}
+
+}  // namespace
+
+std::string LkHsFlowOptions::Problems() const {
+  std::ostringstream out;
+  if (pyramid_levels < 1) out << "pyramid_levels must be >= 1, is " << pyramid_levels << "\n";
+  if (!(scale_factor > 0.0 && scale_factor < 1.0)) {
+    out << "scale_factor must be in (0, 1), is " << scale_factor << "\n";
+  }
+  if (!(window_sigma_px >= 0.0) || !std::isfinite(window_sigma_px)) {
+    out << "window_sigma_px must be finite and >= 0, is " << window_sigma_px << "\n";
+  }
+  if (!(smoothness > 0.0) || !std::isfinite(smoothness)) {
+    out << "smoothness must be finite and > 0, is " << smoothness << "\n";
+  }
+  if (warps_per_level < 1) out << "warps_per_level must be >= 1, is " << warps_per_level << "\n";
+  if (!(cg_tolerance > 0.0 && cg_tolerance < 1.0)) {
+    out << "cg_tolerance must be in (0, 1), is " << cg_tolerance << "\n";
+  }
+  if (cg_max_iterations < 1) {
+    out << "cg_max_iterations must be >= 1, is " << cg_max_iterations << "\n";
+  }
+  if (!(presmoothing_sigma_px >= 0.0) || !std::isfinite(presmoothing_sigma_px)) {
+    out << "presmoothing_sigma_px must be finite and >= 0, is " << presmoothing_sigma_px << "\n";
+  }
+  if (!(median_filter_px == 0 || median_filter_px == 1 || median_filter_px == 3 ||
+        median_filter_px == 5)) {
+    out << "median_filter_px must be 0, 1, 3 or 5, is " << median_filter_px << "\n";
+  }
+  return out.str();
+}
+
+void LkHsFlowOptions::Validate() const {
+  const std::string problems = Problems();
+  if (!problems.empty()) throw std::invalid_argument("bad LkHsFlowOptions:\n" + problems);
+}
+
+ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
+                         const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha) {
+  cv::Mat mean = 0.5 * (image1 + image2_warped);
+  cv::Mat ix, iy;
+  Derivatives(mean, ix, iy);
+  cv::Mat it = image2_warped - image1;
+  const cv::Mat invalid = valid == 0;
+  ix.setTo(0.0f, invalid);
+  iy.setTo(0.0f, invalid);
+  it.setTo(0.0f, invalid);
+  ClgSystem s;
+  s.j11 = ix.mul(ix);
+  s.j12 = ix.mul(iy);
+  s.j22 = iy.mul(iy);
+  s.j13 = ix.mul(it);
+  s.j23 = iy.mul(it);
+  for (cv::Mat* m : {&s.j11, &s.j12, &s.j22, &s.j13, &s.j23}) GaussianIfAny(*m, window_sigma_px);
+  s.u = u.isContinuous() ? u : u.clone();
+  s.v = v.isContinuous() ? v : v.clone();
+  s.alpha = alpha;
+  return s;
+}
+
+void ApplyClgOperator(const ClgSystem& system, const cv::Mat& du, const cv::Mat& dv, cv::Mat& out_u,
+                      cv::Mat& out_v) {
+  const ClgOperator op(system);
+  const std::vector<float> x = Interleave(du, dv);
+  std::vector<float> y(x.size());
+  op.Apply(x.data(), y.data());
+  Deinterleave(y, du.cols, du.rows, out_u, out_v);
+}
+
+void ClgRightHandSide(const ClgSystem& system, cv::Mat& rhs_u, cv::Mat& rhs_v) {
+  const int w = system.u.cols, h = system.u.rows;
+  const std::vector<float> x = Interleave(system.u, system.v);
+  std::vector<float> b = Interleave(system.j13, system.j23);
+  for (float& e : b) e = -e;
+  std::vector<float> lap(x.size(), 0.0f);
+  AddLaplacian(x.data(), lap.data(), w, h, static_cast<float>(system.alpha));
+  for (std::size_t i = 0; i < b.size(); ++i) b[i] -= lap[i];
+  Deinterleave(b, w, h, rhs_u, rhs_v);
+}
+
+CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
+                           cv::Mat& du, cv::Mat& dv, bool record_model_energy) {
+  const int w = system.u.cols, h = system.u.rows;
+  const ClgOperator op(system);
+  const std::vector<float> inv = op.BlockJacobiInverse();
+  cv::Mat bu, bv;
+  ClgRightHandSide(system, bu, bv);
+  const std::vector<float> b = Interleave(bu, bv);
+  const std::size_t n = b.size();
+  std::vector<float> x(n, 0.0f), r = b, z(n), p(n), q(n);
+  const auto precondition = [&](const std::vector<float>& in, std::vector<float>& out) {
+    for (std::size_t i = 0; i < n / 2; ++i) {
+      const float a = inv[3 * i], c = inv[3 * i + 1], d = inv[3 * i + 2];
+      out[2 * i] = a * in[2 * i] + c * in[2 * i + 1];
+      out[2 * i + 1] = c * in[2 * i] + d * in[2 * i + 1];
+    }
+  };
+  CgResult result;
+  const double b_norm = std::sqrt(Dot(b, b));
+  if (record_model_energy) result.model_energy.push_back(0.0);
+  if (b_norm == 0.0) {
+    Deinterleave(x, w, h, du, dv);
+    return result;
+  }
+  precondition(r, z);
+  p = z;
+  double rz = Dot(r, z);
+  double r_norm = b_norm;
+  int it = 0;
+  while (it < max_iterations && r_norm > tolerance * b_norm) {
+    op.Apply(p.data(), q.data());
+    const double pq = Dot(p, q);
+    if (!(pq > 0.0)) break;
+    const float step = static_cast<float>(rz / pq);
+    double rr = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      x[i] += step * p[i];
+      r[i] -= step * q[i];
+      rr += static_cast<double>(r[i]) * r[i];
+    }
+    r_norm = std::sqrt(rr);
+    ++it;
+    if (record_model_energy) {
+      // ½xᵀAx − bᵀx = −½ xᵀ(b + r) with r = b − Ax.
+      double e = 0.0;
+      for (std::size_t i = 0; i < n; ++i) e += static_cast<double>(x[i]) * (b[i] + r[i]);
+      result.model_energy.push_back(-0.5 * e);
+    }
+    precondition(r, z);
+    const double rz_new = Dot(r, z);
+    const float beta = static_cast<float>(rz_new / rz);
+    rz = rz_new;
+    for (std::size_t i = 0; i < n; ++i) p[i] = z[i] + beta * p[i];
+  }
+  result.iterations = it;
+  result.relative_residual = r_norm / b_norm;
+  Deinterleave(x, w, h, du, dv);
+  return result;
+}
+
+double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha) {
+  cv::Mat uv[2];
+  cv::split(flow, uv);
+  cv::Mat warped, valid;
+  Warp(image2, uv[0], uv[1], warped, valid);
+  cv::Mat diff = warped - image1;
+  diff.setTo(0.0f, valid == 0);
+  return diff.dot(diff) + alpha * (EdgeSquares(uv[0]) + EdgeSquares(uv[1]));
+}
+
+LkHsFlow::LkHsFlow(const LkHsFlowOptions& options) : options_(options) { options_.Validate(); }
+
+cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
+                            const cv::Mat* initial_flow) {
+  report_ = {};
+  const LkHsFlowOptions& o = options_;
+  std::vector<cv::Mat> pyr1{ToUnitFloat(image1)}, pyr2{ToUnitFloat(image2)};
+  GaussianIfAny(pyr1[0], o.presmoothing_sigma_px);
+  GaussianIfAny(pyr2[0], o.presmoothing_sigma_px);
+  const double blur_px =
+      kPyramidBlurBase_px * std::sqrt(1.0 / (o.scale_factor * o.scale_factor) - 1.0);
+  for (int level = 1; level < o.pyramid_levels; ++level) {
+    const cv::Size size(static_cast<int>(std::lround(pyr1.back().cols * o.scale_factor)),
+                        static_cast<int>(std::lround(pyr1.back().rows * o.scale_factor)));
+    if (std::min(size.width, size.height) < kMinPyramidSide_px) break;
+    for (std::vector<cv::Mat>* pyr : {&pyr1, &pyr2}) {
+      cv::Mat blurred = pyr->back().clone();
+      GaussianIfAny(blurred, blur_px);
+      cv::Mat down;
+      cv::resize(blurred, down, size, 0, 0, cv::INTER_LINEAR);
+      pyr->push_back(down);
+    }
+  }
+  const int levels = static_cast<int>(pyr1.size());
+  cv::Mat u, v;
+  if (initial_flow != nullptr) {
+    cv::Mat guess = initial_flow->clone();
+    cv::patchNaNs(guess, 0.0);
+    cv::Mat uv[2];
+    cv::split(guess, uv);
+    u = uv[0];
+    v = uv[1];
+    ResizeFlow(u, v, pyr1.back().size());
+  } else {
+    u = cv::Mat::zeros(pyr1.back().size(), CV_32FC1);
+    v = cv::Mat::zeros(pyr1.back().size(), CV_32FC1);
+  }
+  for (int level = levels - 1; level >= 0; --level) {
+    const cv::Mat& i1 = pyr1[static_cast<std::size_t>(level)];
+    const cv::Mat& i2 = pyr2[static_cast<std::size_t>(level)];
+    if (u.size() != i1.size()) ResizeFlow(u, v, i1.size());
+    double energy = FlowEnergy(i1, i2, Merge(u, v), o.smoothness);
+    for (int warp = 0; warp < o.warps_per_level; ++warp) {
+      WarpReport rep;
+      rep.level = level;
+      rep.warp = warp;
+      rep.width_px = i1.cols;
+      rep.height_px = i1.rows;
+      rep.energy_before = energy;
+      cv::Mat warped, valid;
+      Warp(i2, u, v, warped, valid);
+      const ClgSystem system =
+          BuildClgSystem(i1, warped, valid, u, v, o.window_sigma_px, o.smoothness);
+      cv::Mat du, dv;
+      const CgResult cg = SolveClgIncrement(system, o.cg_tolerance, o.cg_max_iterations, du, dv);
+      rep.cg_iterations = cg.iterations;
+      rep.cg_relative_residual = cg.relative_residual;
+      // Safeguard: take the full step, else half of it, else none, whichever first does not
+      // raise the level's energy (the linearisation can overshoot near convergence).
+      rep.step = 0.0;
+      for (double step = 1.0; step >= kMinStep; step *= 0.5) {
+        cv::Mat cu = u + step * du, cv = v + step * dv;
+        if (o.median_filter_px > 1) {
+          cv::medianBlur(cu, cu, o.median_filter_px);
+          cv::medianBlur(cv, cv, o.median_filter_px);
+        }
+        const double e = FlowEnergy(i1, i2, Merge(cu, cv), o.smoothness);
+        if (e <= energy) {
+          u = cu;
+          v = cv;
+          energy = e;
+          rep.step = step;
+          break;
+        }
+      }
+      rep.energy_after = energy;
+      report_.warps.push_back(rep);
+    }
+  }
+  cv::Mat flow;
+  cv::merge(std::vector<cv::Mat>{u, v}, flow);
+  return flow;
+}
+
+}  // namespace fbn::nav

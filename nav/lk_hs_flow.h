@@ -1,0 +1,140 @@
+#pragma once
+/// @file
+/// Our dense flow (paper section 2.2): the Lucas–Kanade data term of eq. 2.2 with a Gaussian
+/// window plus Horn–Schunck smoothness, i.e. the combined local–global (CLG) model of Bruhn,
+/// Weickert and Schnörr ("Lucas/Kanade meets Horn/Schunck", IJCV 2005), solved coarse to fine
+/// with warping and conjugate gradients. docs/flow.md derives every equation below.
+///
+/// Per pyramid level, with image 2 warped by the current flow w = (u, v) and linearised around
+/// it, the increment dw = (du, dv) minimises
+///
+///     E(dw) = Σ_x [ dwᵀ J_ρ dw + 2 dwᵀ b_ρ + c_ρ ] + α Σ_edges ‖(w + dw)_i − (w + dw)_j‖²
+///
+/// with the smoothed structure tensor J_ρ = K_ρ * (∇I ∇Iᵀ), b_ρ = K_ρ * (∇I I_t) (eq. 2.2: the
+/// Gaussian window W² = K_ρ), I_t = I₂(x + w) − I₁(x), and the edges the 4-neighbour pairs (the
+/// forward differences of |∇u|² + |∇v|²). Its Euler–Lagrange equations are the sparse SPD
+/// system
+///
+///     (J_ρ + α L) dw = −b_ρ − α L w                                   (per component pair)
+///
+/// with L the graph Laplacian of the pixel grid (Neumann boundary): (L x)_i = Σ_j∈N(i) (x_i − x_j).
+/// It is solved by conjugate gradients preconditioned by the 2×2 diagonal block of each pixel.
+/// Intensities are used on a 0…1 scale (grey level / 255), so α is in (1/255 grey levels)².
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "nav/flow.h"
+
+namespace fbn::nav {
+
+struct LkHsFlowOptions {
+  /// Most pyramid levels (1: no pyramid). Levels whose shorter side would fall below
+  /// kMinPyramidSide_px are not built.
+  int pyramid_levels = 5;
+  /// Size ratio between successive levels, in (0, 1).
+  double scale_factor = 0.5;
+  /// ρ: σ of the Gaussian window K_ρ of eq. 2.2 (the structure tensor's integration scale), px.
+  /// 0 gives the pure Horn–Schunck data term.
+  double window_sigma_px = 1.0;
+  /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
+  double smoothness = 0.004;
+  /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
+  int warps_per_level = 3;
+  /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
+  double cg_tolerance = 1e-3;
+  int cg_max_iterations = 60;
+  /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
+  double presmoothing_sigma_px = 0.8;
+  /// Side of a median filter applied to the flow after each warp (Sun, Roth, Black, CVPR 2010;
+  /// a heuristic that removes outliers the quadratic model lets through). 0 or 1: none; else odd
+  /// (3 or 5; OpenCV's float median takes no more).
+  int median_filter_px = 0;
+
+  /// Every invalid field with its value, one per line; empty when the options are usable.
+  std::string Problems() const;
+  /// Throws std::invalid_argument with Problems() unless it is empty.
+  void Validate() const;
+};
+
+/// The shorter side below which no further pyramid level is built, px.
+inline constexpr int kMinPyramidSide_px = 12;
+
+/// What one warp did.
+struct WarpReport {
+  int level = 0;  ///< 0 = finest
+  int warp = 0;
+  int width_px = 0;
+  int height_px = 0;
+  int cg_iterations = 0;
+  double cg_relative_residual = 0.0;
+  /// The level's nonlinear energy (FlowEnergy) before and after the warp.
+  double energy_before = 0.0;
+  double energy_after = 0.0;
+  /// The fraction of the CG increment taken: 1, ½, or 0 when both raised the energy.
+  double step = 0.0;
+};
+
+struct LkHsFlowReport {
+  std::vector<WarpReport> warps;  ///< coarsest level first, in the order solved
+};
+
+class LkHsFlow final : public FlowEstimator {
+ public:
+  /// Throws std::invalid_argument if the options are invalid.
+  explicit LkHsFlow(const LkHsFlowOptions& options = {});
+  std::string name() const override { return "fbn"; }
+  const LkHsFlowOptions& options() const { return options_; }
+  /// The report of the last Compute.
+  const LkHsFlowReport& last_report() const { return report_; }
+
+ private:
+  cv::Mat DoCompute(const cv::Mat& image1, const cv::Mat& image2,
+                    const cv::Mat* initial_flow) override;
+  LkHsFlowOptions options_;
+  LkHsFlowReport report_;
+};
+
+/// @name The building blocks of one warp, public for testing.
+/// @{
+
+/// The linear system of one warp: the smoothed structure tensor entries (J_ρ: j11, j12, j22;
+/// b_ρ: j13, j23), the current flow (u, v) and α. All CV_32FC1 of one size, continuous.
+struct ClgSystem {
+  cv::Mat j11, j12, j22, j13, j23;
+  cv::Mat u, v;
+  double alpha = 0.0;
+};
+
+/// Builds the system for images on a 0…1 scale (CV_32FC1): image2_warped = I₂(x + w), valid
+/// (CV_8UC1) non-zero where x + w lies inside image 2; the data term is dropped elsewhere.
+/// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂.
+ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
+                         const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha);
+
+/// A·(du, dv) = (J_ρ + α L)(du, dv), into out_u, out_v (allocated CV_32FC1).
+void ApplyClgOperator(const ClgSystem& system, const cv::Mat& du, const cv::Mat& dv, cv::Mat& out_u,
+                      cv::Mat& out_v);
+
+/// The right-hand side −b_ρ − α L w.
+void ClgRightHandSide(const ClgSystem& system, cv::Mat& rhs_u, cv::Mat& rhs_v);
+
+struct CgResult {
+  int iterations = 0;
+  double relative_residual = 0.0;  ///< ‖rhs − A·dw‖ / ‖rhs‖ as CG tracks it (0 if rhs = 0)
+  /// With record_model_energy: ½ dwᵀA dw − rhsᵀdw after each iteration (index 0: dw = 0).
+  std::vector<double> model_energy;
+};
+
+/// Solves A·dw = rhs by block-Jacobi preconditioned CG from dw = 0; writes du, dv (CV_32FC1).
+CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
+                           cv::Mat& du, cv::Mat& dv, bool record_model_energy = false);
+
+/// The nonlinear energy of flow (CV_32FC2) on images on a 0…1 scale: Σ (I₂(x + w) − I₁)² over
+/// pixels whose x + w lies inside image 2, plus α Σ_edges ‖w_i − w_j‖².
+double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha);
+/// @}
+
+}  // namespace fbn::nav

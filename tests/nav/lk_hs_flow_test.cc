@@ -1,0 +1,175 @@
+// The CLG solver itself: CG meets its residual, energies do not increase, a pure translation of
+// a synthetic texture is recovered; options and inputs are checked at the door.
+#include "nav/lk_hs_flow.h"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "nav/flow.h"
+#include "nav/opencv_flow.h"
+
+namespace fbn::nav {
+namespace {
+
+constexpr int kSize_px = 128;
+constexpr int kBorder_px = 12;  // pixels near the edge see texture leave the image
+constexpr double kMaxTranslationEpe_px = 0.02;
+constexpr double kCgTolerance = 1e-4;
+/// The true residual may exceed CG's recursive one by float rounding.
+constexpr double kResidualSlack = 3.0;
+/// Relative slack on energy comparisons (float sums).
+constexpr double kEnergyRelTol = 1e-6;
+
+/// A smooth texture, a seeded sum of sinusoids sampled at (k − dx, l − dy): image 2 of a pure
+/// translation by (dx, dy) is exactly Texture(dx, dy) when image 1 is Texture(0, 0).
+cv::Mat Texture(double dx, double dy, std::uint64_t seed = 42) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> period(6.0, 32.0), angle(0.0, 2.0 * M_PI),
+      amplitude(5.0, 20.0);
+  struct Wave {
+    double kx, ky, phase, amp;
+  };
+  std::vector<Wave> waves;
+  for (int i = 0; i < 24; ++i) {
+    const double f = 2.0 * M_PI / period(rng), a = angle(rng);
+    waves.push_back({f * std::cos(a), f * std::sin(a), angle(rng), amplitude(rng)});
+  }
+  cv::Mat image(kSize_px, kSize_px, CV_32FC1);
+  for (int l = 0; l < kSize_px; ++l) {
+    for (int k = 0; k < kSize_px; ++k) {
+      double g = 128.0;
+      for (const Wave& w : waves)
+        g += w.amp / 4.0 * std::sin(w.kx * (k - dx) + w.ky * (l - dy) + w.phase);
+      image.at<float>(l, k) = static_cast<float>(g);
+    }
+  }
+  return image;
+}
+
+cv::Mat UniformFlow(double u, double v) {
+  return cv::Mat(kSize_px, kSize_px, CV_32FC2, cv::Scalar(u, v));
+}
+
+cv::Mat InteriorMask() {
+  cv::Mat mask = cv::Mat::zeros(kSize_px, kSize_px, CV_8UC1);
+  mask(cv::Rect(kBorder_px, kBorder_px, kSize_px - 2 * kBorder_px, kSize_px - 2 * kBorder_px)) = 1;
+  return mask;
+}
+
+TEST(LkHsFlow, RecoversPureTranslation) {
+  constexpr double kDx = 2.3, kDy = -1.4;
+  LkHsFlow flow;
+  const cv::Mat result = flow.Compute(Texture(0, 0), Texture(kDx, kDy));
+  const FlowError e = CompareFlow(UniformFlow(kDx, kDy), result, InteriorMask());
+  EXPECT_LE(e.mean_epe_px, kMaxTranslationEpe_px);
+  EXPECT_GT(e.pixel_count, 0);
+}
+
+TEST(LkHsFlow, ZeroMotionGivesZeroFlow) {
+  LkHsFlow flow;
+  const cv::Mat image = Texture(0, 0);
+  const FlowError e = CompareFlow(UniformFlow(0, 0), flow.Compute(image, image));
+  EXPECT_LE(e.mean_epe_px, kMaxTranslationEpe_px);
+}
+
+ClgSystem SystemAtZeroFlow(double dx, double dy, double alpha) {
+  const cv::Mat i1 = Texture(0, 0) / 255.0, i2 = Texture(dx, dy) / 255.0;
+  const cv::Mat zero = cv::Mat::zeros(i1.size(), CV_32FC1);
+  const cv::Mat valid = cv::Mat::ones(i1.size(), CV_8UC1);
+  return BuildClgSystem(i1, i2, valid, zero, zero, 1.0, alpha);
+}
+
+TEST(ClgCg, ReachesStatedResidual) {
+  const ClgSystem system = SystemAtZeroFlow(0.6, 0.3, LkHsFlowOptions{}.smoothness);
+  cv::Mat du, dv;
+  const CgResult cg = SolveClgIncrement(system, kCgTolerance, 5000, du, dv);
+  EXPECT_LE(cg.relative_residual, kCgTolerance);
+  EXPECT_GT(cg.iterations, 0);
+  // The true residual, recomputed independently of CG's recursion.
+  cv::Mat au, av, bu, bv;
+  ApplyClgOperator(system, du, dv, au, av);
+  ClgRightHandSide(system, bu, bv);
+  const double r = std::sqrt(cv::norm(bu - au, cv::NORM_L2SQR) + cv::norm(bv - av, cv::NORM_L2SQR));
+  const double b = std::sqrt(cv::norm(bu, cv::NORM_L2SQR) + cv::norm(bv, cv::NORM_L2SQR));
+  EXPECT_LE(r / b, kResidualSlack * kCgTolerance);
+}
+
+TEST(ClgCg, ModelEnergyDecreasesEveryIteration) {
+  const ClgSystem system = SystemAtZeroFlow(0.6, 0.3, LkHsFlowOptions{}.smoothness);
+  cv::Mat du, dv;
+  const CgResult cg = SolveClgIncrement(system, kCgTolerance, 5000, du, dv, true);
+  ASSERT_EQ(cg.model_energy.size(), static_cast<std::size_t>(cg.iterations) + 1);
+  for (std::size_t i = 1; i < cg.model_energy.size(); ++i) {
+    EXPECT_LE(cg.model_energy[i],
+              cg.model_energy[i - 1] + kEnergyRelTol * std::abs(cg.model_energy[i - 1]))
+        << "iteration " << i;
+  }
+  EXPECT_LT(cg.model_energy.back(), 0.0);
+}
+
+TEST(LkHsFlow, EnergyDoesNotIncreaseAcrossWarps) {
+  LkHsFlowOptions options;
+  options.warps_per_level = 4;
+  LkHsFlow flow(options);
+  flow.Compute(Texture(0, 0), Texture(2.3, -1.4));
+  const std::vector<WarpReport>& warps = flow.last_report().warps;
+  ASSERT_FALSE(warps.empty());
+  for (std::size_t i = 0; i < warps.size(); ++i) {
+    const WarpReport& w = warps[i];
+    EXPECT_LE(w.energy_after, w.energy_before * (1.0 + kEnergyRelTol))
+        << "level " << w.level << " warp " << w.warp;
+    if (i > 0 && warps[i - 1].level == w.level) {
+      EXPECT_NEAR(w.energy_before, warps[i - 1].energy_after, kEnergyRelTol * w.energy_before);
+    }
+  }
+}
+
+TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
+  LkHsFlowOptions o;
+  EXPECT_TRUE(o.Problems().empty());
+  o.smoothness = -1.0;
+  o.scale_factor = 1.5;
+  o.median_filter_px = 4;
+  const std::string problems = o.Problems();
+  EXPECT_NE(problems.find("smoothness"), std::string::npos);
+  EXPECT_NE(problems.find("scale_factor"), std::string::npos);
+  EXPECT_NE(problems.find("median_filter_px"), std::string::npos);
+  EXPECT_THROW(LkHsFlow{o}, std::invalid_argument);
+}
+
+TEST(FlowEstimator, RejectsBadInputsForEveryMethod) {
+  const cv::Mat good = Texture(0, 0);
+  const cv::Mat smaller = good(cv::Rect(0, 0, 64, 64)).clone();
+  const cv::Mat tiny(1, 1, CV_8UC1, cv::Scalar(0));
+  const cv::Mat colour(kSize_px, kSize_px, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat not_finite = good.clone();
+  not_finite.at<float>(3, 3) = std::nanf("");
+  const cv::Mat bad_guess = cv::Mat::zeros(8, 8, CV_32FC2);
+  for (const char* method : {"fbn", "dis-fast", "dis-medium", "farneback"}) {
+    const auto estimator = MakeFlowEstimator(method);
+    EXPECT_THROW(estimator->Compute(good, smaller), std::invalid_argument) << method;
+    EXPECT_THROW(estimator->Compute(tiny, tiny), std::invalid_argument) << method;
+    EXPECT_THROW(estimator->Compute(colour, colour), std::invalid_argument) << method;
+    EXPECT_THROW(estimator->Compute(good, not_finite), std::invalid_argument) << method;
+    EXPECT_THROW(estimator->Compute(good, good, &bad_guess), std::invalid_argument) << method;
+    EXPECT_EQ(estimator->Compute(good, good).type(), CV_32FC2) << method;
+  }
+  EXPECT_THROW(MakeFlowEstimator("sift"), std::invalid_argument);
+}
+
+TEST(CompareFlow, SkipsUnknownAndMeasuresKnownError) {
+  cv::Mat gt = UniformFlow(1.0, 0.0), f = UniformFlow(1.0, 0.5);
+  gt.at<cv::Vec2f>(0, 0) = cv::Vec2f(std::nanf(""), std::nanf(""));
+  const FlowError e = CompareFlow(gt, f);
+  EXPECT_EQ(e.pixel_count, kSize_px * kSize_px - 1);
+  EXPECT_NEAR(e.mean_epe_px, 0.5, 1e-6);
+  EXPECT_NEAR(e.median_epe_px, 0.5, 1e-6);
+}
+
+}  // namespace
+}  // namespace fbn::nav
