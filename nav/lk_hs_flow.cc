@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Core>
 #include <opencv2/imgproc.hpp>
 
 namespace fbn::nav {
@@ -137,23 +138,6 @@ class ClgOperator {
     AddLaplacian(x, out, w_, h_, alpha_);
   }
 
-  /// The inverse 2×2 diagonal blocks (a, b, c) of [[a, b], [b, c]], per pixel.
-  std::vector<float> BlockJacobiInverse() const {
-    std::vector<float> inv(3 * static_cast<std::size_t>(w_) * h_);
-    for (int l = 0; l < h_; ++l) {
-      for (int k = 0; k < w_; ++k) {
-        const int i = l * w_ + k;
-        const double d = alpha_ * Degree(k, l, w_, h_);
-        const double a = j11_[i] + d, b = j12_[i], c = j22_[i] + d;
-        const double det = a * c - b * b;
-        inv[3 * i] = static_cast<float>(c / det);
-        inv[3 * i + 1] = static_cast<float>(-b / det);
-        inv[3 * i + 2] = static_cast<float>(a / det);
-      }
-    }
-    return inv;
-  }
-
  private:
   int w_, h_;
   float alpha_;
@@ -182,6 +166,11 @@ void Deinterleave(const std::vector<float>& x, int w, int h, cv::Mat& a, cv::Mat
     pa[i] = x[2 * i];
     pb[i] = x[2 * i + 1];
   }
+}
+
+/// A std::vector<float> as an Eigen vector (vectorised, reassociating reductions).
+Eigen::Map<Eigen::VectorXf> Vec(std::vector<float>& a) {
+  return Eigen::Map<Eigen::VectorXf>(a.data(), static_cast<Eigen::Index>(a.size()));
 }
 
 double Dot(const std::vector<float>& a, const std::vector<float>& b) {
@@ -292,61 +281,105 @@ void ClgRightHandSide(const ClgSystem& system, cv::Mat& rhs_u, cv::Mat& rhs_v) {
 
 CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
                            cv::Mat& du, cv::Mat& dv, bool record_model_energy) {
+  // The solver's own layout: (u, v) interleaved per pixel on a grid padded by one ghost pixel
+  // all round. Ghosts hold 0 in every vector and coefficient, so the neighbour sum of the
+  // Laplacian needs no branches and the Neumann boundary comes from the per-pixel degree folded
+  // into the diagonal. (ApplyClgOperator is the plain reference implementation.)
   const int w = system.u.cols, h = system.u.rows;
-  const ClgOperator op(system);
-  const std::vector<float> inv = op.BlockJacobiInverse();
+  const int pw = w + 2;
+  const std::size_t n = 2 * static_cast<std::size_t>(pw) * (h + 2);
+  const auto at = [pw](int l, int k) { return 2 * (static_cast<std::size_t>(l + 1) * pw + k + 1); };
+  const float alpha = static_cast<float>(system.alpha);
+  std::vector<float> diag(n, 0.0f), off(n / 2, 0.0f), inv(3 * n / 2, 0.0f), b(n, 0.0f);
   cv::Mat bu, bv;
   ClgRightHandSide(system, bu, bv);
-  const std::vector<float> b = Interleave(bu, bv);
-  const std::size_t n = b.size();
-  std::vector<float> x(n, 0.0f), r = b, z(n), p(n), q(n);
-  const auto precondition = [&](const std::vector<float>& in, std::vector<float>& out) {
-    for (std::size_t i = 0; i < n / 2; ++i) {
-      const float a = inv[3 * i], c = inv[3 * i + 1], d = inv[3 * i + 2];
-      out[2 * i] = a * in[2 * i] + c * in[2 * i + 1];
-      out[2 * i + 1] = c * in[2 * i] + d * in[2 * i + 1];
+  for (int l = 0; l < h; ++l) {
+    for (int k = 0; k < w; ++k) {
+      const std::size_t i = at(l, k);
+      const float d = alpha * static_cast<float>(Degree(k, l, w, h));
+      const float a11 = system.j11.at<float>(l, k) + d, a12 = system.j12.at<float>(l, k),
+                  a22 = system.j22.at<float>(l, k) + d;
+      diag[i] = a11;
+      diag[i + 1] = a22;
+      off[i / 2] = a12;
+      const double det = static_cast<double>(a11) * a22 - static_cast<double>(a12) * a12;
+      inv[3 * i / 2] = static_cast<float>(a22 / det);
+      inv[3 * i / 2 + 1] = static_cast<float>(-a12 / det);
+      inv[3 * i / 2 + 2] = static_cast<float>(a11 / det);
+      b[i] = bu.at<float>(l, k);
+      b[i + 1] = bv.at<float>(l, k);
     }
+  }
+  std::vector<float> x(n, 0.0f), r = b, z(n, 0.0f), p(n, 0.0f), q(n, 0.0f);
+  const std::ptrdiff_t row = 2 * static_cast<std::ptrdiff_t>(pw);
+  // q = A·p over the interior; returns p·q.
+  const auto apply = [&]() {
+    for (int l = 0; l < h; ++l) {
+      const std::size_t i0 = at(l, 0);
+      const float* pp = p.data() + i0;
+      float* qq = q.data() + i0;
+      const float* dg = diag.data() + i0;
+      const float* of = off.data() + i0 / 2;
+      for (int k = 0; k < w; ++k) {
+        const std::ptrdiff_t j = 2 * k;
+        const float pu = pp[j], pv = pp[j + 1];
+        const float nu = pp[j - 2] + pp[j + 2] + pp[j - row] + pp[j + row];
+        const float nv = pp[j - 1] + pp[j + 3] + pp[j + 1 - row] + pp[j + 1 + row];
+        const float qu = dg[j] * pu + of[k] * pv - alpha * nu;
+        const float qv = of[k] * pu + dg[j + 1] * pv - alpha * nv;
+        qq[j] = qu;
+        qq[j + 1] = qv;
+      }
+    }
+    return static_cast<double>(Vec(p).dot(Vec(q)));
+  };
+  // z = M⁻¹·r; returns r·z.
+  const auto precondition = [&]() {
+    for (std::size_t c = 0; c < n / 2; ++c) {
+      const float ru = r[2 * c], rv = r[2 * c + 1];
+      z[2 * c] = inv[3 * c] * ru + inv[3 * c + 1] * rv;
+      z[2 * c + 1] = inv[3 * c + 1] * ru + inv[3 * c + 2] * rv;
+    }
+    return static_cast<double>(Vec(r).dot(Vec(z)));
   };
   CgResult result;
   const double b_norm = std::sqrt(Dot(b, b));
   if (record_model_energy) result.model_energy.push_back(0.0);
-  if (b_norm == 0.0) {
-    Deinterleave(x, w, h, du, dv);
-    return result;
-  }
-  precondition(r, z);
-  p = z;
-  double rz = Dot(r, z);
-  double r_norm = b_norm;
   int it = 0;
-  while (it < max_iterations && r_norm > tolerance * b_norm) {
-    op.Apply(p.data(), q.data());
-    const double pq = Dot(p, q);
-    if (!(pq > 0.0)) break;
-    const float step = static_cast<float>(rz / pq);
-    double rr = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      x[i] += step * p[i];
-      r[i] -= step * q[i];
-      rr += static_cast<double>(r[i]) * r[i];
+  double r_norm = b_norm;
+  if (b_norm > 0.0) {
+    double rz = precondition();
+    p = z;
+    while (it < max_iterations && r_norm > tolerance * b_norm) {
+      const double pq = apply();
+      if (!(pq > 0.0)) break;
+      const float step = static_cast<float>(rz / pq);
+      Vec(x) += step * Vec(p);
+      Vec(r) -= step * Vec(q);
+      r_norm = std::sqrt(static_cast<double>(Vec(r).squaredNorm()));
+      ++it;
+      if (record_model_energy) {
+        // ½xᵀAx − bᵀx = −½ xᵀ(b + r) with r = b − Ax.
+        double e = 0.0;
+        for (std::size_t i = 0; i < n; ++i) e += static_cast<double>(x[i]) * (b[i] + r[i]);
+        result.model_energy.push_back(-0.5 * e);
+      }
+      const double rz_new = precondition();
+      const float beta = static_cast<float>(rz_new / rz);
+      rz = rz_new;
+      Vec(p) = Vec(z) + beta * Vec(p);
     }
-    r_norm = std::sqrt(rr);
-    ++it;
-    if (record_model_energy) {
-      // ½xᵀAx − bᵀx = −½ xᵀ(b + r) with r = b − Ax.
-      double e = 0.0;
-      for (std::size_t i = 0; i < n; ++i) e += static_cast<double>(x[i]) * (b[i] + r[i]);
-      result.model_energy.push_back(-0.5 * e);
-    }
-    precondition(r, z);
-    const double rz_new = Dot(r, z);
-    const float beta = static_cast<float>(rz_new / rz);
-    rz = rz_new;
-    for (std::size_t i = 0; i < n; ++i) p[i] = z[i] + beta * p[i];
   }
   result.iterations = it;
-  result.relative_residual = r_norm / b_norm;
-  Deinterleave(x, w, h, du, dv);
+  result.relative_residual = b_norm > 0.0 ? r_norm / b_norm : 0.0;
+  du.create(h, w, CV_32FC1);
+  dv.create(h, w, CV_32FC1);
+  for (int l = 0; l < h; ++l) {
+    for (int k = 0; k < w; ++k) {
+      du.at<float>(l, k) = x[at(l, k)];
+      dv.at<float>(l, k) = x[at(l, k) + 1];
+    }
+  }
   return result;
 }
 

@@ -38,20 +38,20 @@ struct LkHsFlowOptions {
   double scale_factor = 0.5;
   /// ρ: σ of the Gaussian window K_ρ of eq. 2.2 (the structure tensor's integration scale), px.
   /// 0 gives the pure Horn–Schunck data term.
-  double window_sigma_px = 1.0;
+  double window_sigma_px = 2.0;
   /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
-  double smoothness = 0.004;
+  double smoothness = 0.002;
   /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
-  int warps_per_level = 3;
+  int warps_per_level = 2;
   /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
   double cg_tolerance = 1e-3;
-  int cg_max_iterations = 60;
+  int cg_max_iterations = 20;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
-  double presmoothing_sigma_px = 0.8;
+  double presmoothing_sigma_px = 0.5;
   /// Side of a median filter applied to the flow after each warp (Sun, Roth, Black, CVPR 2010;
   /// a heuristic that removes outliers the quadratic model lets through). 0 or 1: none; else odd
   /// (3 or 5; OpenCV's float median takes no more).
-  int median_filter_px = 0;
+  int median_filter_px = 5;
 
   /// Every invalid field with its value, one per line; empty when the options are usable.
   std::string Problems() const;
