@@ -48,9 +48,9 @@ struct LkHsFlowOptions {
   int cg_max_iterations = 20;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
   double presmoothing_sigma_px = 0.5;
-  /// Side of a median filter applied to the flow after each warp (Sun, Roth, Black, CVPR 2010;
-  /// a heuristic that removes outliers the quadratic model lets through). 0 or 1: none; else odd
-  /// (3 or 5; OpenCV's float median takes no more).
+  /// Side of a median filter applied to the flow after each level's last warp (Sun, Roth and
+  /// Black, CVPR 2010; a heuristic that removes outliers the quadratic model lets through).
+  /// 0 or 1: none; else 3 or 5 (OpenCV's float median takes no more).
   int median_filter_px = 5;
 
   /// Every invalid field with its value, one per line; empty when the options are usable.
