@@ -42,10 +42,10 @@ struct LkHsFlowOptions {
   /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
   double smoothness = 0.002;
   /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
-  int warps_per_level = 2;
+  int warps_per_level = 1;
   /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
   double cg_tolerance = 1e-3;
-  int cg_max_iterations = 20;
+  int cg_max_iterations = 40;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
   double presmoothing_sigma_px = 0.5;
   /// Side of a median filter applied to the flow after each level's last warp (Sun, Roth and
