@@ -68,15 +68,10 @@ void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& wa
 
 /// Σ over 4-neighbour edges of (a_i − a_j)², for a continuous CV_32FC1.
 double EdgeSquares(const cv::Mat& a) {
+  const int w = a.cols, h = a.rows;
   double sum = 0.0;
-  for (int l = 0; l < a.rows; ++l) {
-    const float* row = a.ptr<float>(l);
-    const float* below = l + 1 < a.rows ? a.ptr<float>(l + 1) : nullptr;
-    for (int k = 0; k < a.cols; ++k) {
-      if (k + 1 < a.cols) sum += static_cast<double>(row[k + 1] - row[k]) * (row[k + 1] - row[k]);
-      if (below != nullptr) sum += static_cast<double>(below[k] - row[k]) * (below[k] - row[k]);
-    }
-  }
+  if (w > 1) sum += cv::norm(a.colRange(1, w), a.colRange(0, w - 1), cv::NORM_L2SQR);
+  if (h > 1) sum += cv::norm(a.rowRange(1, h), a.rowRange(0, h - 1), cv::NORM_L2SQR);
   return sum;
 }
 
@@ -126,8 +121,6 @@ class ClgOperator {
         j11_(s.j11.ptr<float>()),
         j12_(s.j12.ptr<float>()),
         j22_(s.j22.ptr<float>()) {}
-
-  int size() const { return 2 * w_ * h_; }
 
   void Apply(const float* x, float* out) const {
     const int n = w_ * h_;
@@ -281,64 +274,70 @@ void ClgRightHandSide(const ClgSystem& system, cv::Mat& rhs_u, cv::Mat& rhs_v) {
 
 CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
                            cv::Mat& du, cv::Mat& dv, bool record_model_energy) {
-  // The solver's own layout: (u, v) interleaved per pixel on a grid padded by one ghost pixel
-  // all round. Ghosts hold 0 in every vector and coefficient, so the neighbour sum of the
-  // Laplacian needs no branches and the Neumann boundary comes from the per-pixel degree folded
-  // into the diagonal. (ApplyClgOperator is the plain reference implementation.)
+  // The solver's own layout: a u plane then a v plane, each the grid padded by one ghost pixel
+  // all round, in one vector. Ghosts hold 0 in every vector and coefficient, so the neighbour
+  // sum of the Laplacian needs no branches (and vectorises), and the Neumann boundary comes from
+  // the per-pixel degree folded into the diagonal. (ApplyClgOperator is the plain reference.)
   const int w = system.u.cols, h = system.u.rows;
-  const int pw = w + 2;
-  const std::size_t n = 2 * static_cast<std::size_t>(pw) * (h + 2);
-  const auto at = [pw](int l, int k) { return 2 * (static_cast<std::size_t>(l + 1) * pw + k + 1); };
+  const std::ptrdiff_t pw = w + 2;
+  const std::size_t plane = static_cast<std::size_t>(pw) * (h + 2);
+  const std::size_t n = 2 * plane;
+  const auto at = [pw](int l, int k) { return static_cast<std::size_t>((l + 1) * pw + k + 1); };
   const float alpha = static_cast<float>(system.alpha);
-  std::vector<float> diag(n, 0.0f), off(n / 2, 0.0f), inv(3 * n / 2, 0.0f), b(n, 0.0f);
+  // Per padded pixel: a11, a22 (the diagonal), a12, and the inverse block (i11, i12, i22).
+  std::vector<float> a11(plane, 0.0f), a22(plane, 0.0f), a12(plane, 0.0f), i11(plane, 0.0f),
+      i12(plane, 0.0f), i22(plane, 0.0f), b(n, 0.0f);
   cv::Mat bu, bv;
   ClgRightHandSide(system, bu, bv);
   for (int l = 0; l < h; ++l) {
+    const float* j11 = system.j11.ptr<float>(l);
+    const float* j12 = system.j12.ptr<float>(l);
+    const float* j22 = system.j22.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
       const std::size_t i = at(l, k);
       const float d = alpha * static_cast<float>(Degree(k, l, w, h));
-      const float a11 = system.j11.at<float>(l, k) + d, a12 = system.j12.at<float>(l, k),
-                  a22 = system.j22.at<float>(l, k) + d;
-      diag[i] = a11;
-      diag[i + 1] = a22;
-      off[i / 2] = a12;
-      const double det = static_cast<double>(a11) * a22 - static_cast<double>(a12) * a12;
-      inv[3 * i / 2] = static_cast<float>(a22 / det);
-      inv[3 * i / 2 + 1] = static_cast<float>(-a12 / det);
-      inv[3 * i / 2 + 2] = static_cast<float>(a11 / det);
+      a11[i] = j11[k] + d;
+      a12[i] = j12[k];
+      a22[i] = j22[k] + d;
+      const double det =
+          static_cast<double>(a11[i]) * a22[i] - static_cast<double>(a12[i]) * a12[i];
+      i11[i] = static_cast<float>(a22[i] / det);
+      i12[i] = static_cast<float>(-a12[i] / det);
+      i22[i] = static_cast<float>(a11[i] / det);
       b[i] = bu.at<float>(l, k);
-      b[i + 1] = bv.at<float>(l, k);
+      b[plane + i] = bv.at<float>(l, k);
     }
   }
   std::vector<float> x(n, 0.0f), r = b, z(n, 0.0f), p(n, 0.0f), q(n, 0.0f);
-  const std::ptrdiff_t row = 2 * static_cast<std::ptrdiff_t>(pw);
   // q = A·p over the interior; returns p·q.
   const auto apply = [&]() {
     for (int l = 0; l < h; ++l) {
       const std::size_t i0 = at(l, 0);
-      const float* pp = p.data() + i0;
-      float* qq = q.data() + i0;
-      const float* dg = diag.data() + i0;
-      const float* of = off.data() + i0 / 2;
+      const float* __restrict pu = p.data() + i0;
+      const float* __restrict pv = p.data() + plane + i0;
+      float* __restrict qu = q.data() + i0;
+      float* __restrict qv = q.data() + plane + i0;
+      const float* __restrict d1 = a11.data() + i0;
+      const float* __restrict d2 = a22.data() + i0;
+      const float* __restrict o = a12.data() + i0;
       for (int k = 0; k < w; ++k) {
-        const std::ptrdiff_t j = 2 * k;
-        const float pu = pp[j], pv = pp[j + 1];
-        const float nu = pp[j - 2] + pp[j + 2] + pp[j - row] + pp[j + row];
-        const float nv = pp[j - 1] + pp[j + 3] + pp[j + 1 - row] + pp[j + 1 + row];
-        const float qu = dg[j] * pu + of[k] * pv - alpha * nu;
-        const float qv = of[k] * pu + dg[j + 1] * pv - alpha * nv;
-        qq[j] = qu;
-        qq[j + 1] = qv;
+        const float nu = pu[k - 1] + pu[k + 1] + pu[k - pw] + pu[k + pw];
+        const float nv = pv[k - 1] + pv[k + 1] + pv[k - pw] + pv[k + pw];
+        qu[k] = d1[k] * pu[k] + o[k] * pv[k] - alpha * nu;
+        qv[k] = o[k] * pu[k] + d2[k] * pv[k] - alpha * nv;
       }
     }
     return static_cast<double>(Vec(p).dot(Vec(q)));
   };
   // z = M⁻¹·r; returns r·z.
   const auto precondition = [&]() {
-    for (std::size_t c = 0; c < n / 2; ++c) {
-      const float ru = r[2 * c], rv = r[2 * c + 1];
-      z[2 * c] = inv[3 * c] * ru + inv[3 * c + 1] * rv;
-      z[2 * c + 1] = inv[3 * c + 1] * ru + inv[3 * c + 2] * rv;
+    const float* __restrict ru = r.data();
+    const float* __restrict rv = r.data() + plane;
+    float* __restrict zu = z.data();
+    float* __restrict zv = z.data() + plane;
+    for (std::size_t i = 0; i < plane; ++i) {
+      zu[i] = i11[i] * ru[i] + i12[i] * rv[i];
+      zv[i] = i12[i] * ru[i] + i22[i] * rv[i];
     }
     return static_cast<double>(Vec(r).dot(Vec(z)));
   };
@@ -375,9 +374,11 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   du.create(h, w, CV_32FC1);
   dv.create(h, w, CV_32FC1);
   for (int l = 0; l < h; ++l) {
+    float* u_row = du.ptr<float>(l);
+    float* v_row = dv.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
-      du.at<float>(l, k) = x[at(l, k)];
-      dv.at<float>(l, k) = x[at(l, k) + 1];
+      u_row[k] = x[at(l, k)];
+      v_row[k] = x[plane + at(l, k)];
     }
   }
   return result;
