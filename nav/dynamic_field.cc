@@ -1,0 +1,336 @@
+#include "nav/dynamic_field.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <vector>
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+
+#include "nav/grid_laplacian_solver.h"
+
+namespace fbn::nav {
+namespace {
+
+constexpr double kUnitCurrent_A = 1.0;
+
+double FaceWeight(double rho_a, double rho_b) { return 2.0 * rho_a * rho_b / (rho_a + rho_b); }
+
+// The conducting cells 4-connected to `seed`.
+cv::Mat RegionOf(const cv::Mat& conductivity, GridCell seed) {
+  cv::Mat region = cv::Mat::zeros(conductivity.size(), CV_8UC1);
+  std::deque<GridCell> queue{seed};
+  region.at<std::uint8_t>(seed.y, seed.x) = 1;
+  constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+  while (!queue.empty()) {
+    const GridCell c = queue.front();
+    queue.pop_front();
+    for (int k = 0; k < 4; ++k) {
+      const GridCell n{c.x + kDx[k], c.y + kDy[k]};
+      if (IsConducting(conductivity, n) && !region.at<std::uint8_t>(n.y, n.x)) {
+        region.at<std::uint8_t>(n.y, n.x) = 1;
+        queue.push_back(n);
+      }
+    }
+  }
+  return region;
+}
+
+struct Faces {
+  cv::Mat weight_x, weight_y;  // 0 where there is no face in the field
+};
+
+Faces FieldFaces(const cv::Mat& conductivity, const cv::Mat& region) {
+  Faces f{cv::Mat::zeros(conductivity.size(), CV_64FC1),
+          cv::Mat::zeros(conductivity.size(), CV_64FC1)};
+  for (int y = 0; y < region.rows; ++y) {
+    for (int x = 0; x < region.cols; ++x) {
+      if (!region.at<std::uint8_t>(y, x)) continue;
+      const double rho = conductivity.at<double>(y, x);
+      if (x + 1 < region.cols && region.at<std::uint8_t>(y, x + 1)) {
+        f.weight_x.at<double>(y, x) = FaceWeight(rho, conductivity.at<double>(y, x + 1));
+      }
+      if (y + 1 < region.rows && region.at<std::uint8_t>(y + 1, x)) {
+        f.weight_y.at<double>(y, x) = FaceWeight(rho, conductivity.at<double>(y + 1, x));
+      }
+    }
+  }
+  return f;
+}
+
+void FillCellCurrents(DynamicField& field) {
+  const cv::Size size = field.flux_x.size();
+  field.current_x = cv::Mat::zeros(size, CV_64FC1);
+  field.current_y = cv::Mat::zeros(size, CV_64FC1);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      const double left = x > 0 ? field.flux_x.at<double>(y, x - 1) : 0.0;
+      const double up = y > 0 ? field.flux_y.at<double>(y - 1, x) : 0.0;
+      field.current_x.at<double>(y, x) = 0.5 * (left + field.flux_x.at<double>(y, x));
+      field.current_y.at<double>(y, x) = 0.5 * (up + field.flux_y.at<double>(y, x));
+    }
+  }
+}
+
+void SolvePotentialForm(const cv::Mat& conductivity, GridCell source, GridCell drain,
+                        const Faces& faces, const DynamicFieldOptions& options,
+                        DynamicField& field) {
+  const int w = conductivity.cols, h = conductivity.rows;
+  GridLaplacian a(w, h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = y * w + x;
+      a.active[i] = field.in_field.at<std::uint8_t>(y, x);
+      a.weight_x[i] = faces.weight_x.at<double>(y, x);
+      a.weight_y[i] = faces.weight_y.at<double>(y, x);
+    }
+  }
+  // φ = 0 at the drain: its faces become Dirichlet couplings of its neighbours.
+  const int d = drain.y * w + drain.x;
+  a.active[d] = 0;
+  if (drain.x + 1 < w) a.diagonal_extra[d + 1] += a.weight_x[d];
+  if (drain.x > 0) a.diagonal_extra[d - 1] += a.weight_x[d - 1];
+  if (drain.y + 1 < h) a.diagonal_extra[d + w] += a.weight_y[d];
+  if (drain.y > 0) a.diagonal_extra[d - w] += a.weight_y[d - w];
+
+  std::vector<double> b(static_cast<size_t>(w) * h, 0.0), phi;
+  b[source.y * w + source.x] = kUnitCurrent_A;
+  GridSolverOptions solver;
+  solver.relative_tolerance = options.relative_tolerance;
+  solver.max_iterations = options.max_iterations;
+  const GridSolveResult solved = SolveGridLaplacian(a, b, phi, solver);
+  field.iterations = solved.iterations;
+  field.solver_relative_residual = solved.relative_residual;
+  field.status = solved.converged ? PlanStatus::kOk : PlanStatus::kNotConverged;
+
+  field.potential = cv::Mat::zeros(h, w, CV_64FC1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) field.potential.at<double>(y, x) = phi[y * w + x];
+  }
+  field.flux_x = cv::Mat::zeros(h, w, CV_64FC1);
+  field.flux_y = cv::Mat::zeros(h, w, CV_64FC1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double p = field.potential.at<double>(y, x);
+      if (x + 1 < w) {
+        field.flux_x.at<double>(y, x) =
+            faces.weight_x.at<double>(y, x) * (p - field.potential.at<double>(y, x + 1));
+      }
+      if (y + 1 < h) {
+        field.flux_y.at<double>(y, x) =
+            faces.weight_y.at<double>(y, x) * (p - field.potential.at<double>(y + 1, x));
+      }
+    }
+  }
+}
+
+void SolveLeastSquaresForm(const cv::Mat& conductivity, GridCell source, GridCell drain,
+                           const Faces& faces, const DynamicFieldOptions& options,
+                           DynamicField& field) {
+  const int w = conductivity.cols, h = conductivity.rows;
+  // Unknowns: one flux per face in the field.
+  cv::Mat id_x(h, w, CV_32SC1, cv::Scalar(-1)), id_y(h, w, CV_32SC1, cv::Scalar(-1));
+  int n = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (faces.weight_x.at<double>(y, x) > 0.0) id_x.at<int>(y, x) = n++;
+      if (faces.weight_y.at<double>(y, x) > 0.0) id_y.at<int>(y, x) = n++;
+    }
+  }
+  using Triplet = Eigen::Triplet<double>;
+  std::vector<Triplet> t;
+  std::vector<double> rhs;
+  int row = 0;
+  const auto face_x = [&](int x, int y) { return x >= 0 && x < w ? id_x.at<int>(y, x) : -1; };
+  const auto face_y = [&](int x, int y) { return y >= 0 && y < h ? id_y.at<int>(y, x) : -1; };
+  // Eq. 2.7b: ∇·F − S per cell in the field.
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (!field.in_field.at<std::uint8_t>(y, x)) continue;
+      if (const int f = face_x(x, y); f >= 0) t.emplace_back(row, f, 1.0);
+      if (const int f = face_x(x - 1, y); f >= 0) t.emplace_back(row, f, -1.0);
+      if (const int f = face_y(x, y); f >= 0) t.emplace_back(row, f, 1.0);
+      if (const int f = face_y(x, y - 1); f >= 0) t.emplace_back(row, f, -1.0);
+      const GridCell c{x, y};
+      rhs.push_back(c == source ? kUnitCurrent_A : c == drain ? -kUnitCurrent_A : 0.0);
+      ++row;
+    }
+  }
+  // Eq. 2.9: circulation of F/w around each vertex whose four cells are in the field.
+  for (int y = 0; y + 1 < h; ++y) {
+    for (int x = 0; x + 1 < w; ++x) {
+      const int a = id_x.at<int>(y, x), b = id_y.at<int>(y, x + 1);
+      const int c = id_x.at<int>(y + 1, x), d = id_y.at<int>(y, x);
+      if (a < 0 || b < 0 || c < 0 || d < 0) continue;
+      t.emplace_back(row, a, 1.0 / faces.weight_x.at<double>(y, x));
+      t.emplace_back(row, b, 1.0 / faces.weight_y.at<double>(y, x + 1));
+      t.emplace_back(row, c, -1.0 / faces.weight_x.at<double>(y + 1, x));
+      t.emplace_back(row, d, -1.0 / faces.weight_y.at<double>(y, x));
+      rhs.push_back(0.0);
+      ++row;
+    }
+  }
+  // Smoothness λ(J1x² + J1y² + J2x² + J2y²): differences of neighbouring parallel fluxes.
+  const double s = std::sqrt(options.smoothness_lambda);
+  const auto pair = [&](int f, int g) {
+    if (f < 0 || g < 0) return;
+    t.emplace_back(row, f, s);
+    t.emplace_back(row, g, -s);
+    rhs.push_back(0.0);
+    ++row;
+  };
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int fx = id_x.at<int>(y, x), fy = id_y.at<int>(y, x);
+      if (x + 1 < w) pair(fx, id_x.at<int>(y, x + 1));
+      if (y + 1 < h) pair(fx, id_x.at<int>(y + 1, x));
+      if (x + 1 < w) pair(fy, id_y.at<int>(y, x + 1));
+      if (y + 1 < h) pair(fy, id_y.at<int>(y + 1, x));
+    }
+  }
+  Eigen::SparseMatrix<double> b_matrix(row, n);
+  b_matrix.setFromTriplets(t.begin(), t.end());
+  const Eigen::Map<const Eigen::VectorXd> r(rhs.data(), static_cast<Eigen::Index>(rhs.size()));
+  // Normal equations (eq. 2.11–2.14).
+  const Eigen::SparseMatrix<double> normal = b_matrix.transpose() * b_matrix;
+  const Eigen::VectorXd normal_rhs = b_matrix.transpose() * r;
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
+                           Eigen::IncompleteCholesky<double>>
+      cg;
+  cg.setTolerance(options.relative_tolerance);
+  cg.setMaxIterations(options.least_squares_max_iterations);
+  cg.compute(normal);
+  const Eigen::VectorXd flux = cg.solve(normal_rhs);
+  field.iterations = static_cast<int>(cg.iterations());
+  field.solver_relative_residual = cg.error();
+  field.status = cg.info() == Eigen::Success ? PlanStatus::kOk : PlanStatus::kNotConverged;
+
+  field.flux_x = cv::Mat::zeros(h, w, CV_64FC1);
+  field.flux_y = cv::Mat::zeros(h, w, CV_64FC1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (const int f = id_x.at<int>(y, x); f >= 0) field.flux_x.at<double>(y, x) = flux[f];
+      if (const int f = id_y.at<int>(y, x); f >= 0) field.flux_y.at<double>(y, x) = flux[f];
+    }
+  }
+  // φ from F = w(φ_i − φ_n), integrated breadth-first from the drain.
+  field.potential = cv::Mat::zeros(h, w, CV_64FC1);
+  cv::Mat seen = cv::Mat::zeros(h, w, CV_8UC1);
+  std::deque<GridCell> queue{drain};
+  seen.at<std::uint8_t>(drain.y, drain.x) = 1;
+  while (!queue.empty()) {
+    const GridCell c = queue.front();
+    queue.pop_front();
+    const double p = field.potential.at<double>(c.y, c.x);
+    const auto visit = [&](GridCell nb, double flux_c_to_nb, double weight) {
+      if (weight <= 0.0 || seen.at<std::uint8_t>(nb.y, nb.x)) return;
+      seen.at<std::uint8_t>(nb.y, nb.x) = 1;
+      field.potential.at<double>(nb.y, nb.x) = p - flux_c_to_nb / weight;
+      queue.push_back(nb);
+    };
+    if (c.x + 1 < w) {
+      visit({c.x + 1, c.y}, field.flux_x.at<double>(c.y, c.x), faces.weight_x.at<double>(c.y, c.x));
+    }
+    if (c.x > 0) {
+      visit({c.x - 1, c.y}, -field.flux_x.at<double>(c.y, c.x - 1),
+            faces.weight_x.at<double>(c.y, c.x - 1));
+    }
+    if (c.y + 1 < h) {
+      visit({c.x, c.y + 1}, field.flux_y.at<double>(c.y, c.x), faces.weight_y.at<double>(c.y, c.x));
+    }
+    if (c.y > 0) {
+      visit({c.x, c.y - 1}, -field.flux_y.at<double>(c.y - 1, c.x),
+            faces.weight_y.at<double>(c.y - 1, c.x));
+    }
+  }
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+DynamicField SolveDynamicField(const cv::Mat& conductivity, GridCell source, GridCell drain,
+                               const DynamicFieldOptions& options) {
+  DynamicField field;
+  field.in_field = RegionOf(conductivity, source);
+  const cv::Size size = conductivity.size();
+  if (!field.in_field.at<std::uint8_t>(drain.y, drain.x)) {
+    field.status = PlanStatus::kNoPath;
+    field.potential = cv::Mat::zeros(size, CV_64FC1);
+    field.flux_x = cv::Mat::zeros(size, CV_64FC1);
+    field.flux_y = cv::Mat::zeros(size, CV_64FC1);
+    FillCellCurrents(field);
+    return field;
+  }
+  const Faces faces = FieldFaces(conductivity, field.in_field);
+  if (options.form == FieldForm::kPotential) {
+    SolvePotentialForm(conductivity, source, drain, faces, options, field);
+  } else {
+    SolveLeastSquaresForm(conductivity, source, drain, faces, options, field);
+  }
+  FillCellCurrents(field);
+  return field;
+}
+
+FieldDiagnostics DiagnoseField(const DynamicField& field, const cv::Mat& conductivity,
+                               GridCell source, GridCell drain) {
+  FieldDiagnostics d;
+  const int w = conductivity.cols, h = conductivity.rows;
+  const Faces faces = FieldFaces(conductivity, field.in_field);
+  const auto fx = [&](int x, int y) {
+    return x >= 0 && x < w ? field.flux_x.at<double>(y, x) : 0.0;
+  };
+  const auto fy = [&](int x, int y) {
+    return y >= 0 && y < h ? field.flux_y.at<double>(y, x) : 0.0;
+  };
+  double residual2 = 0.0, source2 = 0.0;
+  std::vector<double> free_current, face_drop;
+  double obstacle_max = 0.0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double j =
+          std::hypot(field.current_x.at<double>(y, x), field.current_y.at<double>(y, x));
+      if (!IsConducting(conductivity, {x, y})) obstacle_max = std::max(obstacle_max, j);
+      if (!field.in_field.at<std::uint8_t>(y, x)) continue;
+      free_current.push_back(j);
+      const double out = fx(x, y) - fx(x - 1, y) + fy(x, y) - fy(x, y - 1);
+      const GridCell c{x, y};
+      const double s = c == source ? kUnitCurrent_A : c == drain ? -kUnitCurrent_A : 0.0;
+      residual2 += (out - s) * (out - s);
+      source2 += s * s;
+      if (c == source) d.source_current = out;
+      if (c == drain) d.drain_current = -out;
+      if (const double wx = faces.weight_x.at<double>(y, x); wx > 0.0) {
+        face_drop.push_back(std::abs(field.flux_x.at<double>(y, x) / wx));
+      }
+      if (const double wy = faces.weight_y.at<double>(y, x); wy > 0.0) {
+        face_drop.push_back(std::abs(field.flux_y.at<double>(y, x) / wy));
+      }
+    }
+  }
+  d.divergence_relative_residual = std::sqrt(residual2 / source2);
+  const double drop_median = Median(face_drop);
+  double max_curl = 0.0;
+  for (int y = 0; y + 1 < h; ++y) {
+    for (int x = 0; x + 1 < w; ++x) {
+      const double a = faces.weight_x.at<double>(y, x), b = faces.weight_y.at<double>(y, x + 1);
+      const double c = faces.weight_x.at<double>(y + 1, x), e = faces.weight_y.at<double>(y, x);
+      if (a <= 0.0 || b <= 0.0 || c <= 0.0 || e <= 0.0) continue;
+      const double curl = field.flux_x.at<double>(y, x) / a +
+                          field.flux_y.at<double>(y, x + 1) / b -
+                          field.flux_x.at<double>(y + 1, x) / c - field.flux_y.at<double>(y, x) / e;
+      max_curl = std::max(max_curl, std::abs(curl));
+    }
+  }
+  d.max_curl_relative = drop_median > 0.0 ? max_curl / drop_median : max_curl;
+  const double free_median = Median(free_current);
+  d.obstacle_to_free_current = free_median > 0.0 ? obstacle_max / free_median : obstacle_max;
+  return d;
+}
+
+}  // namespace fbn::nav

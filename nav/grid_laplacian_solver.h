@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// Weighted grid Laplacians and their solver: conjugate gradients preconditioned by one
+/// geometric-aggregation multigrid V-cycle.
+///
+/// Layout: cell (x, y) has index y·width + x. The operator acts on the active cells only:
+///
+///     (A u)_i = (Σ_n w_in + d_i) u_i − Σ_n w_in u_n
+///
+/// with w_in ≥ 0 the face weight between 4-neighbours i and n (weight_x[i] couples (x, y) with
+/// (x + 1, y), weight_y[i] couples (x, y) with (x, y + 1); a zero weight is an insulating face)
+/// and d_i ≥ 0 the coupling to Dirichlet values outside the system (folded into the right-hand
+/// side by the caller). A is symmetric; it is positive definite when every connected group of
+/// active cells has some d_i > 0.
+///
+/// Preconditioner: cells are aggregated 2×2 per level, the coarse operator is ½·PᵀAP with P the
+/// piecewise-constant prolongation (the ½ makes the Galerkin operator of aggregation match the
+/// rediscretised coarse Laplacian; Braess 1995), smoothing is red-black Gauss-Seidel (red then
+/// black before the coarse correction, black then red after it, so the cycle is symmetric) and
+/// the coarsest level is solved exactly by a dense Cholesky factorisation.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace fbn::nav {
+
+struct GridLaplacian {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> active;    ///< 1 for a cell in the system
+  std::vector<double> weight_x;        ///< face (x, y)–(x + 1, y)
+  std::vector<double> weight_y;        ///< face (x, y)–(x, y + 1)
+  std::vector<double> diagonal_extra;  ///< Dirichlet couplings d_i
+
+  /// An all-inactive operator of the given size.
+  GridLaplacian(int width_cells, int height_cells);
+  GridLaplacian() = default;
+
+  /// out = A·u (out is zero on inactive cells).
+  void Apply(const std::vector<double>& u, std::vector<double>& out) const;
+};
+
+struct GridSolverOptions {
+  double relative_tolerance = 1e-10;  ///< stop when ‖b − A u‖₂ ≤ tolerance · ‖b‖₂
+  int max_iterations = 200;
+  int smoothing_sweeps = 2;  ///< red-black sweeps before and after each coarse correction
+  int coarsest_cells = 64;   ///< coarsen until at most this many active cells remain
+  bool multigrid = true;     ///< false: Jacobi (diagonal) preconditioning, for comparison
+};
+
+struct GridSolveResult {
+  bool converged = false;
+  int iterations = 0;
+  double relative_residual = 0.0;
+};
+
+/// Solves A u = b by preconditioned CG; u holds the initial guess on entry (zero is fine) and
+/// the solution on exit. b and u are sized width·height; inactive entries are ignored and zeroed.
+GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<double>& b,
+                                   std::vector<double>& u, const GridSolverOptions& options = {});
+
+}  // namespace fbn::nav
