@@ -34,6 +34,7 @@ class InputError : public std::runtime_error {
 void AddSceneCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
+void AddPlanCommand(CLI::App& app);
 
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
 std::pair<int, int> ParseSize(const std::string& text, const std::string& what);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   AddSceneCommand(app);
   AddRenderCommand(app);
   AddSimulateCommand(app);
+  AddPlanCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
