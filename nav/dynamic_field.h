@@ -37,8 +37,8 @@ enum class FieldForm { kPotential, kLeastSquares };
 
 struct DynamicFieldOptions {
   FieldForm form = FieldForm::kPotential;
-  double relative_tolerance = 1e-10;  ///< of the linear solve
-  int max_iterations = 500;           ///< potential form (multigrid PCG)
+  double relative_tolerance = 1e-8;  ///< of the linear solve
+  int max_iterations = 500;          ///< potential form (multigrid PCG)
   int least_squares_max_iterations = 20000;
   double smoothness_lambda = 1e-6;  ///< λ of eq. 2.10 (least-squares form)
 };

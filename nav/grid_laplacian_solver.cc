@@ -18,7 +18,8 @@ double Dot(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 struct Level {
-  GridLaplacian op;
+  GridLaplacian op;  // faces towards inactive cells and beyond the border zeroed
+  std::vector<double> diagonal;
   std::vector<double> inverse_diagonal;
   std::vector<double> x, b, r;  // work vectors
 };
@@ -64,21 +65,61 @@ std::vector<double> InverseDiagonal(const GridLaplacian& a) {
   return inv;
 }
 
-// One Gauss-Seidel pass over the cells of one colour ((x + y) % 2 == colour).
+// One Gauss-Seidel pass over the cells of one colour ((x + y) % 2 == colour). Faces towards
+// inactive cells and beyond the border have zero weight and inactive cells a zero inverse
+// diagonal, so inner rows need no tests: x ± 1 past a row end reads the neighbouring row
+// through a zero weight.
 void SweepColour(const Level& level, std::vector<double>& x, const std::vector<double>& b,
                  int colour) {
   const GridLaplacian& a = level.op;
   const int w = a.width, h = a.height;
+  const double* wx = a.weight_x.data();
+  const double* wy = a.weight_y.data();
+  const double* inv = level.inverse_diagonal.data();
+  double* u = x.data();
+  const double* f = b.data();
   for (int yy = 0; yy < h; ++yy) {
+    const bool inner = yy > 0 && yy + 1 < h;
     for (int xx = (yy + colour) % 2; xx < w; xx += 2) {
       const int i = yy * w + xx;
-      if (!a.active[i]) continue;
-      double s = b[i];
-      if (xx + 1 < w) s += a.weight_x[i] * x[i + 1];
-      if (xx > 0) s += a.weight_x[i - 1] * x[i - 1];
-      if (yy + 1 < h) s += a.weight_y[i] * x[i + w];
-      if (yy > 0) s += a.weight_y[i - w] * x[i - w];
-      x[i] = s * level.inverse_diagonal[i];
+      double s = f[i];
+      if (inner) {
+        s += wx[i] * u[i + 1] + wx[i - 1] * u[i - 1] + wy[i] * u[i + w] + wy[i - w] * u[i - w];
+      } else {
+        if (xx + 1 < w || yy + 1 < h) s += wx[i] * u[i + 1];
+        if (i > 0) s += wx[i - 1] * u[i - 1];
+        if (yy + 1 < h) s += wy[i] * u[i + w];
+        if (yy > 0) s += wy[i - w] * u[i - w];
+      }
+      u[i] = s * inv[i];
+    }
+  }
+}
+
+// out = A·u for a level's (zeroed) operator.
+void ApplyLevel(const Level& level, const std::vector<double>& x, std::vector<double>& out) {
+  const GridLaplacian& a = level.op;
+  const int w = a.width, h = a.height;
+  const double* wx = a.weight_x.data();
+  const double* wy = a.weight_y.data();
+  const double* d = level.diagonal.data();
+  const double* u = x.data();
+  out.resize(x.size());
+  double* o = out.data();
+  for (int yy = 0; yy < h; ++yy) {
+    const bool inner = yy > 0 && yy + 1 < h;
+    for (int xx = 0; xx < w; ++xx) {
+      const int i = yy * w + xx;
+      double s = d[i] * u[i];
+      if (inner) {
+        s -= wx[i] * u[i + 1] + wx[i - 1] * u[i - 1] + wy[i] * u[i + w] + wy[i - w] * u[i - w];
+      } else {
+        if (xx + 1 < w || yy + 1 < h) s -= wx[i] * u[i + 1];
+        if (i > 0) s -= wx[i - 1] * u[i - 1];
+        if (yy + 1 < h) s -= wy[i] * u[i + w];
+        if (yy > 0) s -= wy[i - w] * u[i - w];
+      }
+      o[i] = s;
     }
   }
 }
@@ -127,21 +168,27 @@ GridLaplacian WithInactiveFacesZeroed(GridLaplacian a) {
 class Multigrid {
  public:
   Multigrid(const GridLaplacian& a, const GridSolverOptions& options) : options_(options) {
-    levels_.push_back({WithInactiveFacesZeroed(a), {}, {}, {}, {}});
+    levels_.push_back({WithInactiveFacesZeroed(a), {}, {}, {}, {}, {}});
     for (;;) {
       const GridLaplacian& op = levels_.back().op;
       const long active = std::count(op.active.begin(), op.active.end(), 1);
       if (active <= options.coarsest_cells || (op.width <= 2 && op.height <= 2)) break;
-      levels_.push_back({WithInactiveFacesZeroed(Coarsen(op)), {}, {}, {}, {}});
+      levels_.push_back({WithInactiveFacesZeroed(Coarsen(op)), {}, {}, {}, {}, {}});
     }
     for (Level& level : levels_) {
       level.inverse_diagonal = InverseDiagonal(level.op);
+      level.diagonal.assign(level.inverse_diagonal.size(), 0.0);
+      for (size_t i = 0; i < level.diagonal.size(); ++i) {
+        if (level.inverse_diagonal[i] > 0.0) level.diagonal[i] = 1.0 / level.inverse_diagonal[i];
+      }
       level.x.assign(level.op.active.size(), 0.0);
       level.b.assign(level.op.active.size(), 0.0);
       level.r.assign(level.op.active.size(), 0.0);
     }
     FactorCoarsest();
   }
+
+  const Level& finest() const { return levels_[0]; }
 
   // z = M⁻¹ r by one V-cycle.
   void Apply(const std::vector<double>& r, std::vector<double>& z) {
@@ -204,21 +251,21 @@ class Multigrid {
       SweepColour(level, level.x, level.b, 0);
       SweepColour(level, level.x, level.b, 1);
     }
-    level.op.Apply(level.x, level.r);
+    ApplyLevel(level, level.x, level.r);
     Level& coarse = levels_[l + 1];
     std::fill(coarse.b.begin(), coarse.b.end(), 0.0);
     const int w = level.op.width, wc = coarse.op.width;
     for (int y = 0; y < level.op.height; ++y) {
       for (int x = 0; x < w; ++x) {
         const int i = y * w + x;
-        if (level.op.active[i]) coarse.b[(y / 2) * wc + x / 2] += level.b[i] - level.r[i];
+        coarse.b[(y / 2) * wc + x / 2] += level.b[i] - level.r[i];
       }
     }
     Cycle(l + 1);
     for (int y = 0; y < level.op.height; ++y) {
       for (int x = 0; x < w; ++x) {
         const int i = y * w + x;
-        if (level.op.active[i]) level.x[i] += coarse.x[(y / 2) * wc + x / 2];
+        level.x[i] += level.op.active[i] * coarse.x[(y / 2) * wc + x / 2];
       }
     }
     for (int s = 0; s < options_.smoothing_sweeps; ++s) {
@@ -254,25 +301,30 @@ GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<dou
     result.converged = true;
     return result;
   }
-  std::vector<double> r, z(n), p(n), q(n);
-  a.Apply(u, q);
-  r = rhs;
-  for (size_t i = 0; i < n; ++i) r[i] -= q[i];
-
   std::unique_ptr<Multigrid> mg;
-  std::vector<double> jacobi;
+  Level jacobi;
   if (options.multigrid) {
     mg = std::make_unique<Multigrid>(a, options);
   } else {
-    jacobi = InverseDiagonal(a);
+    jacobi.op = WithInactiveFacesZeroed(a);
+    jacobi.inverse_diagonal = InverseDiagonal(jacobi.op);
+    jacobi.diagonal.assign(n, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+      if (jacobi.inverse_diagonal[i] > 0.0) jacobi.diagonal[i] = 1.0 / jacobi.inverse_diagonal[i];
+    }
   }
+  const Level& fine = mg ? mg->finest() : jacobi;
   const auto precondition = [&](const std::vector<double>& in, std::vector<double>& out) {
     if (mg) {
       mg->Apply(in, out);
     } else {
-      for (size_t i = 0; i < n; ++i) out[i] = jacobi[i] * in[i];
+      for (size_t i = 0; i < n; ++i) out[i] = jacobi.inverse_diagonal[i] * in[i];
     }
   };
+  std::vector<double> r, z(n), p(n), q(n);
+  ApplyLevel(fine, u, q);
+  r = rhs;
+  for (size_t i = 0; i < n; ++i) r[i] -= q[i];
 
   precondition(r, z);
   p = z;
@@ -280,7 +332,7 @@ GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<dou
   result.relative_residual = std::sqrt(Dot(r, r)) / b_norm;
   while (result.relative_residual > options.relative_tolerance &&
          result.iterations < options.max_iterations) {
-    a.Apply(p, q);
+    ApplyLevel(fine, p, q);
     const double alpha = rz / Dot(p, q);
     for (size_t i = 0; i < n; ++i) {
       u[i] += alpha * p[i];

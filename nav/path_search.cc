@@ -12,9 +12,9 @@ constexpr int kDx[8] = {1, 1, 0, -1, -1, -1, 0, 1};
 constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 // |J| below this fraction of the source's current counts as no direction.
 constexpr double kNoDirectionCurrent_A = 1e-14;
-// A step must lower φ by more than this fraction of the source's potential: dead ends hold φ
-// constant up to the solver's error, and following those rounding-level drops leads into them.
-constexpr double kMinPotentialDropFraction = 1e-7;
+// The line follows only cells carrying more than this current (the source injects 1 A): dead
+// ends carry none but the solver's error, and following it would lead into them.
+constexpr double kMinFollowedCurrent_A = 1e-6;
 
 Eigen::Vector2d UnitCurrent(const DynamicField& field, GridCell c) {
   const Eigen::Vector2d j(field.current_x.at<double>(c.y, c.x),
@@ -30,10 +30,13 @@ FieldLine TraceFieldLine(const DynamicField& field, const cv::Mat& conductivity,
   FieldLine line;
   line.cells.push_back(source);
   const auto phi = [&](GridCell c) { return field.potential.at<double>(c.y, c.x); };
-  const double min_drop = kMinPotentialDropFraction * (phi(source) - phi(drain));
   const auto usable = [&](GridCell from, GridCell to) {
-    return IsValidStep(conductivity, from, to) && field.in_field.at<std::uint8_t>(to.y, to.x) &&
-           phi(to) < phi(from) - min_drop;
+    if (!IsValidStep(conductivity, from, to) || !field.in_field.at<std::uint8_t>(to.y, to.x)) {
+      return false;
+    }
+    const double j =
+        std::hypot(field.current_x.at<double>(to.y, to.x), field.current_y.at<double>(to.y, to.x));
+    return phi(to) < phi(from) && (to == drain || j > kMinFollowedCurrent_A);
   };
   GridCell c = source;
   const size_t max_steps = static_cast<size_t>(conductivity.total());

@@ -6,8 +6,8 @@
 ///    of J (the neighbour nearest J's direction and the two beside it), scored by the dot
 ///    product of the unit J here and the unit J there (the paper's rule) plus the alignment of
 ///    the step with J here (which keeps the line on the streamline where J barely changes).
-///    Only neighbours of lower potential count (by more than 1e-7 of the total drop: dead ends
-///    hold φ flat to rounding), so the line cannot cycle and ends at
+///    Only neighbours of lower potential carrying more than 1e-6 A count (dead ends carry only
+///    the solver error), so the line cannot cycle and ends at
 ///    the drain; a diagonal step needs both orthogonal neighbours conducting (no corner
 ///    cutting). Where none of the three qualifies, the steepest descent of φ is taken.
 /// 2. Segments: points join the current straight segment while their standard deviation from
