@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   AddSimulateCommand(app);
   AddDriveCommand(app);
   AddFlowCommands(app);
+  AddPlanCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
