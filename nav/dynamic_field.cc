@@ -198,10 +198,22 @@ void SolveLeastSquaresForm(const cv::Mat& conductivity, GridCell source, GridCel
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
                            Eigen::IncompleteCholesky<double>>
       cg;
-  cg.setTolerance(options.relative_tolerance);
+  cg.setTolerance(options.least_squares_tolerance);
   cg.setMaxIterations(options.least_squares_max_iterations);
   cg.compute(normal);
-  const Eigen::VectorXd flux = cg.solve(normal_rhs);
+  Eigen::VectorXd guess = Eigen::VectorXd::Zero(n);
+  if (options.least_squares_warm_start) {
+    DynamicField potential;
+    potential.in_field = field.in_field;
+    SolvePotentialForm(conductivity, source, drain, faces, options, potential);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (const int f = id_x.at<int>(y, x); f >= 0) guess[f] = potential.flux_x.at<double>(y, x);
+        if (const int f = id_y.at<int>(y, x); f >= 0) guess[f] = potential.flux_y.at<double>(y, x);
+      }
+    }
+  }
+  const Eigen::VectorXd flux = cg.solveWithGuess(normal_rhs, guess);
   field.iterations = static_cast<int>(cg.iterations());
   field.solver_relative_residual = cg.error();
   field.status = cg.info() == Eigen::Success ? PlanStatus::kOk : PlanStatus::kNotConverged;

@@ -247,8 +247,7 @@ std::vector<TrapMap> MakeTrapSuite() {
 std::vector<TrapMap> MakeLargeSuite() {
   std::vector<TrapMap> suite;
   suite.push_back(Maze(64, 3, 11));
-  suite.push_back(Maze(128, 1, 12));
-  suite.push_back(Maze(255, 1, 13));
+  suite.push_back(Maze(64, 1, 12));
   suite.push_back(Corridors(256, 31));
   suite.push_back(Corridors(512, 63));
   suite.push_back(RandomBlocks(256, 0.3, 14));

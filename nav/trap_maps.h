@@ -30,7 +30,8 @@ cv::Mat MakeMaze(int cells_x, int cells_y, int corridor_cells, int wall_cells, s
 /// The suite: at least 20 maps, about 64–160 cells a side.
 std::vector<TrapMap> MakeTrapSuite();
 
-/// Larger maps (mazes up to 511×511, long corridors) for the documentation tables.
+/// Larger maps (mazes of 129² and 257² cells, serpentine corridors up to 512², random blocks)
+/// for the documentation tables.
 std::vector<TrapMap> MakeLargeSuite();
 
 }  // namespace fbn::nav

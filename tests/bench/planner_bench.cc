@@ -60,6 +60,14 @@ void BM_DynamicFieldLeastSquares(benchmark::State& state) {
   Run(state, DynamicFieldPlanner(options));
 }
 
+// From zero, as the paper solves it (160 × 120 only: it needs thousands of iterations).
+void BM_DynamicFieldLeastSquaresCold(benchmark::State& state) {
+  DynamicFieldPlannerOptions options;
+  options.field.form = FieldForm::kLeastSquares;
+  options.field.least_squares_warm_start = false;
+  Run(state, DynamicFieldPlanner(options));
+}
+
 void BM_AStar(benchmark::State& state) { Run(state, AStarPlanner()); }
 void BM_Harmonic(benchmark::State& state) { Run(state, HarmonicPlanner()); }
 void BM_PotentialField(benchmark::State& state) {
@@ -82,6 +90,7 @@ void BM_FieldSolvePotential(benchmark::State& state) {
 BENCHMARK(BM_DynamicFieldPotential)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_FieldSolvePotential)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_DynamicFieldLeastSquares)->FBN_IMAGE_SIZES;
+BENCHMARK(BM_DynamicFieldLeastSquaresCold)->Args({160, 120})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_AStar)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_Harmonic)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_PotentialField)->FBN_IMAGE_SIZES;

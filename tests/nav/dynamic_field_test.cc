@@ -40,6 +40,7 @@ TEST_P(BothForms, SatisfiesDivergenceCurlAndInsulation) {
   const GridCell source{3, 15}, drain{36, 12};
   DynamicFieldOptions options;
   options.form = GetParam();
+  options.least_squares_warm_start = false;  // the paper's form on its own
   const DynamicField field = SolveDynamicField(rho, source, drain, options);
   ASSERT_EQ(field.status, PlanStatus::kOk) << "iterations " << field.iterations;
   const FieldDiagnostics d = DiagnoseField(field, rho, source, drain);
@@ -68,6 +69,7 @@ INSTANTIATE_TEST_SUITE_P(DynamicField, BothForms,
 double FormDisagreement(const cv::Mat& rho, GridCell source, GridCell drain) {
   DynamicFieldOptions ls;
   ls.form = FieldForm::kLeastSquares;
+  ls.least_squares_warm_start = false;
   const DynamicField a = SolveDynamicField(rho, source, drain);
   const DynamicField b = SolveDynamicField(rho, source, drain, ls);
   EXPECT_EQ(a.status, PlanStatus::kOk);
@@ -102,6 +104,7 @@ TEST(DynamicField, CorridorMatchesSeriesResistance) {
   for (FieldForm form : {FieldForm::kPotential, FieldForm::kLeastSquares}) {
     DynamicFieldOptions options;
     options.form = form;
+    options.least_squares_warm_start = false;
     options.smoothness_lambda = 0.0 + 1e-12;
     const DynamicField f = SolveDynamicField(rho, {0, 0}, {kLength - 1, 0}, options);
     ASSERT_EQ(f.status, PlanStatus::kOk);

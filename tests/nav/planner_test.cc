@@ -145,3 +145,30 @@ TEST(Planners, OpenFieldStraightLine) {
 
 }  // namespace
 }  // namespace fbn::nav
+
+namespace fbn::nav {
+namespace {
+
+// Larger maps of our own (mazes, serpentine corridors up to 512², random blocks): the
+// dynamic field reaches every goal along a valid path; figures for docs/planning.md.
+TEST(Planners, LargeSuite) {
+  const DynamicFieldPlanner df;
+  const AStarPlanner astar;
+  std::vector<double> driven;
+  for (const TrapMap& t : MakeLargeSuite()) {
+    SCOPED_TRACE(t.name);
+    const PlanResult ref = astar.Plan(t.conductivity, t.start, t.goal);
+    ASSERT_EQ(ref.status, PlanStatus::kOk);
+    const PlanResult d = df.Plan(t.conductivity, t.start, t.goal);
+    ASSERT_EQ(d.status, PlanStatus::kOk);
+    ExpectValidPath(t.conductivity, d.points, t.start, t.goal, "df points");
+    driven.push_back(d.length_cells / ref.length_cells);
+    std::printf("%-24s %4dx%-4d A* %8.1f  df %.3f  line %.3f  iterations %d\n", t.name.c_str(),
+                t.conductivity.cols, t.conductivity.rows, ref.length_cells, driven.back(),
+                OctileLength(d.field_points) / ref.length_cells, d.solver_iterations);
+  }
+  EXPECT_LE(Median(driven), kMaxMedianDrivenRatio);
+}
+
+}  // namespace
+}  // namespace fbn::nav
