@@ -38,10 +38,10 @@ enum class FieldForm { kPotential, kLeastSquares };
 struct DynamicFieldOptions {
   FieldForm form = FieldForm::kPotential;
   double relative_tolerance = 1e-8;  ///< of the linear solve
-  int max_iterations = 5000;  ///< potential form (multigrid PCG); mazes need hundreds
+  int max_iterations = 5000;         ///< potential form (multigrid PCG); mazes need hundreds
   int least_squares_max_iterations = 20000;
   double least_squares_tolerance = 1e-6;  ///< relative residual of the normal equations
-  double smoothness_lambda = 1e-6;  ///< λ of eq. 2.10 (least-squares form)
+  double smoothness_lambda = 1e-6;        ///< λ of eq. 2.10 (least-squares form)
   /// Least-squares form: start CG from the potential form's fluxes (then CG only corrects for
   /// λ and for circulation around holes); false starts from zero, as the paper does.
   bool least_squares_warm_start = true;

@@ -19,7 +19,8 @@ PlanResult DynamicFieldPlanner::DoPlan(const cv::Mat& conductivity, GridCell sta
   }
   const std::vector<size_t> turns =
       SegmentTurningIndices(result.field_points, options_.search.segment_deviation_cells);
-  DrivenPath driven = StraightenPath(conductivity, result.field_points, turns);
+  DrivenPath driven = TightenPath(
+      conductivity, StraightenPath(conductivity, result.field_points, turns).turning_points);
   result.points = std::move(driven.points);
   result.turning_points = std::move(driven.turning_points);
   result.length_cells = OctileLength(result.points);

@@ -11,10 +11,18 @@ namespace {
 // The coarse operator of aggregation is scaled by this factor (see the header).
 constexpr double kCoarseOperatorScale = 0.5;
 
+// Four independent partial sums: a single running sum is bound by the latency of the adds.
 double Dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  const size_t n = a.size(), n4 = n - n % 4;
+  for (size_t i = 0; i < n4; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (size_t i = n4; i < n; ++i) s0 += a[i] * b[i];
+  return (s0 + s1) + (s2 + s3);
 }
 
 struct Level {

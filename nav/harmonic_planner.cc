@@ -88,9 +88,10 @@ PlanResult HarmonicPlanner::DoPlan(const cv::Mat& conductivity, GridCell start,
     c = best;
     result.field_points.push_back(c);
   }
-  DrivenPath driven =
+  const DrivenPath straight =
       StraightenPath(conductivity, result.field_points,
                      SegmentTurningIndices(result.field_points, kSegmentDeviationCells));
+  DrivenPath driven = TightenPath(conductivity, straight.turning_points);
   result.points = std::move(driven.points);
   result.turning_points = std::move(driven.turning_points);
   result.length_cells = OctileLength(result.points);

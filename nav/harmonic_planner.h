@@ -8,9 +8,9 @@
 /// the walls far from the goal are small numbers with full relative precision instead of
 /// differences from 1 lost to rounding. Five-point stencil, one SPD solve by multigrid PCG
 /// (grid_laplacian_solver.h). The path ascends u (the valid 8-neighbour of highest u, strictly
-/// higher) and is straightened as the dynamic field's is (path_search.h). Where u is flat to
-/// the solver's precision (very long corridors: u decays geometrically along them) the ascent
-/// stalls: kNotConverged.
+/// higher) and is straightened and tightened as the dynamic field's is (path_search.h). Where u is
+/// flat to the solver's precision (very long corridors: u decays geometrically along them) the
+/// ascent stalls: kNotConverged.
 
 #include "nav/planner.h"
 

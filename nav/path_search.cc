@@ -1,5 +1,6 @@
 #include "nav/path_search.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
@@ -166,6 +167,76 @@ DrivenPath StraightenPath(const cv::Mat& conductivity, const std::vector<GridCel
     path.points.insert(path.points.end(), seg.begin() + 1, seg.end());
     path.turning_points.push_back(line[target]);
     cur = target;
+  }
+  return path;
+}
+
+namespace {
+
+double Octile(GridCell a, GridCell b) {
+  const int dx = std::abs(a.x - b.x), dy = std::abs(a.y - b.y);
+  return std::max(dx, dy) + (std::sqrt(2.0) - 1.0) * std::min(dx, dy);
+}
+
+// Shortening below this (cells) does not count as progress.
+constexpr double kMinShortening_cells = 1e-9;
+// Cells of a segment tried as p in the pair search (evenly spaced).
+constexpr size_t kMaxPairSamples = 48;
+
+}  // namespace
+
+DrivenPath TightenPath(const cv::Mat& conductivity, const std::vector<GridCell>& vertices,
+                       int max_passes) {
+  std::vector<GridCell> v = vertices;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    bool changed = false;
+    for (size_t i = 1; i + 1 < v.size(); ++i) {
+      const GridCell a = v[i - 1], b = v[i], c = v[i + 1];
+      const double before = Octile(a, b) + Octile(b, c);
+      if (LineOfSightFree(conductivity, a, c)) {
+        v.erase(v.begin() + static_cast<long>(i));
+        --i;
+        changed = true;
+        continue;
+      }
+      const std::vector<GridCell> ab = DigitalSegment(a, b), bc = DigitalSegment(b, c);
+      // Pair (p on AB, q on BC): p sampled from A towards B, q the cell of BC nearest C that p
+      // sees (with a→p and q→c free too).
+      double best = before - kMinShortening_cells;
+      GridCell best_p = b, best_q = b;
+      const size_t step = std::max<size_t>(1, ab.size() / kMaxPairSamples);
+      for (size_t k = 0; k < ab.size(); k += step) {
+        const GridCell p = ab[k];
+        for (size_t m = bc.size(); m-- > 0;) {
+          const GridCell q = bc[m];
+          const double len = Octile(a, p) + Octile(p, q) + Octile(q, c);
+          if (len >= best) continue;
+          // The digital segments a→p and q→c need not be the prefix and suffix of a→b, b→c.
+          if (LineOfSightFree(conductivity, p, q) && LineOfSightFree(conductivity, a, p) &&
+              LineOfSightFree(conductivity, q, c)) {
+            best = len;
+            best_p = p;
+            best_q = q;
+            break;
+          }
+        }
+      }
+      if (best_p == b && best_q == b) continue;
+      std::vector<GridCell> replacement;
+      if (!(best_p == a)) replacement.push_back(best_p);
+      if (!(best_q == c) && !(best_q == best_p)) replacement.push_back(best_q);
+      v.erase(v.begin() + static_cast<long>(i));
+      v.insert(v.begin() + static_cast<long>(i), replacement.begin(), replacement.end());
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  DrivenPath path;
+  path.turning_points = v;
+  path.points.push_back(v.front());
+  for (size_t i = 1; i < v.size(); ++i) {
+    const std::vector<GridCell> seg = DigitalSegment(v[i - 1], v[i]);
+    path.points.insert(path.points.end(), seg.begin() + 1, seg.end());
   }
   return path;
 }

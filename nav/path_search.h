@@ -17,6 +17,7 @@
 ///    of sight (every cell of the 8-connected digital segment conducts, no corner cut); where no
 ///    turning point is visible, to the farthest visible field-line point before the next one.
 ///    The driven path is every cell of those segments, so it never enters an obstacle cell.
+/// 4. Tightening (TightenPath): vertices slide along their segments while the path shortens.
 
 #include <functional>
 #include <optional>
@@ -62,6 +63,14 @@ struct DrivenPath {
 /// Step 3. `line` must be a valid path (consecutive cells valid steps).
 DrivenPath StraightenPath(const cv::Mat& conductivity, const std::vector<GridCell>& line,
                           const std::vector<size_t>& turning_indices);
+
+/// Step 4: pulls the path taut. For each interior vertex B between A and C: replace it by the
+/// cell p of segment AB nearest A, or q of BC nearest C, that sees the other neighbour; failing
+/// that by a pair (p on AB, q on BC) in mutual line of sight that shortens the path most. Repeats
+/// until nothing shortens (at most `max_passes`). Octile lengths obey the triangle inequality,
+/// so every change shortens the path and the path stays valid (free, no corner cut).
+DrivenPath TightenPath(const cv::Mat& conductivity, const std::vector<GridCell>& vertices,
+                       int max_passes = 8);
 
 /// A motion of the synchro-drive robot: rotate in place (rad, CCW positive) or drive straight
 /// (m).
