@@ -35,11 +35,6 @@ double OctileLength(const std::vector<GridCell>& cells) {
   return length;
 }
 
-bool IsConducting(const cv::Mat& conductivity, GridCell cell) {
-  return cell.x >= 0 && cell.y >= 0 && cell.x < conductivity.cols && cell.y < conductivity.rows &&
-         conductivity.at<double>(cell.y, cell.x) >= kBlockedConductivity;
-}
-
 bool IsValidStep(const cv::Mat& conductivity, GridCell a, GridCell b) {
   if (std::abs(a.x - b.x) > 1 || std::abs(a.y - b.y) > 1) return false;
   if (!IsConducting(conductivity, a) || !IsConducting(conductivity, b)) return false;

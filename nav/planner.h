@@ -59,8 +59,12 @@ struct PlanResult {
 /// Octile length of a cell sequence: √2 per diagonal step, 1 per orthogonal step.
 double OctileLength(const std::vector<GridCell>& cells);
 
-/// Whether `cell` lies in the grid and conducts.
-bool IsConducting(const cv::Mat& conductivity, GridCell cell);
+/// Whether `cell` lies in the grid and conducts. Inline: it is called per neighbour in every
+/// search.
+inline bool IsConducting(const cv::Mat& conductivity, GridCell cell) {
+  return cell.x >= 0 && cell.y >= 0 && cell.x < conductivity.cols && cell.y < conductivity.rows &&
+         conductivity.ptr<double>(cell.y)[cell.x] >= kBlockedConductivity;
+}
 
 /// Whether the step a → b (8-adjacent) is allowed: both conduct and, for a diagonal step, both
 /// orthogonal neighbours conduct.
