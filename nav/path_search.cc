@@ -17,6 +17,10 @@ constexpr double kNoDirectionCurrent_A = 1e-14;
 // ends carry none but the solver's error, and following it would lead into them.
 constexpr double kMinFollowedCurrent_A = 1e-6;
 
+double CurrentMagnitude(const DynamicField& field, GridCell c) {
+  return std::hypot(field.current_x.at<double>(c.y, c.x), field.current_y.at<double>(c.y, c.x));
+}
+
 Eigen::Vector2d UnitCurrent(const DynamicField& field, GridCell c) {
   const Eigen::Vector2d j(field.current_x.at<double>(c.y, c.x),
                           field.current_y.at<double>(c.y, c.x));
@@ -47,6 +51,7 @@ FieldLine TraceFieldLine(const DynamicField& field, const cv::Mat& conductivity,
       return line;
     }
     const Eigen::Vector2d j = UnitCurrent(field, c);
+    const double here = std::max(CurrentMagnitude(field, c), kNoDirectionCurrent_A);
     int best = -1;
     double best_score = -1e300;
     if (j.squaredNorm() > 0.0) {
@@ -58,7 +63,8 @@ FieldLine TraceFieldLine(const DynamicField& field, const cv::Mat& conductivity,
         const GridCell n{c.x + kDx[m], c.y + kDy[m]};
         if (!usable(c, n)) continue;
         const Eigen::Vector2d step = Eigen::Vector2d(kDx[m], kDy[m]).normalized();
-        const double score = j.dot(UnitCurrent(field, n)) + options.alignment_weight * j.dot(step);
+        const double score = j.dot(UnitCurrent(field, n)) + options.alignment_weight * j.dot(step) +
+                             options.strength_weight * CurrentMagnitude(field, n) / here;
         if (score > best_score) {
           best_score = score;
           best = m;

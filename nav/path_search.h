@@ -5,7 +5,8 @@
 /// 1. Field line: from the source, step to the best of the three 8-neighbours in the direction
 ///    of J (the neighbour nearest J's direction and the two beside it), scored by the dot
 ///    product of the unit J here and the unit J there (the paper's rule) plus the alignment of
-///    the step with J here (which keeps the line on the streamline where J barely changes).
+///    the step with J here (which keeps the line on the streamline where J barely changes) plus
+///    |J there| / |J here| (follow the strongest current, off walls and separatrices).
 ///    Only neighbours of lower potential carrying more than 1e-6 A count (dead ends carry only
 ///    the solver error), so the line cannot cycle and ends at
 ///    the drain; a diagonal step needs both orthogonal neighbours conducting (no corner
@@ -34,6 +35,8 @@ namespace fbn::nav {
 struct PathSearchOptions {
   double segment_deviation_cells = 0.5;  ///< standard-deviation threshold of step 2
   double alignment_weight = 1.0;         ///< weight of the step–J alignment in step 1's score
+  /// Weight of |J there| / |J here| in step 1's score: "follow the strongest density field".
+  double strength_weight = 1.0;
 };
 
 struct FieldLine {
