@@ -22,6 +22,10 @@ constexpr double kFormAgreementTolerance = 1e-3;  // max |ΔF| / max |F|
 constexpr double kFormAgreementAroundHoleTolerance = 2e-2;
 constexpr double kClosedFormTolerance_V = 1e-9;
 constexpr int kMaxMultigridIterations = 20;
+// λ small enough not to bias the series-resistance closed form, large enough to keep the
+// least-squares normal equations definite.
+constexpr double kTinySmoothness = 1e-12;
+constexpr double kLeastSquaresClosedFormTolerance = 1e-6;  // relative
 
 cv::Mat BlockMap(int w, int h) {
   cv::Mat rho(h, w, CV_64FC1, cv::Scalar(1.0));
@@ -105,11 +109,14 @@ TEST(DynamicField, CorridorMatchesSeriesResistance) {
     DynamicFieldOptions options;
     options.form = form;
     options.least_squares_warm_start = false;
-    options.smoothness_lambda = 0.0 + 1e-12;
+    options.smoothness_lambda = kTinySmoothness;
     const DynamicField f = SolveDynamicField(rho, {0, 0}, {kLength - 1, 0}, options);
     ASSERT_EQ(f.status, PlanStatus::kOk);
-    EXPECT_NEAR(f.potential.at<double>(0, 0), resistance, 1e-6 * resistance);
-    for (int x = 0; x + 1 < kLength; ++x) EXPECT_NEAR(f.flux_x.at<double>(0, x), 1.0, 1e-6);
+    EXPECT_NEAR(f.potential.at<double>(0, 0), resistance,
+                kLeastSquaresClosedFormTolerance * resistance);
+    for (int x = 0; x + 1 < kLength; ++x) {
+      EXPECT_NEAR(f.flux_x.at<double>(0, x), 1.0, kLeastSquaresClosedFormTolerance);
+    }
   }
   const DynamicField f = SolveDynamicField(rho, {0, 0}, {kLength - 1, 0});
   EXPECT_NEAR(f.potential.at<double>(0, 0), resistance, kClosedFormTolerance_V);

@@ -132,10 +132,12 @@ TEST(Planners, ValidateAtTheDoor) {
 
 TEST(Planners, OpenFieldStraightLine) {
   const cv::Mat rho(40, 60, CV_64FC1, cv::Scalar(1.0));
-  for (const Planner* p :
-       std::initializer_list<const Planner*>{new DynamicFieldPlanner, new HarmonicPlanner,
-                                             new AStarPlanner, new PotentialFieldPlanner}) {
-    const std::unique_ptr<const Planner> owner(p);
+  std::vector<std::unique_ptr<Planner>> planners;
+  planners.push_back(std::make_unique<DynamicFieldPlanner>());
+  planners.push_back(std::make_unique<HarmonicPlanner>());
+  planners.push_back(std::make_unique<AStarPlanner>());
+  planners.push_back(std::make_unique<PotentialFieldPlanner>());
+  for (const std::unique_ptr<Planner>& p : planners) {
     const PlanResult r = p->Plan(rho, {5, 30}, {50, 10});
     ASSERT_EQ(r.status, PlanStatus::kOk) << p->name();
     const double octile = 25.0 + 20.0 * std::sqrt(2.0);
