@@ -5,7 +5,8 @@
 /// 1. Field line: from the source, step to the best of the three 8-neighbours in the direction
 ///    of J (the neighbour nearest J's direction and the two beside it), scored by the dot
 ///    product of the unit J here and the unit J there (the paper's rule) plus the alignment of
-///    the step with J here (which keeps the line on the streamline where J barely changes).
+///    the step with J here (which keeps the line on the streamline where J barely changes) plus
+///    |J there| / |J here| (follow the strongest current, off walls and separatrices).
 ///    Only neighbours of lower potential carrying more than 1e-6 A count (dead ends carry only
 ///    the solver error), so the line cannot cycle and ends at
 ///    the drain; a diagonal step needs both orthogonal neighbours conducting (no corner
@@ -17,6 +18,7 @@
 ///    of sight (every cell of the 8-connected digital segment conducts, no corner cut); where no
 ///    turning point is visible, to the farthest visible field-line point before the next one.
 ///    The driven path is every cell of those segments, so it never enters an obstacle cell.
+/// 4. Tightening (TightenPath): vertices slide along their segments while the path shortens.
 
 #include <functional>
 #include <optional>
@@ -33,6 +35,8 @@ namespace fbn::nav {
 struct PathSearchOptions {
   double segment_deviation_cells = 0.5;  ///< standard-deviation threshold of step 2
   double alignment_weight = 1.0;         ///< weight of the step–J alignment in step 1's score
+  /// Weight of |J there| / |J here| in step 1's score: "follow the strongest density field".
+  double strength_weight = 1.0;
 };
 
 struct FieldLine {
@@ -62,6 +66,14 @@ struct DrivenPath {
 /// Step 3. `line` must be a valid path (consecutive cells valid steps).
 DrivenPath StraightenPath(const cv::Mat& conductivity, const std::vector<GridCell>& line,
                           const std::vector<size_t>& turning_indices);
+
+/// Step 4: pulls the path taut. For each interior vertex B between A and C: replace it by the
+/// cell p of segment AB nearest A, or q of BC nearest C, that sees the other neighbour; failing
+/// that by a pair (p on AB, q on BC) in mutual line of sight that shortens the path most. Repeats
+/// until nothing shortens (at most `max_passes`). Octile lengths obey the triangle inequality,
+/// so every change shortens the path and the path stays valid (free, no corner cut).
+DrivenPath TightenPath(const cv::Mat& conductivity, const std::vector<GridCell>& vertices,
+                       int max_passes = 8);
 
 /// A motion of the synchro-drive robot: rotate in place (rad, CCW positive) or drive straight
 /// (m).

@@ -22,6 +22,10 @@ constexpr double kFormAgreementTolerance = 1e-3;  // max |ΔF| / max |F|
 constexpr double kFormAgreementAroundHoleTolerance = 2e-2;
 constexpr double kClosedFormTolerance_V = 1e-9;
 constexpr int kMaxMultigridIterations = 20;
+// λ small enough not to bias the series-resistance closed form, large enough to keep the
+// least-squares normal equations definite.
+constexpr double kTinySmoothness = 1e-12;
+constexpr double kLeastSquaresClosedFormTolerance = 1e-6;  // relative
 
 cv::Mat BlockMap(int w, int h) {
   cv::Mat rho(h, w, CV_64FC1, cv::Scalar(1.0));
@@ -40,6 +44,7 @@ TEST_P(BothForms, SatisfiesDivergenceCurlAndInsulation) {
   const GridCell source{3, 15}, drain{36, 12};
   DynamicFieldOptions options;
   options.form = GetParam();
+  options.least_squares_warm_start = false;  // the paper's form on its own
   const DynamicField field = SolveDynamicField(rho, source, drain, options);
   ASSERT_EQ(field.status, PlanStatus::kOk) << "iterations " << field.iterations;
   const FieldDiagnostics d = DiagnoseField(field, rho, source, drain);
@@ -68,6 +73,7 @@ INSTANTIATE_TEST_SUITE_P(DynamicField, BothForms,
 double FormDisagreement(const cv::Mat& rho, GridCell source, GridCell drain) {
   DynamicFieldOptions ls;
   ls.form = FieldForm::kLeastSquares;
+  ls.least_squares_warm_start = false;
   const DynamicField a = SolveDynamicField(rho, source, drain);
   const DynamicField b = SolveDynamicField(rho, source, drain, ls);
   EXPECT_EQ(a.status, PlanStatus::kOk);
@@ -102,11 +108,15 @@ TEST(DynamicField, CorridorMatchesSeriesResistance) {
   for (FieldForm form : {FieldForm::kPotential, FieldForm::kLeastSquares}) {
     DynamicFieldOptions options;
     options.form = form;
-    options.smoothness_lambda = 0.0 + 1e-12;
+    options.least_squares_warm_start = false;
+    options.smoothness_lambda = kTinySmoothness;
     const DynamicField f = SolveDynamicField(rho, {0, 0}, {kLength - 1, 0}, options);
     ASSERT_EQ(f.status, PlanStatus::kOk);
-    EXPECT_NEAR(f.potential.at<double>(0, 0), resistance, 1e-6 * resistance);
-    for (int x = 0; x + 1 < kLength; ++x) EXPECT_NEAR(f.flux_x.at<double>(0, x), 1.0, 1e-6);
+    EXPECT_NEAR(f.potential.at<double>(0, 0), resistance,
+                kLeastSquaresClosedFormTolerance * resistance);
+    for (int x = 0; x + 1 < kLength; ++x) {
+      EXPECT_NEAR(f.flux_x.at<double>(0, x), 1.0, kLeastSquaresClosedFormTolerance);
+    }
   }
   const DynamicField f = SolveDynamicField(rho, {0, 0}, {kLength - 1, 0});
   EXPECT_NEAR(f.potential.at<double>(0, 0), resistance, kClosedFormTolerance_V);

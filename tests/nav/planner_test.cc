@@ -132,15 +132,44 @@ TEST(Planners, ValidateAtTheDoor) {
 
 TEST(Planners, OpenFieldStraightLine) {
   const cv::Mat rho(40, 60, CV_64FC1, cv::Scalar(1.0));
-  for (const Planner* p :
-       std::initializer_list<const Planner*>{new DynamicFieldPlanner, new HarmonicPlanner,
-                                             new AStarPlanner, new PotentialFieldPlanner}) {
-    const std::unique_ptr<const Planner> owner(p);
+  std::vector<std::unique_ptr<Planner>> planners;
+  planners.push_back(std::make_unique<DynamicFieldPlanner>());
+  planners.push_back(std::make_unique<HarmonicPlanner>());
+  planners.push_back(std::make_unique<AStarPlanner>());
+  planners.push_back(std::make_unique<PotentialFieldPlanner>());
+  for (const std::unique_ptr<Planner>& p : planners) {
     const PlanResult r = p->Plan(rho, {5, 30}, {50, 10});
     ASSERT_EQ(r.status, PlanStatus::kOk) << p->name();
     const double octile = 25.0 + 20.0 * std::sqrt(2.0);
     EXPECT_NEAR(r.length_cells, octile, kLengthTolerance_cells) << p->name();
   }
+}
+
+}  // namespace
+}  // namespace fbn::nav
+
+namespace fbn::nav {
+namespace {
+
+// Larger maps of our own (mazes, serpentine corridors up to 512², random blocks): the
+// dynamic field reaches every goal along a valid path; figures for docs/planning.md.
+TEST(Planners, LargeSuite) {
+  const DynamicFieldPlanner df;
+  const AStarPlanner astar;
+  std::vector<double> driven;
+  for (const TrapMap& t : MakeLargeSuite()) {
+    SCOPED_TRACE(t.name);
+    const PlanResult ref = astar.Plan(t.conductivity, t.start, t.goal);
+    ASSERT_EQ(ref.status, PlanStatus::kOk);
+    const PlanResult d = df.Plan(t.conductivity, t.start, t.goal);
+    ASSERT_EQ(d.status, PlanStatus::kOk);
+    ExpectValidPath(t.conductivity, d.points, t.start, t.goal, "df points");
+    driven.push_back(d.length_cells / ref.length_cells);
+    std::printf("%-24s %4dx%-4d A* %8.1f  df %.3f  line %.3f  iterations %d\n", t.name.c_str(),
+                t.conductivity.cols, t.conductivity.rows, ref.length_cells, driven.back(),
+                OctileLength(d.field_points) / ref.length_cells, d.solver_iterations);
+  }
+  EXPECT_LE(Median(driven), kMaxMedianDrivenRatio);
 }
 
 }  // namespace
