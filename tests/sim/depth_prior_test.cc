@@ -1,0 +1,142 @@
+// The floor prior (paper 2.2, eq. 2.3) and eq. 2.4 against the simulator's exact flow: the prior
+// is the exact flow of the floor; eq. 2.4 fed the exact flow gives back the rendered depth; the
+// invalid rules fire where they should.
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "nav/depth.h"
+#include "nav/floor_plane.h"
+#include "nav/flow_prior.h"
+#include "sim/camera_mount.h"
+#include "sim/ground_truth.h"
+#include "sim/renderer.h"
+#include "sim/scene.h"
+
+namespace fbn::sim {
+namespace {
+
+constexpr double kPriorTol_px = 1e-3;  // float flow vs float flow from the same geometry
+constexpr double kExactFlowDepthRelTol = 1e-3;
+constexpr double kMaxDepth_m = 20.0;
+constexpr double kSideways_m = 0.05;
+
+Scene PaperRoomScene() { return LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml"); }
+
+/// The robot's pose d to its right (the paper's sideways move).
+Pose2 SidewaysRight(const Pose2& pose, double d_m) {
+  return {pose.x_m + d_m * std::sin(pose.yaw_rad), pose.y_m - d_m * std::cos(pose.yaw_rad),
+          pose.yaw_rad};
+}
+
+TEST(FloorPriorFlow, IsTheExactFlowOfTheFloor) {
+  const Scene scene = PaperRoomScene();
+  const nav::PinholeCamera camera = CameraModel(scene.camera);
+  const Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
+  const Eigen::Isometry3d X_WC2 = CameraInWorld(
+      {scene.robot.start.x_m + 0.04, scene.robot.start.y_m - 0.03, 0.05}, scene.camera);
+  const nav::FloorPlane floor = nav::FloorPlane::FromCameraPose(X_WC1);
+  const cv::Mat prior = nav::FloorPriorFlow(camera, floor, X_WC2.inverse() * X_WC1, kMaxDepth_m);
+  const cv::Mat exact = FlowFromDepth(floor.DepthMap(camera, kMaxDepth_m), camera, X_WC1, X_WC2);
+  int checked = 0;
+  for (int l = 0; l < camera.height_px(); ++l) {
+    for (int k = 0; k < camera.width_px(); ++k) {
+      const cv::Vec2f e = exact.at<cv::Vec2f>(l, k), p = prior.at<cv::Vec2f>(l, k);
+      if (!std::isfinite(e[0])) continue;
+      ASSERT_NEAR(p[0], e[0], kPriorTol_px) << k << ", " << l;
+      ASSERT_NEAR(p[1], e[1], kPriorTol_px) << k << ", " << l;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, camera.width_px() * camera.height_px() / 2);
+}
+
+TEST(FloorPriorFlow, SidewaysMoveIsHorizontalAndInverseToDepth) {
+  const Scene scene = PaperRoomScene();
+  nav::PinholeCamera camera = CameraModel(scene.camera);
+  // An untilted camera: its rows are parallel to the floor, so a sideways move is horizontal.
+  CameraMountSpec level = scene.camera;
+  level.tilt_rad = 0.0;
+  const Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, level);
+  const Eigen::Isometry3d X_WC2 =
+      CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), level);
+  const nav::FloorPlane floor = nav::FloorPlane::FromCameraPose(X_WC1);
+  const cv::Mat prior = nav::FloorPriorFlow(camera, floor, X_WC2.inverse() * X_WC1, kMaxDepth_m);
+  const int l = camera.height_px() - 1;
+  for (int k = 0; k < camera.width_px(); k += 16) {
+    const double z = floor.Depth(camera.Normalized(k, l));
+    ASSERT_GT(z, 0.0);
+    const cv::Vec2f f = prior.at<cv::Vec2f>(l, k);
+    // Moving right, the scene moves left by α_x·T/Z.
+    EXPECT_NEAR(f[0], -camera.alpha_x_px() * kSideways_m / z, kPriorTol_px) << k;
+    EXPECT_NEAR(f[1], 0.0, kPriorTol_px) << k;
+  }
+}
+
+TEST(DepthFromFlow, ExactFlowGivesRenderedDepth) {
+  const Scene scene = PaperRoomScene();
+  Renderer renderer(scene);
+  const nav::PinholeCamera& camera = renderer.camera();
+  const Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
+  const Eigen::Isometry3d X_WC2 =
+      CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), scene.camera);
+  const RenderedFrame before = renderer.Render(X_WC1, {}, 1);
+  const cv::Mat flow = FlowFromDepth(before.depth_m, camera, X_WC1, X_WC2);
+  nav::DepthOptions options;
+  options.min_texture_eigenvalue = 0.0;  // judge eq. 2.4 alone
+  const nav::DepthMap depth =
+      nav::DepthFromFlow(flow, before.image, camera, X_WC2.inverse() * X_WC1, options);
+  int checked = 0;
+  for (int l = 0; l < camera.height_px(); ++l) {
+    for (int k = 0; k < camera.width_px(); ++k) {
+      const float z = depth.depth_m.at<float>(l, k), z_gt = before.depth_m.at<float>(l, k);
+      if (z == nav::kInvalidDepth_m) continue;
+      ASSERT_NE(z_gt, nav::kInvalidDepth_m) << k << ", " << l;
+      ASSERT_NEAR(z, z_gt, kExactFlowDepthRelTol * z_gt) << k << ", " << l;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, camera.width_px() * camera.height_px() / 2);
+}
+
+TEST(DepthFromFlow, ForwardMoveInvalidatesTheEpipoleAndUnknownFlow) {
+  const nav::PinholeCamera camera = nav::PinholeCamera::Wat902a();
+  // A fronto-parallel wall 2 m ahead, the camera moving 5 cm forward: the epipole is the image
+  // centre, where the parallax vanishes.
+  constexpr double kWall_m = 2.0, kForward_m = 0.05;
+  Eigen::Isometry3d X_C2C1 = Eigen::Isometry3d::Identity();
+  X_C2C1.translation() = Eigen::Vector3d(0.0, 0.0, -kForward_m);
+  cv::Mat flow(camera.height_px(), camera.width_px(), CV_32FC2);
+  for (int l = 0; l < flow.rows; ++l) {
+    for (int k = 0; k < flow.cols; ++k) {
+      const Eigen::Vector2d q = camera.Project(X_C2C1 * (kWall_m * camera.Normalized(k, l)));
+      flow.at<cv::Vec2f>(l, k) =
+          cv::Vec2f(static_cast<float>(q.x() - k), static_cast<float>(q.y() - l));
+    }
+  }
+  flow.at<cv::Vec2f>(10, 10) = cv::Vec2f(std::nanf(""), std::nanf(""));
+  cv::Mat image(camera.height_px(), camera.width_px(), CV_8UC1);
+  cv::randu(image, 0, 255);
+  const nav::DepthMap depth = nav::DepthFromFlow(flow, image, camera, X_C2C1);
+  const int cx = static_cast<int>(camera.c_x_px()), cy = static_cast<int>(camera.c_y_px());
+  EXPECT_EQ(depth.depth_m.at<float>(cy, cx), nav::kInvalidDepth_m);
+  EXPECT_EQ(depth.depth_m.at<float>(10, 10), nav::kInvalidDepth_m);
+  EXPECT_EQ(depth.confidence.at<float>(cy, cx), 0.0f);
+  // Far from the epipole the parallax is ample and the depth exact.
+  EXPECT_NEAR(depth.depth_m.at<float>(5, 5), kWall_m, kExactFlowDepthRelTol * kWall_m);
+}
+
+TEST(DepthOptions, ValidatorNamesBadFields) {
+  nav::DepthOptions o;
+  EXPECT_TRUE(o.Problems().empty());
+  o.min_parallax_px = -1.0;
+  o.max_depth_m = 0.0;
+  const std::string problems = o.Problems();
+  EXPECT_NE(problems.find("min_parallax_px"), std::string::npos);
+  EXPECT_NE(problems.find("max_depth_m"), std::string::npos);
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace fbn::sim
