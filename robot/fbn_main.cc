@@ -18,7 +18,9 @@ int main(int argc, char** argv) {
   AddSceneCommand(app);
   AddRenderCommand(app);
   AddSimulateCommand(app);
+  AddDriveCommand(app);
   AddFlowCommands(app);
+  AddPlanCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
