@@ -75,41 +75,94 @@ double EdgeSquares(const cv::Mat& a) {
   return sum;
 }
 
+/// Σ over 4-neighbour edges of ψ(‖w_i − w_j‖²), ψ(s²) = 2ε²(√(1 + s²/ε²) − 1).
+double RobustEdgeSum(const cv::Mat& u, const cv::Mat& v, double epsilon) {
+  const double e2 = epsilon * epsilon;
+  double sum = 0.0;
+  for (int l = 0; l < u.rows; ++l) {
+    const float* pu = u.ptr<float>(l);
+    const float* pv = v.ptr<float>(l);
+    const float* bu = l + 1 < u.rows ? u.ptr<float>(l + 1) : nullptr;
+    const float* bv = l + 1 < u.rows ? v.ptr<float>(l + 1) : nullptr;
+    for (int k = 0; k < u.cols; ++k) {
+      if (k + 1 < u.cols) {
+        const double du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
+        sum += 2.0 * e2 * (std::sqrt(1.0 + (du * du + dv * dv) / e2) - 1.0);
+      }
+      if (bu != nullptr) {
+        const double du = bu[k] - pu[k], dv = bv[k] - pv[k];
+        sum += 2.0 * e2 * (std::sqrt(1.0 + (du * du + dv * dv) / e2) - 1.0);
+      }
+    }
+  }
+  return sum;
+}
+
 /// out = L·x for the grid Laplacian with Neumann boundary, x interleaved (u, v) per pixel.
 /// Adds alpha·L·x to out (out must hold the data part already).
-void AddLaplacian(const float* x, float* out, int w, int h, float alpha) {
+void AddLaplacian(const float* x, float* out, int w, int h, float alpha, const float* right,
+                  const float* down) {
   for (int l = 0; l < h; ++l) {
     for (int k = 0; k < w; ++k) {
-      const int i = 2 * (l * w + k);
+      const int c = l * w + k;
+      const int i = 2 * c;
+      const float wl = k > 0 ? (right != nullptr ? right[c - 1] : 1.0f) : 0.0f;
+      const float wr = k + 1 < w ? (right != nullptr ? right[c] : 1.0f) : 0.0f;
+      const float wu = l > 0 ? (down != nullptr ? down[c - w] : 1.0f) : 0.0f;
+      const float wd = l + 1 < h ? (down != nullptr ? down[c] : 1.0f) : 0.0f;
       float su = 0.0f, sv = 0.0f;
-      int deg = 0;
       if (k > 0) {
-        su += x[i - 2];
-        sv += x[i - 1];
-        ++deg;
+        su += wl * x[i - 2];
+        sv += wl * x[i - 1];
       }
       if (k + 1 < w) {
-        su += x[i + 2];
-        sv += x[i + 3];
-        ++deg;
+        su += wr * x[i + 2];
+        sv += wr * x[i + 3];
       }
       if (l > 0) {
-        su += x[i - 2 * w];
-        sv += x[i - 2 * w + 1];
-        ++deg;
+        su += wu * x[i - 2 * w];
+        sv += wu * x[i - 2 * w + 1];
       }
       if (l + 1 < h) {
-        su += x[i + 2 * w];
-        sv += x[i + 2 * w + 1];
-        ++deg;
+        su += wd * x[i + 2 * w];
+        sv += wd * x[i + 2 * w + 1];
       }
-      out[i] += alpha * (static_cast<float>(deg) * x[i] - su);
-      out[i + 1] += alpha * (static_cast<float>(deg) * x[i + 1] - sv);
+      const float deg = wl + wr + wu + wd;
+      out[i] += alpha * (deg * x[i] - su);
+      out[i + 1] += alpha * (deg * x[i + 1] - sv);
     }
   }
 }
 
-int Degree(int k, int l, int w, int h) { return (k > 0) + (k + 1 < w) + (l > 0) + (l + 1 < h); }
+const float* EdgeWeightsOrNull(const cv::Mat& m) { return m.empty() ? nullptr : m.ptr<float>(); }
+
+/// Robust-smoothness edge weights ψ'(d²) = ε/√(d² + ε²) of the flow (u, v), d² = ‖w_i − w_j‖²,
+/// for the edge to the right (0 in the last column) and the edge below (0 in the last row).
+void SmoothnessWeights(const cv::Mat& u, const cv::Mat& v, double epsilon, cv::Mat& right,
+                       cv::Mat& down) {
+  const int w = u.cols, h = u.rows;
+  right = cv::Mat::zeros(h, w, CV_32FC1);
+  down = cv::Mat::zeros(h, w, CV_32FC1);
+  const float e2 = static_cast<float>(epsilon * epsilon), e = static_cast<float>(epsilon);
+  for (int l = 0; l < h; ++l) {
+    const float* pu = u.ptr<float>(l);
+    const float* pv = v.ptr<float>(l);
+    const float* bu = l + 1 < h ? u.ptr<float>(l + 1) : nullptr;
+    const float* bv = l + 1 < h ? v.ptr<float>(l + 1) : nullptr;
+    float* r = right.ptr<float>(l);
+    float* d = down.ptr<float>(l);
+    for (int k = 0; k < w; ++k) {
+      if (k + 1 < w) {
+        const float du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
+        r[k] = e / std::sqrt(du * du + dv * dv + e2);
+      }
+      if (bu != nullptr) {
+        const float du = bu[k] - pu[k], dv = bv[k] - pv[k];
+        d[k] = e / std::sqrt(du * du + dv * dv + e2);
+      }
+    }
+  }
+}
 
 /// The matrix-free operator on interleaved vectors.
 class ClgOperator {
@@ -120,7 +173,9 @@ class ClgOperator {
         alpha_(static_cast<float>(s.alpha)),
         j11_(s.j11.ptr<float>()),
         j12_(s.j12.ptr<float>()),
-        j22_(s.j22.ptr<float>()) {}
+        j22_(s.j22.ptr<float>()),
+        right_(EdgeWeightsOrNull(s.edge_right)),
+        down_(EdgeWeightsOrNull(s.edge_down)) {}
 
   void Apply(const float* x, float* out) const {
     const int n = w_ * h_;
@@ -128,7 +183,7 @@ class ClgOperator {
       out[2 * i] = j11_[i] * x[2 * i] + j12_[i] * x[2 * i + 1];
       out[2 * i + 1] = j12_[i] * x[2 * i] + j22_[i] * x[2 * i + 1];
     }
-    AddLaplacian(x, out, w_, h_, alpha_);
+    AddLaplacian(x, out, w_, h_, alpha_, right_, down_);
   }
 
  private:
@@ -137,6 +192,8 @@ class ClgOperator {
   const float* j11_;
   const float* j12_;
   const float* j22_;
+  const float* right_;
+  const float* down_;
 };
 
 std::vector<float> Interleave(const cv::Mat& a, const cv::Mat& b) {
@@ -193,6 +250,33 @@ void ResizeFlow(cv::Mat& u, cv::Mat& v, cv::Size size) {
   v = v2 * sy;
 }
 
+/// One row of q = A·p with unit edge weights (the zero ghosts of p drop missing neighbours).
+void UnitRow(const float* __restrict pu, const float* __restrict pv, const float* __restrict d1,
+             const float* __restrict d2, const float* __restrict o, float alpha, std::ptrdiff_t pw,
+             int w, float* __restrict qu, float* __restrict qv) {
+  for (int k = 0; k < w; ++k) {
+    const float nu = pu[k - 1] + pu[k + 1] + pu[k - pw] + pu[k + pw];
+    const float nv = pv[k - 1] + pv[k + 1] + pv[k - pw] + pv[k + pw];
+    qu[k] = d1[k] * pu[k] + o[k] * pv[k] - alpha * nu;
+    qv[k] = o[k] * pu[k] + d2[k] * pv[k] - alpha * nv;
+  }
+}
+
+/// One row of q = A·p with edge weights wr (to the right) and wd (below).
+void WeightedRow(const float* __restrict pu, const float* __restrict pv, const float* __restrict d1,
+                 const float* __restrict d2, const float* __restrict o, const float* __restrict wr,
+                 const float* __restrict wd, float alpha, std::ptrdiff_t pw, int w,
+                 float* __restrict qu, float* __restrict qv) {
+  for (int k = 0; k < w; ++k) {
+    const float nu =
+        wr[k - 1] * pu[k - 1] + wr[k] * pu[k + 1] + wd[k - pw] * pu[k - pw] + wd[k] * pu[k + pw];
+    const float nv =
+        wr[k - 1] * pv[k - 1] + wr[k] * pv[k + 1] + wd[k - pw] * pv[k - pw] + wd[k] * pv[k + pw];
+    qu[k] = d1[k] * pu[k] + o[k] * pv[k] - alpha * nu;
+    qv[k] = o[k] * pu[k] + d2[k] * pv[k] - alpha * nv;
+  }
+}
+
 }  // namespace
 
 std::string LkHsFlowOptions::Problems() const {
@@ -206,6 +290,9 @@ std::string LkHsFlowOptions::Problems() const {
   }
   if (!(smoothness > 0.0) || !std::isfinite(smoothness)) {
     out << "smoothness must be finite and > 0, is " << smoothness << "\n";
+  }
+  if (!(smoothness_epsilon >= 0.0) || !std::isfinite(smoothness_epsilon)) {
+    out << "smoothness_epsilon must be finite and >= 0, is " << smoothness_epsilon << "\n";
   }
   if (warps_per_level < 1) out << "warps_per_level must be >= 1, is " << warps_per_level << "\n";
   if (!(cg_tolerance > 0.0 && cg_tolerance < 1.0)) {
@@ -230,7 +317,8 @@ void LkHsFlowOptions::Validate() const {
 }
 
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
-                         const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha) {
+                         const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
+                         double smoothness_epsilon) {
   cv::Mat mean = 0.5 * (image1 + image2_warped);
   cv::Mat ix, iy;
   Derivatives(mean, ix, iy);
@@ -249,6 +337,8 @@ ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, co
   s.u = u.isContinuous() ? u : u.clone();
   s.v = v.isContinuous() ? v : v.clone();
   s.alpha = alpha;
+  if (smoothness_epsilon > 0.0)
+    SmoothnessWeights(s.u, s.v, smoothness_epsilon, s.edge_right, s.edge_down);
   return s;
 }
 
@@ -267,7 +357,8 @@ void ClgRightHandSide(const ClgSystem& system, cv::Mat& rhs_u, cv::Mat& rhs_v) {
   std::vector<float> b = Interleave(system.j13, system.j23);
   for (float& e : b) e = -e;
   std::vector<float> lap(x.size(), 0.0f);
-  AddLaplacian(x.data(), lap.data(), w, h, static_cast<float>(system.alpha));
+  AddLaplacian(x.data(), lap.data(), w, h, static_cast<float>(system.alpha),
+               EdgeWeightsOrNull(system.edge_right), EdgeWeightsOrNull(system.edge_down));
   for (std::size_t i = 0; i < b.size(); ++i) b[i] -= lap[i];
   Deinterleave(b, w, h, rhs_u, rhs_v);
 }
@@ -287,6 +378,18 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   // Per padded pixel: a11, a22 (the diagonal), a12, and the inverse block (i11, i12, i22).
   std::vector<float> a11(plane, 0.0f), a22(plane, 0.0f), a12(plane, 0.0f), i11(plane, 0.0f),
       i12(plane, 0.0f), i22(plane, 0.0f), b(n, 0.0f);
+  // Edge weights to the right and below, per padded pixel (0 across the image border).
+  std::vector<float> er(plane, 0.0f), ed(plane, 0.0f);
+  const float* right = EdgeWeightsOrNull(system.edge_right);
+  const float* down = EdgeWeightsOrNull(system.edge_down);
+  const bool weighted = right != nullptr || down != nullptr;
+  for (int l = 0; l < h; ++l) {
+    for (int k = 0; k < w; ++k) {
+      const int c = l * w + k;
+      er[at(l, k)] = k + 1 < w ? (right != nullptr ? right[c] : 1.0f) : 0.0f;
+      ed[at(l, k)] = l + 1 < h ? (down != nullptr ? down[c] : 1.0f) : 0.0f;
+    }
+  }
   cv::Mat bu, bv;
   ClgRightHandSide(system, bu, bv);
   for (int l = 0; l < h; ++l) {
@@ -295,7 +398,8 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
     const float* j22 = system.j22.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
       const std::size_t i = at(l, k);
-      const float d = alpha * static_cast<float>(Degree(k, l, w, h));
+      const std::size_t c = at(l, k);
+      const float d = alpha * (er[c - 1] + er[c] + ed[c - static_cast<std::size_t>(pw)] + ed[c]);
       a11[i] = j11[k] + d;
       a12[i] = j12[k];
       a22[i] = j22[k] + d;
@@ -320,11 +424,10 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       const float* __restrict d1 = a11.data() + i0;
       const float* __restrict d2 = a22.data() + i0;
       const float* __restrict o = a12.data() + i0;
-      for (int k = 0; k < w; ++k) {
-        const float nu = pu[k - 1] + pu[k + 1] + pu[k - pw] + pu[k + pw];
-        const float nv = pv[k - 1] + pv[k + 1] + pv[k - pw] + pv[k + pw];
-        qu[k] = d1[k] * pu[k] + o[k] * pv[k] - alpha * nu;
-        qv[k] = o[k] * pu[k] + d2[k] * pv[k] - alpha * nv;
+      if (weighted) {
+        WeightedRow(pu, pv, d1, d2, o, er.data() + i0, ed.data() + i0, alpha, pw, w, qu, qv);
+      } else {
+        UnitRow(pu, pv, d1, d2, o, alpha, pw, w, qu, qv);
       }
     }
     return static_cast<double>(Vec(p).dot(Vec(q)));
@@ -384,13 +487,17 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   return result;
 }
 
-double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha) {
+double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha,
+                  double smoothness_epsilon) {
   cv::Mat uv[2];
   cv::split(flow, uv);
   cv::Mat warped, valid;
   Warp(image2, uv[0], uv[1], warped, valid);
   cv::Mat diff = warped - image1;
   diff.setTo(0.0f, valid == 0);
+  if (smoothness_epsilon > 0.0) {
+    return diff.dot(diff) + alpha * RobustEdgeSum(uv[0], uv[1], smoothness_epsilon);
+  }
   return diff.dot(diff) + alpha * (EdgeSquares(uv[0]) + EdgeSquares(uv[1]));
 }
 
@@ -435,7 +542,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
     const cv::Mat& i1 = pyr1[static_cast<std::size_t>(level)];
     const cv::Mat& i2 = pyr2[static_cast<std::size_t>(level)];
     if (u.size() != i1.size()) ResizeFlow(u, v, i1.size());
-    double energy = FlowEnergy(i1, i2, Merge(u, v), o.smoothness);
+    double energy = FlowEnergy(i1, i2, Merge(u, v), o.smoothness, o.smoothness_epsilon);
     for (int warp = 0; warp < o.warps_per_level; ++warp) {
       WarpReport rep;
       rep.level = level;
@@ -445,8 +552,8 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       rep.energy_before = energy;
       cv::Mat warped, valid;
       Warp(i2, u, v, warped, valid);
-      const ClgSystem system =
-          BuildClgSystem(i1, warped, valid, u, v, o.window_sigma_px, o.smoothness);
+      const ClgSystem system = BuildClgSystem(i1, warped, valid, u, v, o.window_sigma_px,
+                                              o.smoothness, o.smoothness_epsilon);
       cv::Mat du, dv;
       const CgResult cg = SolveClgIncrement(system, o.cg_tolerance, o.cg_max_iterations, du, dv);
       rep.cg_iterations = cg.iterations;
@@ -460,7 +567,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
           cv::medianBlur(cu, cu, o.median_filter_px);
           cv::medianBlur(cv, cv, o.median_filter_px);
         }
-        const double e = FlowEnergy(i1, i2, Merge(cu, cv), o.smoothness);
+        const double e = FlowEnergy(i1, i2, Merge(cu, cv), o.smoothness, o.smoothness_epsilon);
         if (e <= energy) {
           u = cu;
           v = cv;

@@ -41,6 +41,10 @@ struct LkHsFlowOptions {
   double window_sigma_px = 2.0;
   /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
   double smoothness = 0.002;
+  /// ε of a robust (Charbonnier) smoothness penalty on flow differences, px; 0: quadratic, the
+  /// paper's Horn–Schunck. With ε > 0 the edges are reweighted each warp (lagged IRLS), so flow
+  /// edges at motion boundaries cost less.
+  double smoothness_epsilon = 0.0;
   /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
   int warps_per_level = 1;
   /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
@@ -106,13 +110,19 @@ struct ClgSystem {
   cv::Mat j11, j12, j22, j13, j23;
   cv::Mat u, v;
   double alpha = 0.0;
+  /// Smoothness weight of the edge to the right / below each pixel (0 in the last column / row);
+  /// empty: all 1 (Horn–Schunck). L is then the weighted Laplacian Σ_j g_ij (x_i − x_j).
+  cv::Mat edge_right, edge_down;
 };
 
 /// Builds the system for images on a 0…1 scale (CV_32FC1): image2_warped = I₂(x + w), valid
 /// (CV_8UC1) non-zero where x + w lies inside image 2; the data term is dropped elsewhere.
 /// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂.
+/// With smoothness_epsilon = ε > 0 the edges get the lagged IRLS weights ψ'(‖w_i − w_j‖²) =
+/// ε/√(‖w_i − w_j‖² + ε²) of the current flow (Charbonnier smoothness, FlowEnergy).
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
-                         const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha);
+                         const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
+                         double smoothness_epsilon = 0.0);
 
 /// A·(du, dv) = (J_ρ + α L)(du, dv), into out_u, out_v (allocated CV_32FC1).
 void ApplyClgOperator(const ClgSystem& system, const cv::Mat& du, const cv::Mat& dv, cv::Mat& out_u,
@@ -134,7 +144,10 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
 
 /// The nonlinear energy of flow (CV_32FC2) on images on a 0…1 scale: Σ (I₂(x + w) − I₁)² over
 /// pixels whose x + w lies inside image 2, plus α Σ_edges ‖w_i − w_j‖².
-double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha);
+/// With smoothness_epsilon = ε > 0 the smoothness is α Σ_edges ψ(‖w_i − w_j‖²) with the
+/// Charbonnier ψ(s²) = 2ε²(√(1 + s²/ε²) − 1) (≈ s² for s ≪ ε, ≈ 2ε·s beyond).
+double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha,
+                  double smoothness_epsilon = 0.0);
 /// @}
 
 }  // namespace fbn::nav

@@ -129,16 +129,53 @@ TEST(LkHsFlow, EnergyDoesNotIncreaseAcrossWarps) {
   }
 }
 
+TEST(LkHsFlow, RobustSmoothnessRecoversTranslationWithoutRaisingEnergy) {
+  constexpr double kDx = 2.3, kDy = -1.4;
+  LkHsFlowOptions options;
+  options.smoothness_epsilon = 0.05;
+  options.warps_per_level = 2;
+  LkHsFlow flow(options);
+  const cv::Mat result = flow.Compute(Texture(0, 0), Texture(kDx, kDy));
+  EXPECT_LE(CompareFlow(UniformFlow(kDx, kDy), result, InteriorMask()).mean_epe_px,
+            kMaxTranslationEpe_px);
+  for (const WarpReport& w : flow.last_report().warps) {
+    EXPECT_LE(w.energy_after, w.energy_before * (1.0 + kEnergyRelTol))
+        << "level " << w.level << " warp " << w.warp;
+  }
+}
+
+TEST(ClgCg, WeightedSmoothnessReachesStatedResidual) {
+  const cv::Mat i1 = Texture(0, 0) / 255.0, i2 = Texture(0.6, 0.3) / 255.0;
+  // A flow with a step, so the robust edge weights vary.
+  cv::Mat u = cv::Mat::zeros(i1.size(), CV_32FC1), v = cv::Mat::zeros(i1.size(), CV_32FC1);
+  u(cv::Rect(0, 0, kSize_px / 2, kSize_px)) = 1.0f;
+  const cv::Mat valid = cv::Mat::ones(i1.size(), CV_8UC1);
+  const ClgSystem system =
+      BuildClgSystem(i1, i2, valid, u, v, 1.0, LkHsFlowOptions{}.smoothness, 0.05);
+  ASSERT_FALSE(system.edge_right.empty());
+  cv::Mat du, dv;
+  const CgResult cg = SolveClgIncrement(system, kCgTolerance, 5000, du, dv);
+  EXPECT_LE(cg.relative_residual, kCgTolerance);
+  cv::Mat au, av, bu, bv;
+  ApplyClgOperator(system, du, dv, au, av);
+  ClgRightHandSide(system, bu, bv);
+  const double r = std::sqrt(cv::norm(bu - au, cv::NORM_L2SQR) + cv::norm(bv - av, cv::NORM_L2SQR));
+  const double b = std::sqrt(cv::norm(bu, cv::NORM_L2SQR) + cv::norm(bv, cv::NORM_L2SQR));
+  EXPECT_LE(r / b, kResidualSlack * kCgTolerance);
+}
+
 TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
   LkHsFlowOptions o;
   EXPECT_TRUE(o.Problems().empty());
   o.smoothness = -1.0;
   o.scale_factor = 1.5;
   o.median_filter_px = 4;
+  o.smoothness_epsilon = -0.1;
   const std::string problems = o.Problems();
   EXPECT_NE(problems.find("smoothness"), std::string::npos);
   EXPECT_NE(problems.find("scale_factor"), std::string::npos);
   EXPECT_NE(problems.find("median_filter_px"), std::string::npos);
+  EXPECT_NE(problems.find("smoothness_epsilon"), std::string::npos);
   EXPECT_THROW(LkHsFlow{o}, std::invalid_argument);
 }
 

@@ -18,8 +18,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr double kRobustSmoothnessEpsilon_px = 0.05;
+constexpr int kRobustWarpsPerLevel = 2;
+
 struct PairErrors {
-  FlowError fbn, farneback, dis_fast, dis_medium;
+  FlowError fbn, fbn_robust, farneback, dis_fast, dis_medium;
 };
 
 fs::path PairDir(const std::string& name) {
@@ -35,15 +38,23 @@ PairErrors Evaluate(const std::string& name) {
   PairErrors e;
   LkHsFlow fbn;
   e.fbn = CompareFlow(gt, fbn.Compute(i1, i2));
+  // The robust-smoothness variant (docs/flow.md), reported beside the default.
+  LkHsFlowOptions robust_options;
+  robust_options.smoothness_epsilon = kRobustSmoothnessEpsilon_px;
+  robust_options.warps_per_level = kRobustWarpsPerLevel;
+  LkHsFlow robust(robust_options);
+  e.fbn_robust = CompareFlow(gt, robust.Compute(i1, i2));
   FarnebackFlow farneback;
   e.farneback = CompareFlow(gt, farneback.Compute(i1, i2));
   DisFlow dis_fast(DisFlow::Preset::kFast);
   e.dis_fast = CompareFlow(gt, dis_fast.Compute(i1, i2));
   DisFlow dis_medium(DisFlow::Preset::kMedium);
   e.dis_medium = CompareFlow(gt, dis_medium.Compute(i1, i2));
-  std::printf("%s mean EPE px: fbn %.3f, farneback %.3f, dis-fast %.3f, dis-medium %.3f\n",
-              name.c_str(), e.fbn.mean_epe_px, e.farneback.mean_epe_px, e.dis_fast.mean_epe_px,
-              e.dis_medium.mean_epe_px);
+  std::printf(
+      "%s mean EPE px: fbn %.3f, fbn robust %.3f, farneback %.3f, dis-fast %.3f, dis-medium "
+      "%.3f\n",
+      name.c_str(), e.fbn.mean_epe_px, e.fbn_robust.mean_epe_px, e.farneback.mean_epe_px,
+      e.dis_fast.mean_epe_px, e.dis_medium.mean_epe_px);
   return e;
 }
 
@@ -57,6 +68,7 @@ TEST_P(MiddleburyFlow, BeatsFarneback) {
   const PairErrors e = Evaluate(name);
   ASSERT_GT(e.fbn.pixel_count, 0);
   EXPECT_LT(e.fbn.mean_epe_px, e.farneback.mean_epe_px);
+  EXPECT_LT(e.fbn_robust.mean_epe_px, e.fbn.mean_epe_px);
 }
 
 INSTANTIATE_TEST_SUITE_P(Training, MiddleburyFlow, ::testing::Values("RubberWhale", "Venus"));
