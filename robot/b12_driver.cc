@@ -1,0 +1,413 @@
+#include "robot/b12_driver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <utility>
+#include <variant>
+
+#include "robot/b12_protocol.h"
+#include "robot/serial_port.h"
+
+namespace fbn::robot {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kTicksPerSecond = 256.0;
+constexpr std::uint32_t kReportItems = 0xA0A7A;  ///< CLK BBS BPX BPY TPH TVE TSF RVE RSF
+constexpr std::uint16_t kNoBumps = 0xFFFF;
+constexpr std::uint16_t kStatusBusy = 0x01;  ///< see b12_emulator.h: unverified on hardware
+constexpr std::uint8_t kBumpBits = 0x3F;     ///< six switches
+constexpr int kMaxFence = 0xFF;              ///< UM takes 8 bits
+/// The watchdog is re-armed when this fraction of its period has passed.
+constexpr double kWatchdogRefreshFraction = 0.25;
+/// Longest single wait on the line inside a loop, so the watchdog is fed in time.
+constexpr auto kPumpSlice = std::chrono::milliseconds(20);
+/// After a timeout or bump the driver waits this long for the axes to come to rest.
+constexpr double kHaltSettle_s = 5.0;
+constexpr std::string_view kWatchdogMessage = "WDT";
+
+Clock::duration Seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+int LowestClosedSwitch(std::uint8_t closed) {
+  for (int i = 0; i < 8; ++i) {
+    if ((closed & (1u << i)) != 0) return i;
+  }
+  return 0;
+}
+
+const char* kSwitchNames[] = {"front", "front_left", "rear_left",
+                              "rear",  "rear_right", "front_right"};
+
+}  // namespace
+
+struct B12Robot::Impl {
+  Impl(std::string path, const B12RobotOptions& opts)
+      : device(std::move(path)), options(opts), pose(opts.start_W) {
+    const std::string problems = ValidateB12Config(opts.config);
+    if (!problems.empty()) throw std::invalid_argument("B12 config: " + problems);
+    backoff_s = opts.config.reconnect_backoff_initial_s;
+    translate_velocity_mps = opts.config.max_translate_velocity_mps;
+    rotate_velocity_radps = opts.config.max_rotate_velocity_radps;
+  }
+
+  double CountsPerRad() const {
+    return options.config.rotate_counts_per_rev / (2.0 * std::numbers::pi);
+  }
+  std::uint32_t Ticks(double s) const {
+    return static_cast<std::uint32_t>(std::clamp(std::round(s * kTicksPerSecond), 1.0, 65535.0));
+  }
+
+  // ---- the line ----
+  HalStatus Fail(HalStatus status) {
+    // Attempt a halt, then drop the line; later calls reconnect.
+    if (port.is_open()) {
+      (void)port.WriteAll(b12::FormatCommand("TH") + b12::FormatCommand("RH"),
+                          std::chrono::milliseconds(100));
+    }
+    port.Close();
+    connected = false;
+    last_error = status;
+    next_attempt = Clock::now() + Seconds(backoff_s);
+    backoff_s = std::min(2.0 * backoff_s, options.config.reconnect_backoff_max_s);
+    return status;
+  }
+
+  HalStatus Send(const std::string& bytes) {
+    if (!port.is_open()) return {HalError::kDisconnected, "serial line not open"};
+    HalStatus status = port.WriteAll(bytes);
+    if (!status.ok()) return Fail(status);
+    return {};
+  }
+  HalStatus Command(std::string_view mnemonic) { return Send(b12::FormatCommand(mnemonic)); }
+  HalStatus Command(std::string_view mnemonic, std::uint32_t value) {
+    const std::optional<std::string> text = b12::FormatCommand(mnemonic, value);
+    if (!text) {
+      return {HalError::kDevice, std::string(mnemonic) + " argument " + std::to_string(value) +
+                                     " does not fit its width"};
+    }
+    return Send(*text);
+  }
+
+  /// Re-arms WD when due.
+  HalStatus KeepAlive() {
+    const auto now = Clock::now();
+    if (now - last_watchdog <
+        Seconds(kWatchdogRefreshFraction * options.config.watchdog_period_s)) {
+      return {};
+    }
+    last_watchdog = now;
+    return Command("WD", Ticks(options.config.watchdog_period_s));
+  }
+
+  /// Reads what the line has (waiting up to timeout) and digests every complete line.
+  HalStatus Pump(Clock::duration timeout) {
+    if (!port.is_open()) return {HalError::kDisconnected, "serial line not open"};
+    const SerialRead read = port.Read(timeout);
+    if (!read.status.ok() && read.status.error != HalError::kTimeout) return Fail(read.status);
+    splitter.Feed(read.bytes);
+    while (std::optional<b12::LineSplitter::Line> line = splitter.Next()) {
+      // Prompts pile up when commands go back to back ("***TW 0"): ParseLine drops one.
+      const std::string_view text = line->text;
+      const std::size_t extra = std::min(text.find_first_not_of('*'), text.size());
+      const b12::Reply reply = b12::ParseLine(text.substr(extra > 0 ? extra - 1 : 0));
+      if (const auto* message = std::get_if<b12::BaseMessage>(&reply)) {
+        if (message->text.starts_with(kWatchdogMessage)) ++watchdog_messages;
+      } else if (const auto* item = std::get_if<b12::TaggedValue>(&reply)) {
+        Digest(*item);
+      }
+    }
+    return {};
+  }
+
+  void Digest(const b12::TaggedValue& item) {
+    if (b12::IsReportTag(item.tag)) {
+      if (std::optional<b12::StatusReport> report = assembler.Add(item)) OnReport(*report);
+    } else if (item.tag == "TW") {
+      pending_tw = item.value;
+    } else if (item.tag == "RW") {
+      OnEncoders(pending_tw.value_or(last_tw.value_or(0)), item.value);
+      pending_tw.reset();
+      ++encoder_replies;
+    } else if (item.tag == "UM") {
+      if (static_cast<int>(item.value) == fence) fence_passed = true;
+    }
+  }
+
+  void OnEncoders(std::uint32_t tw, std::uint32_t rw) {
+    if (!last_tw || !last_rw) {
+      last_tw = tw;
+      last_rw = rw;
+      return;
+    }
+    const double ds_m = static_cast<double>(static_cast<std::int32_t>(tw - *last_tw)) /
+                        options.config.translate_counts_per_m;
+    // The base counts clockwise positive; REP-103 is counter-clockwise.
+    const double dyaw_rad =
+        -static_cast<double>(static_cast<std::int32_t>(rw - *last_rw)) / CountsPerRad();
+    const double mid = pose.yaw_rad + 0.5 * dyaw_rad;
+    pose.x_m += ds_m * std::cos(mid);
+    pose.y_m += ds_m * std::sin(mid);
+    pose.yaw_rad = std::remainder(pose.yaw_rad + dyaw_rad, 2.0 * std::numbers::pi);
+    last_tw = tw;
+    last_rw = rw;
+  }
+
+  void OnReport(const b12::StatusReport& report) {
+    ++reports;
+    const std::uint16_t bbs = report.bumps.value_or(kNoBumps);
+    closed_switches = static_cast<std::uint8_t>(~bbs & kBumpBits);
+    if (closed_switches != 0) pending_bumps |= closed_switches;
+    if (!fence_passed) return;
+    const bool translate_rest = report.translate_velocity.value_or(0) == 0 &&
+                                (report.translate_status.value_or(0) & kStatusBusy) == 0;
+    const bool rotate_rest = report.rotate_velocity.value_or(0) == 0 &&
+                             (report.rotate_status.value_or(0) & kStatusBusy) == 0;
+    at_rest = translate_rest && rotate_rest;
+    fresh_report = true;
+  }
+
+  /// Sends UM n; reports count for rest only after its echo.
+  HalStatus Fence() {
+    fence = fence % kMaxFence + 1;
+    fence_passed = false;
+    at_rest = false;
+    return Command("UM", static_cast<std::uint32_t>(fence));
+  }
+
+  /// Queries TW and RW and waits for the answer (reply_timeout_s).
+  HalStatus ReadEncoders() {
+    const int before = encoder_replies;
+    HalStatus status = Send(b12::FormatCommand("TW") + b12::FormatCommand("RW"));
+    if (!status.ok()) return status;
+    const auto deadline = Clock::now() + Seconds(options.config.reply_timeout_s);
+    while (encoder_replies == before) {
+      if (Clock::now() >= deadline) {
+        return Fail(
+            {HalError::kTimeout,
+             "no TW/RW reply within " + std::to_string(options.config.reply_timeout_s) + " s"});
+      }
+      if (HalStatus s = KeepAlive(); !s.ok()) return s;
+      if (HalStatus s = Pump(kPumpSlice); !s.ok()) return s;
+    }
+    return {};
+  }
+
+  HalStatus ConnectNow() {
+    HalStatus status = port.Open(device, options.config.baud);
+    if (!status.ok()) return Fail(status);
+    splitter.Clear();
+    assembler = b12::ReportAssembler();
+    pending_tw.reset();
+    last_tw.reset();
+    last_rw.reset();
+    connected = true;
+    const B12Config& c = options.config;
+    std::string setup = b12::FormatCommand("HD");
+    auto add = [&](std::string_view m, double v) {
+      setup +=
+          b12::FormatCommand(m, static_cast<std::uint32_t>(std::clamp(std::round(v), 0.0, 65535.0)))
+              .value();
+    };
+    add("TV", translate_velocity_mps * c.translate_counts_per_m);
+    add("TA", c.max_translate_acceleration_mps2 * c.translate_counts_per_m);
+    add("RV", rotate_velocity_radps * CountsPerRad());
+    add("RA", c.max_rotate_acceleration_radps2 * CountsPerRad());
+    setup += b12::FormatCommand("SD", kReportItems).value();
+    add("SP", Ticks(c.report_period_s));
+    add("WD", Ticks(c.watchdog_period_s));
+    last_watchdog = Clock::now();
+    if (HalStatus s = Send(setup); !s.ok()) return s;
+    if (HalStatus s = ReadEncoders(); !s.ok()) return s;
+    backoff_s = c.reconnect_backoff_initial_s;
+    last_error = {};
+    return {};
+  }
+
+  /// Reconnects if the line is down and the backoff has passed.
+  HalStatus EnsureConnected() {
+    if (connected) return KeepAlive();
+    if (Clock::now() < next_attempt) {
+      return {HalError::kDisconnected, "line down (" + last_error.message + "); retrying"};
+    }
+    return ConnectNow();
+  }
+
+  /// Halts and waits (briefly) for rest; best effort.
+  void HaltAndSettle() {
+    if (!Command("TH").ok() || !Command("RH").ok() || !Fence().ok()) return;
+    const auto deadline = Clock::now() + Seconds(kHaltSettle_s);
+    while (!(fence_passed && at_rest) && Clock::now() < deadline) {
+      if (!KeepAlive().ok() || !Pump(kPumpSlice).ok()) return;
+    }
+    (void)ReadEncoders();
+  }
+
+  MotionResult Faulted(const HalStatus& status) {
+    MotionResult result;
+    result.outcome = MotionOutcome::kFault;
+    result.status = status;
+    return result;
+  }
+
+  MotionResult Bumped() {
+    const int index = LowestClosedSwitch(pending_bumps);
+    pending_bumps = 0;
+    HaltAndSettle();
+    MotionResult result;
+    result.outcome = MotionOutcome::kBumped;
+    result.bump = BumpReport{index, index < 6 ? kSwitchNames[index] : "unknown",
+                             std::chrono::duration<double>(Clock::now() - created).count()};
+    return result;
+  }
+
+  /// The loop of WaitUntilIdle (until_rest) and Wait (!until_rest).
+  MotionResult Run(double duration_s, bool until_rest) {
+    if (HalStatus s = EnsureConnected(); !s.ok()) return Faulted(s);
+    const auto deadline = Clock::now() + Seconds(std::max(0.0, duration_s));
+    while (true) {
+      if (pending_bumps != 0) return Bumped();
+      if (until_rest && fence_passed && at_rest) {
+        if (HalStatus s = ReadEncoders(); !s.ok()) return Faulted(s);
+        return {};
+      }
+      const auto now = Clock::now();
+      if (now >= deadline) {
+        if (!until_rest) {
+          if (HalStatus s = ReadEncoders(); !s.ok()) return Faulted(s);
+          return {};
+        }
+        HaltAndSettle();
+        MotionResult result;
+        result.outcome = MotionOutcome::kTimeout;
+        return result;
+      }
+      if (HalStatus s = KeepAlive(); !s.ok()) return Faulted(s);
+      if (HalStatus s = Pump(std::min<Clock::duration>(kPumpSlice, deadline - now)); !s.ok()) {
+        return Faulted(s);
+      }
+      if (fresh_report) {
+        fresh_report = false;
+        // Odometry while moving: one query per report.
+        if (HalStatus s = Send(b12::FormatCommand("TW") + b12::FormatCommand("RW")); !s.ok()) {
+          return Faulted(s);
+        }
+      }
+    }
+  }
+
+  HalStatus Motion(std::string_view positive, std::string_view negative, double counts) {
+    if (HalStatus s = EnsureConnected(); !s.ok()) return s;
+    const double magnitude = std::round(std::abs(counts));
+    if (magnitude > 4294967295.0) return {HalError::kDevice, "relative move too long"};
+    if (HalStatus s =
+            Command(counts < 0 ? negative : positive, static_cast<std::uint32_t>(magnitude));
+        !s.ok()) {
+      return s;
+    }
+    return Fence();
+  }
+
+  std::string device;
+  B12RobotOptions options;
+  SerialPort port;
+  b12::LineSplitter splitter;
+  b12::ReportAssembler assembler;
+  bool connected = false;
+  HalStatus last_error{HalError::kDisconnected, "not connected yet"};
+  Clock::time_point next_attempt{};
+  Clock::time_point last_watchdog{};
+  Clock::time_point created = Clock::now();
+  double backoff_s = 0.1;
+  double translate_velocity_mps = 0.0;
+  double rotate_velocity_radps = 0.0;
+
+  nav::Pose2 pose;
+  std::optional<std::uint32_t> pending_tw;
+  std::optional<std::uint32_t> last_tw;
+  std::optional<std::uint32_t> last_rw;
+  int encoder_replies = 0;
+
+  int fence = 0;
+  bool fence_passed = true;
+  bool at_rest = true;
+  bool fresh_report = false;
+  std::uint8_t closed_switches = 0;
+  std::uint8_t pending_bumps = 0;
+  int reports = 0;
+  int watchdog_messages = 0;
+};
+
+B12Robot::B12Robot(std::string device_path, const B12RobotOptions& options)
+    : impl_(std::make_unique<Impl>(std::move(device_path), options)) {
+  (void)impl_->ConnectNow();
+}
+
+B12Robot::~B12Robot() {
+  if (impl_->connected) {
+    (void)impl_->Command("TH");
+    (void)impl_->Command("RH");
+  }
+}
+
+HalStatus B12Robot::Connect() { return impl_->ConnectNow(); }
+
+HalStatus B12Robot::TranslateRelative(double distance_m) {
+  if (!std::isfinite(distance_m)) return {HalError::kDevice, "translate distance is not finite"};
+  return impl_->Motion("T>", "T<", distance_m * impl_->options.config.translate_counts_per_m);
+}
+
+HalStatus B12Robot::RotateRelative(double angle_rad) {
+  if (!std::isfinite(angle_rad)) return {HalError::kDevice, "rotate angle is not finite"};
+  // CCW (REP-103) positive → the base's R< (R> turns clockwise).
+  return impl_->Motion("R<", "R>", angle_rad * impl_->CountsPerRad());
+}
+
+HalStatus B12Robot::SetTranslateVelocity(double velocity_mps) {
+  if (!std::isfinite(velocity_mps)) return {HalError::kDevice, "translate velocity is not finite"};
+  impl_->translate_velocity_mps =
+      std::clamp(velocity_mps, 0.0, impl_->options.config.max_translate_velocity_mps);
+  if (HalStatus s = impl_->EnsureConnected(); !s.ok()) return s;
+  return impl_->Command(
+      "TV", static_cast<std::uint32_t>(std::round(impl_->translate_velocity_mps *
+                                                  impl_->options.config.translate_counts_per_m)));
+}
+
+HalStatus B12Robot::SetRotateVelocity(double velocity_radps) {
+  if (!std::isfinite(velocity_radps)) return {HalError::kDevice, "rotate velocity is not finite"};
+  impl_->rotate_velocity_radps =
+      std::clamp(velocity_radps, 0.0, impl_->options.config.max_rotate_velocity_radps);
+  if (HalStatus s = impl_->EnsureConnected(); !s.ok()) return s;
+  return impl_->Command("RV", static_cast<std::uint32_t>(std::round(impl_->rotate_velocity_radps *
+                                                                    impl_->CountsPerRad())));
+}
+
+HalStatus B12Robot::Halt() {
+  if (HalStatus s = impl_->EnsureConnected(); !s.ok()) return s;
+  if (HalStatus s = impl_->Command("TH"); !s.ok()) return s;
+  if (HalStatus s = impl_->Command("RH"); !s.ok()) return s;
+  return impl_->Fence();
+}
+
+MotionResult B12Robot::WaitUntilIdle(double timeout_s) { return impl_->Run(timeout_s, true); }
+MotionResult B12Robot::Wait(double duration_s) { return impl_->Run(duration_s, false); }
+nav::Pose2 B12Robot::odometry_pose() const { return impl_->pose; }
+std::uint8_t B12Robot::bump_mask() const { return impl_->closed_switches; }
+bool B12Robot::moving() const { return !(impl_->fence_passed && impl_->at_rest); }
+
+RobotHealth B12Robot::health() const {
+  if (impl_->connected) return {true, "RWI B12 on " + impl_->device};
+  return {false, impl_->device + ": " + impl_->last_error.message};
+}
+
+int B12Robot::reports_received() const { return impl_->reports; }
+int B12Robot::reports_rejected() const { return impl_->assembler.rejected(); }
+int B12Robot::watchdog_messages() const { return impl_->watchdog_messages; }
+
+}  // namespace fbn::robot

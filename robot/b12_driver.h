@@ -1,0 +1,77 @@
+#pragma once
+/// @file
+/// The RWI B12 base over a serial line, behind the HAL's Robot interface (docs/b12.md).
+///
+/// Connecting sends HD (half duplex), the velocity/acceleration limits (TV TA RV RA),
+/// SD A0A7A and SP (the periodic status report), arms the base's watchdog WD, and reads the
+/// encoders once (TW, RW) as the odometry origin. Motions are relative moves: metres → T>/T<
+/// counts, radians (CCW positive, REP-103) → R</R> counts (the base turns clockwise for R>).
+///
+/// Odometry comes from TW/RW queries (32-bit encoder totals, one-count resolution), sent on every
+/// status report while a motion runs and once more when the axes rest; the heading flips sign at
+/// this edge. The report's BPX/BPY (256 counts a unit, 2 cm) are too coarse for odometry and are
+/// not used; its TVE/TSF/RVE/RSF say whether the axes rest and BBS which bump switches closed.
+///
+/// Sequencing: after every motion command the driver sends "UM n" (echoed by the base even in
+/// half duplex) and trusts only reports that arrive after the echo, so a report already on the
+/// line when the command left can never end a wait early.
+///
+/// Watchdog: WD is re-armed only from inside the driver's calls. When the navigation loop stops
+/// calling (crashed, stuck), the base halts both axes within the configured watchdog period.
+///
+/// Failure: a read/write error or a reply timeout attempts a halt, closes the line and comes back
+/// as HalStatus / MotionOutcome::kFault; each later call tries to reopen the line, with a
+/// doubling backoff (config reconnect_backoff_*), and resumes when it returns.
+///
+/// Not thread-safe: one caller at a time.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "nav/pose2.h"
+#include "robot/b12_config.h"
+#include "robot/hal.h"
+
+namespace fbn::robot {
+
+struct B12RobotOptions {
+  B12Config config;
+  nav::Pose2 start_W;  ///< odometry starts here
+};
+
+class B12Robot final : public Robot {
+ public:
+  /// Connects at once; a line that is not there is not an exception: health() says so and every
+  /// call retries. Throws std::invalid_argument for a config ValidateB12Config rejects.
+  B12Robot(std::string device_path, const B12RobotOptions& options);
+  ~B12Robot() override;  ///< halts the base (best effort) and closes the line
+
+  /// (Re)connects now: the start-up sequence above. kTimeout if the base does not answer.
+  HalStatus Connect();
+
+  HalStatus TranslateRelative(double distance_m) override;
+  HalStatus RotateRelative(double angle_rad) override;
+  HalStatus SetTranslateVelocity(double velocity_mps) override;
+  HalStatus SetRotateVelocity(double velocity_radps) override;
+  HalStatus Halt() override;
+  MotionResult WaitUntilIdle(double timeout_s) override;
+  MotionResult Wait(double duration_s) override;
+  nav::Pose2 odometry_pose() const override;
+  std::uint8_t bump_mask() const override;
+  bool moving() const override;
+  RobotHealth health() const override;
+
+  /// Status reports received so far and reports ReportAssembler rejected (line noise).
+  int reports_received() const;
+  int reports_rejected() const;
+  /// "%WDT motors stopped" messages seen.
+  int watchdog_messages() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fbn::robot

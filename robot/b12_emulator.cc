@@ -1,0 +1,449 @@
+#include "robot/b12_emulator.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <mutex>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+#include "robot/b12_protocol.h"
+
+namespace fbn::robot {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kTicksPerSecond = 256.0;  ///< the base's time unit is 1/256 s
+constexpr std::uint16_t kNoBumps = 0xFFFF;
+constexpr std::uint32_t kReportPositionOffset = 32768;
+constexpr double kCountsPerReportPositionUnit = 256.0;
+constexpr std::uint16_t kStatusBusy = 0x01;       ///< emulator convention, docs/b12.md
+constexpr std::uint16_t kStatusNegative = 0x100;  ///< [S2]
+constexpr std::uint32_t kBatteryDeciVolts = 120;  ///< 12.0 V
+constexpr std::uint32_t kBatteryDeciAmps = 10;    ///< 1.0 A
+/// Longest the loop sleeps in poll; bounds how late a step, a report or the watchdog can be.
+constexpr auto kLoopPoll = std::chrono::milliseconds(2);
+/// At most this many physics steps per turn of the loop, so a stalled machine catches up
+/// gradually instead of freezing the line.
+constexpr int kMaxStepsPerTurn = 240;
+constexpr std::size_t kMaxCommandLength = 64;
+
+/// Report items of SD's mask [S3 mcpStatus.h], in the base's order.
+struct ReportItem {
+  const char* tag;
+  std::uint32_t bit;
+};
+constexpr std::array<ReportItem, 9> kReportItems = {{{"CLK", 1u << 1},
+                                                     {"BBS", 1u << 3},
+                                                     {"BPX", 1u << 4},
+                                                     {"BPY", 1u << 5},
+                                                     {"TPH", 1u << 6},
+                                                     {"TVE", 1u << 9},
+                                                     {"TSF", 1u << 11},
+                                                     {"RVE", 1u << 17},
+                                                     {"RSF", 1u << 19}}};
+
+std::string Hex(const char* tag, std::uint32_t value, int digits) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%s %0*X", tag, digits, value);
+  return buffer;
+}
+
+std::uint32_t Wrap32(double counts) {
+  return static_cast<std::uint32_t>(static_cast<std::int64_t>(std::llround(counts)));
+}
+std::uint16_t Clamp16(double value) {
+  return static_cast<std::uint16_t>(std::clamp(std::llround(std::abs(value)), 0LL, 0xFFFFLL));
+}
+
+}  // namespace
+
+struct B12Emulator::Impl {
+  Impl(const sim::Scene& scene, const B12EmulatorOptions& opts)
+      : options(opts), world(scene), start_W(scene.robot.start) {
+    if (!ValidateB12Config(opts.config).empty()) {
+      throw std::invalid_argument("b12 emulator: " + ValidateB12Config(opts.config));
+    }
+    OpenPty();
+  }
+  ~Impl() {
+    ClosePty();
+    if (!options.link_path.empty()) {
+      std::error_code ignored;
+      std::filesystem::remove(options.link_path, ignored);
+    }
+  }
+
+  void OpenPty() {
+    int master = -1;
+    int slave = -1;
+    char name[256] = {};
+    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) {
+      throw std::runtime_error(std::string("openpty: ") + std::strerror(errno));
+    }
+    termios tio{};
+    ::tcgetattr(slave, &tio);
+    ::cfmakeraw(&tio);
+    ::cfsetispeed(&tio, B19200);
+    ::cfsetospeed(&tio, B19200);
+    ::tcsetattr(slave, TCSANOW, &tio);
+    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    ::fcntl(master, F_SETFD, FD_CLOEXEC);
+    ::fcntl(slave, F_SETFD, FD_CLOEXEC);
+    master_fd = master;
+    // The emulator keeps the slave open too, so the master never sees a hang-up while the host
+    // reconnects.
+    slave_fd = slave;
+    slave_name = name;
+    if (!options.link_path.empty()) {
+      std::error_code ec;
+      std::filesystem::remove(options.link_path, ec);
+      std::filesystem::create_symlink(slave_name, options.link_path, ec);
+      if (ec) {
+        ClosePty();
+        throw std::runtime_error("b12 emulator: cannot link " + options.link_path + " -> " +
+                                 slave_name + ": " + ec.message());
+      }
+    }
+  }
+  void ClosePty() {
+    if (master_fd >= 0) ::close(master_fd);
+    if (slave_fd >= 0) ::close(slave_fd);
+    master_fd = slave_fd = -1;
+  }
+
+  double Now_s() const { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+  // ---- host-bound output ----
+  void Send(const std::string& bytes) {
+    outbox.push_back({Now_s() + options.faults.reply_delay_s, bytes});
+  }
+  void SendLine(const std::string& line) { Send(line + "\r\n"); }
+  void Flush() {
+    const double now = Now_s();
+    while (!outbox.empty() && outbox.front().due_s <= now) {
+      const std::string& bytes = outbox.front().bytes;
+      std::size_t done = 0;
+      while (done < bytes.size()) {
+        const ssize_t n = ::write(master_fd, bytes.data() + done, bytes.size() - done);
+        if (n > 0) {
+          done += static_cast<std::size_t>(n);
+        } else if (n < 0 && errno == EINTR) {
+          continue;
+        } else {
+          break;  // the line is full or gone: drop the rest, as a real line would
+        }
+      }
+      log.push_back({now, false, bytes.substr(0, done)});
+      outbox.pop_front();
+    }
+  }
+
+  // ---- host → base ----
+  void Receive() {
+    std::array<char, 512> buffer{};
+    while (true) {
+      const ssize_t n = ::read(master_fd, buffer.data(), buffer.size());
+      if (n <= 0) break;
+      const std::string bytes(buffer.data(), static_cast<std::size_t>(n));
+      log.push_back({Now_s(), true, bytes});
+      for (char c : bytes) {
+        if (c == '\r' || c == '\n') {
+          if (!command.empty()) Execute(command);
+          command.clear();
+        } else if (command.size() < kMaxCommandLength) {
+          command.push_back(c);
+        }
+      }
+    }
+  }
+
+  double CountsPerRad() const {
+    return options.config.rotate_counts_per_rev / (2.0 * std::numbers::pi);
+  }
+  double CountsPerM() const { return options.config.translate_counts_per_m; }
+
+  void Execute(const std::string& line) {
+    if (!half_duplex) SendLine(line);
+    std::string mnemonic = line.substr(0, 2);
+    for (char& c : mnemonic) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    const std::optional<int> bits = b12::ArgumentBits(mnemonic);
+    std::optional<std::uint32_t> argument;
+    bool ok = bits.has_value();
+    if (ok && line.size() > 2) {
+      const std::string rest = line.substr(2);
+      const std::size_t first = rest.find_first_not_of(' ');
+      if (first != std::string::npos) {
+        char* end = nullptr;
+        errno = 0;
+        const unsigned long long v = std::strtoull(rest.c_str() + first, &end, 16);
+        ok = errno == 0 && end != rest.c_str() + first && *end == '\0' &&
+             (*bits == 32 ? v <= 0xFFFFFFFFull : v < (1ull << *bits));
+        if (ok) argument = static_cast<std::uint32_t>(v);
+      }
+    }
+    if (ok && *bits > 0 && !argument) ok = false;
+    if (!ok) {
+      ++rejected;
+      Send("*");
+      return;
+    }
+    Apply(mnemonic, argument.value_or(0));
+    Send("*");
+  }
+
+  void Apply(const std::string& m, std::uint32_t arg) {
+    const double a = static_cast<double>(arg);
+    if (m == "HD")
+      half_duplex = true;
+    else if (m == "FD")
+      half_duplex = false;
+    else if (m == "TV")
+      world.SetTranslateVelocity(a / CountsPerM());
+    else if (m == "TA")
+      world.SetTranslateAcceleration(a / CountsPerM());
+    else if (m == "RV")
+      world.SetRotateVelocity(a / CountsPerRad());
+    else if (m == "RA")
+      world.SetRotateAcceleration(a / CountsPerRad());
+    else if (m == "T>")
+      world.TranslateRelative(a / CountsPerM());
+    else if (m == "T<")
+      world.TranslateRelative(-a / CountsPerM());
+    else if (m == "R>")
+      world.RotateRelative(-a / CountsPerRad());
+    else if (m == "R<")
+      world.RotateRelative(a / CountsPerRad());
+    else if (m == "T+")
+      world.RunTranslate(world.translate_velocity_limit_mps());
+    else if (m == "T-")
+      world.RunTranslate(-world.translate_velocity_limit_mps());
+    else if (m == "R+")
+      world.RunRotate(-world.rotate_velocity_limit_radps());
+    else if (m == "R-")
+      world.RunRotate(world.rotate_velocity_limit_radps());
+    else if (m == "TH")
+      world.HaltTranslate();
+    else if (m == "RH")
+      world.HaltRotate();
+    else if (m == "KI")
+      world.Halt();
+    else if (m == "TW")
+      SendLine(Hex("TW", TranslateCounts(), 8));
+    else if (m == "RW")
+      SendLine(Hex("RW", RotateCounts(), 8));
+    else if (m == "CL")
+      SendLine(Hex("CL", Clock32(), 8));
+    else if (m == "BV")
+      SendLine(Hex("BV", kBatteryDeciVolts, 2));
+    else if (m == "BC")
+      SendLine(Hex("BC", kBatteryDeciAmps, 2));
+    else if (m == "BS")
+      SendLine(Hex("BS", BumpBits(world.bump_mask()), 4));
+    else if (m == "UM")
+      SendLine(Hex("UM", arg, 1));
+    else if (m == "SD")
+      report_mask = arg;
+    else if (m == "SP") {
+      report_period_s = a / kTicksPerSecond;
+      next_report_s = Now_s() + report_period_s;
+    } else if (m == "WD") {
+      watchdog_period_s = a / kTicksPerSecond;
+      last_watchdog_s = Now_s();
+      watchdog_armed = arg != 0;
+    }
+    // Everything else the base knows (JD, BE, LP, …) is accepted and has no effect here.
+  }
+
+  std::uint32_t TranslateCounts() const {
+    return Wrap32(world.translate_counter_m() * CountsPerM());
+  }
+  /// The base counts clockwise positive.
+  std::uint32_t RotateCounts() const {
+    return Wrap32(-world.rotate_counter_rad() * CountsPerRad());
+  }
+  std::uint32_t Clock32() const { return Wrap32(Now_s() * kTicksPerSecond); }
+  static std::uint16_t BumpBits(std::uint8_t closed) {
+    return static_cast<std::uint16_t>(kNoBumps & ~static_cast<std::uint16_t>(closed));
+  }
+
+  void SendReport() {
+    const sim::Pose2 odo = world.odometry_pose();
+    auto position = [&](double d_m) {
+      return static_cast<std::uint16_t>((static_cast<std::int64_t>(std::llround(
+                                             d_m * CountsPerM() / kCountsPerReportPositionUnit)) +
+                                         kReportPositionOffset) &
+                                        0xFFFF);
+    };
+    auto status = [](bool busy, double velocity) {
+      return static_cast<std::uint16_t>((busy ? kStatusBusy : 0) |
+                                        (velocity < 0 ? kStatusNegative : 0));
+    };
+    const double rotate_cw_radps = -world.rotate_velocity_radps();
+    std::string out;
+    for (const ReportItem& item : kReportItems) {
+      if ((report_mask & item.bit) == 0) continue;
+      const std::string tag = item.tag;
+      std::uint32_t value = 0;
+      int digits = 4;
+      if (tag == "CLK") {
+        value = Clock32();
+        digits = 8;
+      } else if (tag == "BBS") {
+        value = BumpBits(static_cast<std::uint8_t>(latched_bumps | world.bump_mask()));
+        latched_bumps = 0;
+      } else if (tag == "BPX") {
+        value = position(odo.x_m - start_W.x_m);
+      } else if (tag == "BPY") {
+        value = position(odo.y_m - start_W.y_m);
+      } else if (tag == "TPH") {
+        value = RotateCounts() & 0xFFFF;
+      } else if (tag == "TVE") {
+        value = Clamp16(world.translate_velocity_mps() * CountsPerM());
+      } else if (tag == "TSF") {
+        value = status(world.translating(), world.translate_velocity_mps());
+      } else if (tag == "RVE") {
+        value = Clamp16(rotate_cw_radps * CountsPerRad());
+      } else if (tag == "RSF") {
+        value = status(world.rotating(), rotate_cw_radps);
+      }
+      out += Hex(item.tag, value, digits) + "\r\n";
+    }
+    if (!out.empty()) Send(out);
+  }
+
+  /// One turn of the loop; returns how long it may sleep.
+  void Turn() {
+    {
+      std::lock_guard lock(mutex);
+      const double now_s = Now_s();
+      for (int i = 0; i < kMaxStepsPerTurn && world.time_s() + world.step_s() <= now_s; ++i) {
+        if (const std::optional<sim::BumpEvent> bump = world.Step()) {
+          latched_bumps = static_cast<std::uint8_t>(latched_bumps | (1u << bump->switch_index));
+        }
+      }
+      if (watchdog_armed && now_s > last_watchdog_s + watchdog_period_s) {
+        world.Halt();
+        watchdog_armed = false;
+        watchdog_firings.push_back(now_s);
+        SendLine("%WDT motors stopped");
+      }
+      if (report_period_s > 0.0 && report_mask != 0 && now_s >= next_report_s) {
+        SendReport();
+        next_report_s += report_period_s;
+        if (next_report_s < now_s) next_report_s = now_s + report_period_s;
+      }
+      Flush();
+    }
+    pollfd p{master_fd, POLLIN, 0};
+    ::poll(&p, 1, static_cast<int>(kLoopPoll.count()));
+    if ((p.revents & POLLIN) != 0) {
+      std::lock_guard lock(mutex);
+      Receive();
+      Flush();
+    }
+  }
+
+  void Loop(const std::atomic<bool>& stop_flag) {
+    while (!stop_flag.load()) Turn();
+  }
+
+  B12EmulatorOptions options;
+  sim::World world;
+  sim::Pose2 start_W;
+  Clock::time_point start = Clock::now();
+  int master_fd = -1;
+  int slave_fd = -1;
+  std::string slave_name;
+
+  mutable std::mutex mutex;
+  std::vector<B12LogEntry> log;
+  struct Pending {
+    double due_s;
+    std::string bytes;
+  };
+  std::deque<Pending> outbox;
+  std::string command;
+  bool half_duplex = false;
+  int rejected = 0;
+  std::uint32_t report_mask = 0;
+  double report_period_s = 0.0;
+  double next_report_s = 0.0;
+  bool watchdog_armed = false;
+  double watchdog_period_s = 0.0;
+  double last_watchdog_s = -1.0;
+  std::vector<double> watchdog_firings;
+  std::uint8_t latched_bumps = 0;
+
+  std::atomic<bool> stop{false};
+  std::thread thread;
+};
+
+B12Emulator::B12Emulator(const sim::Scene& scene, const B12EmulatorOptions& options)
+    : impl_(std::make_unique<Impl>(scene, options)) {}
+
+B12Emulator::~B12Emulator() { Stop(); }
+
+void B12Emulator::Start() {
+  if (impl_->thread.joinable()) return;
+  impl_->stop = false;
+  impl_->thread = std::thread([this] { impl_->Loop(impl_->stop); });
+}
+
+void B12Emulator::Stop() {
+  impl_->stop = true;
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+void B12Emulator::Run(const std::atomic<bool>& stop) { impl_->Loop(stop); }
+
+std::string B12Emulator::slave_path() const { return impl_->slave_name; }
+
+std::vector<B12LogEntry> B12Emulator::log() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->log;
+}
+
+std::string B12Emulator::host_bytes() const {
+  std::lock_guard lock(impl_->mutex);
+  std::string out;
+  for (const B12LogEntry& e : impl_->log) {
+    if (e.from_host) out += e.bytes;
+  }
+  return out;
+}
+
+int B12Emulator::rejected_commands() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->rejected;
+}
+
+std::vector<double> B12Emulator::watchdog_firings_s() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->watchdog_firings;
+}
+
+double B12Emulator::last_watchdog_refresh_s() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->last_watchdog_s;
+}
+
+void B12Emulator::WithWorld(const std::function<void(sim::World&)>& fn) {
+  std::lock_guard lock(impl_->mutex);
+  fn(impl_->world);
+}
+
+}  // namespace fbn::robot

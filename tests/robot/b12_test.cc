@@ -1,0 +1,262 @@
+// The B12 driver through a real tty: driver → pty → emulator → simulated B12. The same motion
+// script ends where the simulator backend ends; the bytes on the line follow the language; the
+// base's watchdog halts a silent host; a bump reaches the driver through the status report.
+#include "robot/b12_driver.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <regex>
+#include <thread>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "robot/b12_config.h"
+#include "robot/b12_emulator.h"
+#include "robot/b12_protocol.h"
+#include "robot/drive.h"
+#include "robot/sim_backend.h"
+#include "sim/motion_script.h"
+
+namespace fbn::robot {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kSamePose_m = 1e-3;                             // the issue's bound: 1 mm
+constexpr double kSameYaw_rad = 0.1 * std::numbers::pi / 180.0;  // and 0.1°
+/// Slack on top of the watchdog period for the emulator's loop (2 ms poll) on a loaded machine.
+constexpr double kWatchdogSlack_s = 0.15;
+constexpr double kStepTimeout_s = 30.0;
+constexpr double kBumpTolerance_m = 5e-3;
+
+sim::Scene OpenFloor() {
+  sim::Scene scene;
+  scene.name = "b12_open_floor";
+  scene.room.size_x_m = 8.0;
+  scene.room.size_y_m = 8.0;
+  scene.robot.start = {-1.0, 0.5, 0.3};
+  scene.goal_W = {3.0, 0.0};
+  scene.noise.odometry = {};
+  return scene;
+}
+
+double AngleDiff(double a, double b) { return std::remainder(a - b, 2.0 * std::numbers::pi); }
+
+sim::Pose2 TruthOf(B12Emulator& emulator) {
+  sim::Pose2 pose;
+  emulator.WithWorld([&](sim::World& w) { pose = w.ground_truth_pose(); });
+  return pose;
+}
+
+/// Every host line is a known mnemonic, optionally a space and upper-case hex that fits its
+/// width, and ends in CR.
+void ExpectHostBytesFollowTheLanguage(const std::string& bytes) {
+  ASSERT_FALSE(bytes.empty());
+  EXPECT_EQ(bytes.back(), '\r');
+  const std::regex line_form(R"(^(..)(?: ([0-9A-F]{1,8}))?$)");
+  std::size_t begin = 0;
+  int lines = 0;
+  while (begin < bytes.size()) {
+    const std::size_t end = bytes.find('\r', begin);
+    ASSERT_NE(end, std::string::npos) << "unterminated host line at byte " << begin;
+    const std::string line = bytes.substr(begin, end - begin);
+    begin = end + 1;
+    ++lines;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_match(line, m, line_form)) << "host line '" << line << "'";
+    const std::optional<int> bits = b12::ArgumentBits(m[1].str());
+    ASSERT_TRUE(bits.has_value()) << "unknown mnemonic in '" << line << "'";
+    if (m[2].matched) {
+      ASSERT_GT(*bits, 0) << "argument to a mnemonic without one: '" << line << "'";
+      const unsigned long long v = std::stoull(m[2].str(), nullptr, 16);
+      EXPECT_LT(v, 1ull << *bits) << "'" << line << "' exceeds " << *bits << " bits";
+      EXPECT_TRUE(m[2].str().size() == 1 || m[2].str()[0] != '0')
+          << "padded argument in '" << line << "'";
+    } else {
+      EXPECT_EQ(*bits, 0) << "missing argument in '" << line << "'";
+    }
+  }
+  EXPECT_GT(lines, 0);
+}
+
+TEST(B12, ScriptThroughThePtyEndsWhereTheSimulatorBackendEnds) {
+  const sim::Scene scene = OpenFloor();
+  const std::vector<sim::MotionStep> steps =
+      sim::ParseMotionScript("translate 0.5; rotate 90deg; translate 0.3");
+
+  SimBackend backend(scene);
+  for (const DriveStepResult& r : DriveScript(backend.robot(), steps)) {
+    ASSERT_EQ(r.result.outcome, MotionOutcome::kDone);
+  }
+  const nav::Pose2 via_sim = backend.world().ground_truth_pose();
+
+  B12Emulator emulator(scene, {});
+  emulator.Start();
+  B12Robot robot(emulator.slave_path(), {B12Config{}, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  const std::vector<DriveStepResult> results = DriveScript(robot, steps, {kStepTimeout_s});
+  ASSERT_EQ(results.size(), steps.size());
+  for (const DriveStepResult& r : results) {
+    ASSERT_EQ(r.result.outcome, MotionOutcome::kDone) << r.result.status.message;
+  }
+  const nav::Pose2 via_pty = TruthOf(emulator);
+  const double dpos_m = std::hypot(via_pty.x_m - via_sim.x_m, via_pty.y_m - via_sim.y_m);
+  const double dyaw_rad = std::abs(AngleDiff(via_pty.yaw_rad, via_sim.yaw_rad));
+  std::printf("pose difference sim vs pty: %.3g m, %.3g deg\n", dpos_m,
+              dyaw_rad * 180.0 / std::numbers::pi);
+  EXPECT_LE(dpos_m, kSamePose_m);
+  EXPECT_LE(dyaw_rad, kSameYaw_rad);
+
+  // The driver's odometry (TW/RW) agrees with the truth (no odometry noise in this scene).
+  const nav::Pose2 odo = robot.odometry_pose();
+  EXPECT_LE(std::hypot(odo.x_m - via_pty.x_m, odo.y_m - via_pty.y_m), kSamePose_m);
+  EXPECT_LE(std::abs(AngleDiff(odo.yaw_rad, via_pty.yaw_rad)), kSameYaw_rad);
+  EXPECT_FALSE(robot.moving());
+  EXPECT_GT(robot.reports_received(), 0);
+  EXPECT_EQ(robot.reports_rejected(), 0);
+
+  emulator.Stop();
+  ExpectHostBytesFollowTheLanguage(emulator.host_bytes());
+  EXPECT_EQ(emulator.rejected_commands(), 0);
+  const std::string host = emulator.host_bytes();
+  EXPECT_EQ(host.rfind("HD\r", 0), 0u) << "the driver starts with half duplex";
+  EXPECT_NE(host.find("SD A0A7A\r"), std::string::npos);
+  EXPECT_NE(host.find("T> 1900\r"), std::string::npos) << "0.5 m = 6400 = 0x1900 counts";
+  EXPECT_NE(host.find("R< 100\r"), std::string::npos) << "90° CCW = R< 256 counts";
+  EXPECT_NE(host.find("T> F00\r"), std::string::npos) << "0.3 m = 3840 = 0xF00 counts";
+}
+
+TEST(B12, SilentHostIsHaltedByTheBaseWatchdogWithinItsPeriod) {
+  sim::Scene scene = OpenFloor();
+  scene.robot.start = {-3.0, 0.0, 0.0};
+  B12Config config;
+  config.watchdog_period_s = 0.5;
+  B12EmulatorOptions options;
+  options.config = config;
+  B12Emulator emulator(scene, options);
+  emulator.Start();
+  B12Robot robot(emulator.slave_path(), {config, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  ASSERT_TRUE(robot.TranslateRelative(5.0).ok());
+  // The host falls silent: no call into the driver, so nobody re-arms WD.
+  const auto deadline = Clock::now() + std::chrono::seconds(5);
+  while (emulator.watchdog_firings_s().empty() && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const std::vector<double> fired = emulator.watchdog_firings_s();
+  ASSERT_EQ(fired.size(), 1u) << "the watchdog did not fire";
+  const double silent_s = fired[0] - emulator.last_watchdog_refresh_s();
+  std::printf("watchdog fired %.3f s after the last WD (period %.3f s)\n", silent_s,
+              config.watchdog_period_s);
+  EXPECT_GE(silent_s, config.watchdog_period_s);
+  EXPECT_LE(silent_s, config.watchdog_period_s + kWatchdogSlack_s);
+  // Halted: the base decelerates to rest at its acceleration limit.
+  const auto fired_at = Clock::now();
+  bool idle = false;
+  while (!idle && Clock::now() < fired_at + std::chrono::seconds(5)) {
+    emulator.WithWorld([&](sim::World& w) { idle = w.idle(); });
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const double stop_s = std::chrono::duration<double>(Clock::now() - fired_at).count();
+  const double braking_s = scene.robot.limits.max_translate_velocity_mps /
+                           scene.robot.limits.translate_acceleration_mps2;
+  std::printf("at rest %.3f s after the watchdog fired (braking from full speed: %.3f s)\n", stop_s,
+              braking_s);
+  EXPECT_TRUE(idle);
+  EXPECT_LE(stop_s, braking_s + kWatchdogSlack_s);
+  const MotionResult rest = robot.WaitUntilIdle(kStepTimeout_s);
+  EXPECT_EQ(rest.outcome, MotionOutcome::kDone);
+  EXPECT_LT(TruthOf(emulator).x_m, scene.robot.start.x_m + 1.0);
+  EXPECT_EQ(robot.watchdog_messages(), 1) << "%WDT motors stopped reaches the driver";
+}
+
+TEST(B12, BumpInTheSimulatorReachesTheDriverThroughTheStatusReport) {
+  sim::Scene scene = OpenFloor();
+  scene.robot.start = {0.0, 0.0, 0.0};
+  sim::ObstacleSpec box;
+  box.id = 1;
+  box.shape = sim::ShapeType::kBox;
+  box.position_W = {1.0, 0.0};
+  box.size_m = {0.3, 1.0, 0.4};
+  scene.obstacles.push_back(box);
+  B12Emulator emulator(scene, {});
+  emulator.Start();
+  B12Robot robot(emulator.slave_path(), {B12Config{}, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  const std::vector<DriveStepResult> results =
+      DriveScript(robot, sim::ParseMotionScript("translate 2.0; rotate 90deg"), {kStepTimeout_s});
+  ASSERT_EQ(results.size(), 1u) << "the script must stop at the bump";
+  ASSERT_EQ(results[0].result.outcome, MotionOutcome::kBumped);
+  ASSERT_TRUE(results[0].result.bump.has_value());
+  EXPECT_EQ(results[0].result.bump->switch_name, "front");
+  double bump_time_s = 0.0;
+  emulator.WithWorld([&](sim::World& w) {
+    ASSERT_FALSE(w.bump_events().empty());
+    bump_time_s = w.bump_events().front().time_s;
+  });
+  // Propagation: from the bump in the world to the first report that carries it.
+  double reported_s = -1.0;
+  for (const B12LogEntry& e : emulator.log()) {
+    if (!e.from_host && e.bytes.find("BBS ") != std::string::npos &&
+        e.bytes.find("BBS FFFF") == std::string::npos) {
+      reported_s = e.time_s;
+      break;
+    }
+  }
+  std::printf("bump at %.3f s, in the status report at %.3f s (+%.3f s)\n", bump_time_s, reported_s,
+              reported_s - bump_time_s);
+  EXPECT_GE(reported_s, bump_time_s);
+  EXPECT_LE(reported_s - bump_time_s, B12Config{}.report_period_s + kWatchdogSlack_s);
+  EXPECT_NEAR(TruthOf(emulator).x_m, 0.85 - scene.robot.radius_m, kBumpTolerance_m);
+}
+
+TEST(B12, MissingLineIsATypedFaultNotAnException) {
+  B12Robot robot("/nonexistent/b12-tty", {});
+  EXPECT_FALSE(robot.health().connected);
+  const HalStatus status = robot.TranslateRelative(0.1);
+  EXPECT_FALSE(status.ok());
+  EXPECT_EQ(robot.WaitUntilIdle(1.0).outcome, MotionOutcome::kFault);
+}
+
+TEST(B12Config, LoadsTheShippedFileAndNamesFileLineAndKeyOnError) {
+  const B12Config shipped = LoadB12Config(std::string(FBN_SOURCE_DIR) + "/config/b12.yaml");
+  EXPECT_EQ(shipped.baud, 19200);
+  EXPECT_EQ(shipped.translate_counts_per_m, 12800.0);
+  EXPECT_EQ(shipped.rotate_counts_per_rev, 1024.0);
+
+  const std::filesystem::path bad =
+      std::filesystem::temp_directory_path() / ("b12_bad_" + std::to_string(::getpid()) + ".yaml");
+  {
+    std::ofstream out(bad);
+    out << "baud: 19200\nwatchdog_period_s: -1\n";
+  }
+  try {
+    LoadB12Config(bad.string());
+    ADD_FAILURE() << "a negative watchdog period must be refused";
+  } catch (const B12ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(bad.string() + ":2"), std::string::npos) << what;
+    EXPECT_NE(what.find("watchdog_period_s"), std::string::npos) << what;
+  }
+  {
+    std::ofstream out(bad);
+    out << "baud: 19200\nbaud_rate: 9600\n";
+  }
+  try {
+    LoadB12Config(bad.string());
+    ADD_FAILURE() << "an unknown key must be refused";
+  } catch (const B12ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(":2: baud_rate: unknown key"), std::string::npos) << what;
+  }
+  std::filesystem::remove(bad);
+}
+
+}  // namespace
+}  // namespace fbn::robot
