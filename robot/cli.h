@@ -35,6 +35,7 @@ void AddSceneCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
 void AddDriveCommand(CLI::App& app);
+void AddB12EmulatorCommand(CLI::App& app);
 
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
 std::pair<int, int> ParseSize(const std::string& text, const std::string& what);

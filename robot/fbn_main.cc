@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   AddRenderCommand(app);
   AddSimulateCommand(app);
   AddDriveCommand(app);
+  AddB12EmulatorCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

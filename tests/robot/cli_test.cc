@@ -1,15 +1,18 @@
 // The fbn program as a user runs it: exit codes, messages, and nothing written on bad input.
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <cctype>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -188,3 +191,61 @@ TEST(Cli, SameSceneAndSeedGiveByteIdenticalFiles) {
 }
 
 }  // namespace
+
+namespace {
+
+/// `fbn b12-emulator --link LINK` as a child process; killed (by its pid) and reaped on scope
+/// exit.
+class EmulatorProcess {
+ public:
+  explicit EmulatorProcess(const fs::path& link) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const std::string link_text = link.string();
+      execl(FBN_BINARY_PATH, FBN_BINARY_PATH, "b12-emulator", "--link", link_text.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+  }
+  ~EmulatorProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+  }
+  EmulatorProcess(const EmulatorProcess&) = delete;
+  EmulatorProcess& operator=(const EmulatorProcess&) = delete;
+  bool started() const { return pid_ > 0; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+constexpr auto kEmulatorStartTimeout = std::chrono::seconds(20);
+
+}  // namespace
+
+TEST(Cli, DriveThroughTheB12EmulatorOnAPty) {
+  const fs::path link = FreshTempDir("b12") / "tty";
+  {
+    EmulatorProcess emulator(link);
+    ASSERT_TRUE(emulator.started());
+    const auto deadline = std::chrono::steady_clock::now() + kEmulatorStartTimeout;
+    while (!fs::is_symlink(link) && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_TRUE(fs::is_symlink(link)) << "the emulator did not make " << link;
+    const Result r =
+        RunFbn("drive --robot b12:" + link.string() + " \"translate 0.2; rotate 90deg\"");
+    EXPECT_EQ(r.exit_code, kExitOk) << r.output;
+    EXPECT_NE(r.output.find("[1/2] done     odometry (0.2000, 0.0000) m"), std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find("[2/2] done"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("90.00 deg"), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(fs::symlink_status(link))) << "the emulator removes its link on exit";
+  EXPECT_EQ(RunFbn("drive --robot b12:" + link.string() + " \"translate 0.1\"").exit_code, 1)
+      << "no line: a hardware failure, not bad input";
+  fs::remove_all(link.parent_path().parent_path());
+}

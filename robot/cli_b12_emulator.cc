@@ -1,0 +1,79 @@
+// fbn b12-emulator: a simulated RWI B12 on a pseudo-terminal, for the B12 driver to talk to.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "robot/b12_config.h"
+#include "robot/b12_emulator.h"
+#include "robot/cli.h"
+
+namespace fbn::robot {
+namespace {
+
+struct EmulatorArgs {
+  std::string link;
+  std::string scene;
+  std::string config;
+  double reply_delay_s = 0.0;
+};
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void StopOnSignal(int) { g_stop = true; }
+
+void RunEmulator(const EmulatorArgs& args) {
+  if (args.link.empty()) throw InputError("--link must name a path for the pty symlink");
+  if (!(args.reply_delay_s >= 0.0)) throw InputError("--reply-delay must be >= 0 seconds");
+  sim::Scene scene;
+  if (!args.scene.empty()) {
+    scene = sim::LoadScene(args.scene);
+  } else {
+    scene.name = "b12_emulator_open_floor";
+    scene.room.size_x_m = 8.0;
+    scene.room.size_y_m = 8.0;
+  }
+  B12EmulatorOptions options;
+  if (!args.config.empty()) {
+    try {
+      options.config = LoadB12Config(args.config);
+    } catch (const B12ConfigError& e) {
+      throw InputError(e.what());
+    }
+  }
+  options.link_path = args.link;
+  options.faults.reply_delay_s = args.reply_delay_s;
+  B12Emulator emulator(scene, options);
+  std::signal(SIGINT, StopOnSignal);
+  std::signal(SIGTERM, StopOnSignal);
+  std::printf("b12-emulator: %s -> %s, scene %s; SIGINT or SIGTERM stops it\n", args.link.c_str(),
+              emulator.slave_path().c_str(), scene.name.c_str());
+  std::fflush(stdout);
+  emulator.Run(g_stop);
+  std::printf("b12-emulator: stopped, %zu watchdog firings, %d rejected commands\n",
+              emulator.watchdog_firings_s().size(), emulator.rejected_commands());
+}
+
+}  // namespace
+
+void AddB12EmulatorCommand(CLI::App& app) {
+  auto args = std::make_shared<EmulatorArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "b12-emulator", "Emulate an RWI B12 base on a pseudo-terminal, driving the simulator");
+  cmd->footer(
+      "Opens a pty, links --link to its slave and speaks the B12 command language on it "
+      "(docs/b12.md), moving a simulated B12 in wall-clock time. Runs until SIGINT/SIGTERM; the "
+      "link is removed on exit.\n"
+      "Exit status: 0 success, 2 bad input, 1 internal failure.");
+  cmd->add_option("--link", args->link, "Path of the symlink to the pty slave, e.g. /tmp/b12")
+      ->required();
+  cmd->add_option("--scene", args->scene, "Scene file (default: an empty 8 m x 8 m floor)");
+  cmd->add_option("--config", args->config, "B12 calibration file (default: built-in values)");
+  cmd->add_option("--reply-delay", args->reply_delay_s,
+                  "Fault injection: hold every byte to the host back this many seconds");
+  cmd->callback([args] { RunEmulator(*args); });
+}
+
+}  // namespace fbn::robot
