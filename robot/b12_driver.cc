@@ -204,9 +204,9 @@ struct B12Robot::Impl {
     if (!status.ok()) return Fail(status);
     splitter.Clear();
     assembler = b12::ReportAssembler();
+    // The encoder baselines survive a reconnection: the base's counters run on, so motion during
+    // the outage (coasting to the watchdog's halt) still reaches the odometry.
     pending_tw.reset();
-    last_tw.reset();
-    last_rw.reset();
     connected = true;
     const B12Config& c = options.config;
     std::string setup = b12::FormatCommand("HD");
@@ -224,6 +224,8 @@ struct B12Robot::Impl {
     add("WD", Ticks(c.watchdog_period_s));
     last_watchdog = Clock::now();
     if (HalStatus s = Send(setup); !s.ok()) return s;
+    // A fence of its own: one sent before a lost line will never be echoed.
+    if (HalStatus s = Fence(); !s.ok()) return s;
     if (HalStatus s = ReadEncoders(); !s.ok()) return s;
     backoff_s = c.reconnect_backoff_initial_s;
     last_error = {};

@@ -133,6 +133,10 @@ struct B12Emulator::Impl {
   }
   void SendLine(const std::string& line) { Send(line + "\r\n"); }
   void Flush() {
+    if (master_fd < 0) {
+      outbox.clear();  // nobody is listening: the bytes are lost
+      return;
+    }
     const double now = Now_s();
     while (!outbox.empty() && outbox.front().due_s <= now) {
       const std::string& bytes = outbox.front().bytes;
@@ -154,6 +158,7 @@ struct B12Emulator::Impl {
 
   // ---- host → base ----
   void Receive() {
+    if (master_fd < 0) return;
     std::array<char, 512> buffer{};
     while (true) {
       const ssize_t n = ::read(master_fd, buffer.data(), buffer.size());
@@ -348,7 +353,16 @@ struct B12Emulator::Impl {
       }
       Flush();
     }
-    pollfd p{master_fd, POLLIN, 0};
+    int fd = -1;
+    {
+      std::lock_guard lock(mutex);
+      fd = master_fd;
+    }
+    if (fd < 0) {
+      std::this_thread::sleep_for(kLoopPoll);
+      return;
+    }
+    pollfd p{fd, POLLIN, 0};
     ::poll(&p, 1, static_cast<int>(kLoopPoll.count()));
     if ((p.revents & POLLIN) != 0) {
       std::lock_guard lock(mutex);
@@ -410,7 +424,26 @@ void B12Emulator::Stop() {
 
 void B12Emulator::Run(const std::atomic<bool>& stop) { impl_->Loop(stop); }
 
-std::string B12Emulator::slave_path() const { return impl_->slave_name; }
+std::string B12Emulator::slave_path() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->slave_name;
+}
+
+double B12Emulator::CloseLine() {
+  std::lock_guard lock(impl_->mutex);
+  impl_->ClosePty();
+  impl_->command.clear();
+  if (!impl_->options.link_path.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove(impl_->options.link_path, ignored);
+  }
+  return impl_->Now_s();
+}
+
+void B12Emulator::ReopenLine() {
+  std::lock_guard lock(impl_->mutex);
+  if (impl_->master_fd < 0) impl_->OpenPty();
+}
 
 std::vector<B12LogEntry> B12Emulator::log() const {
   std::lock_guard lock(impl_->mutex);

@@ -71,6 +71,16 @@ class B12Emulator {
   /// The pty slave's path (/dev/pts/N); the driver opens this or the link.
   std::string slave_path() const;
 
+  /// @name Fault injection (thread-safe)
+  /// @{
+  /// Closes the line as an unplugged cable would: the pty goes away (the host's reads fail) and
+  /// the link is removed. The emulated base keeps running: only its watchdog stops it. Returns
+  /// the emulator time (since start) of the cut.
+  double CloseLine();
+  /// Opens a new pty and links the same path to it: the line is back.
+  void ReopenLine();
+  /// @}
+
   /// @name Observation (thread-safe)
   /// @{
   std::vector<B12LogEntry> log() const;

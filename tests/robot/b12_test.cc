@@ -34,6 +34,11 @@ constexpr double kSameYaw_rad = 0.1 * std::numbers::pi / 180.0;  // and 0.1°
 constexpr double kWatchdogSlack_s = 0.15;
 constexpr double kStepTimeout_s = 30.0;
 constexpr double kBumpTolerance_m = 5e-3;
+/// The bound: after the line is lost mid-motion the robot is halted within 200 ms.
+constexpr double kLineLossHalt_s = 0.2;
+/// The emulator's loop notices an expired watchdog within a few ms (2 ms poll); keep a margin.
+constexpr double kWatchdogLoopLatency_s = 0.05;
+constexpr double kMotionBeforeCut_s = 0.5;
 
 sim::Scene OpenFloor() {
   sim::Scene scene;
@@ -214,6 +219,59 @@ TEST(B12, BumpInTheSimulatorReachesTheDriverThroughTheStatusReport) {
   EXPECT_GE(reported_s, bump_time_s);
   EXPECT_LE(reported_s - bump_time_s, B12Config{}.report_period_s + kWatchdogSlack_s);
   EXPECT_NEAR(TruthOf(emulator).x_m, 0.85 - scene.robot.radius_m, kBumpTolerance_m);
+}
+
+TEST(B12, LineClosedMidMotionIsAFaultTheBaseHaltsAndTheDriverReconnects) {
+  sim::Scene scene = OpenFloor();
+  scene.robot.start = {-3.0, 0.0, 0.0};
+  B12Config config;
+  config.watchdog_period_s = kLineLossHalt_s - kWatchdogLoopLatency_s;
+  B12EmulatorOptions options;
+  options.config = config;
+  options.link_path =
+      (std::filesystem::temp_directory_path() / ("b12_link_" + std::to_string(::getpid())))
+          .string();
+  B12Emulator emulator(scene, options);
+  emulator.Start();
+  B12Robot robot(options.link_path, {config, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  ASSERT_TRUE(robot.TranslateRelative(2.0).ok());
+  ASSERT_EQ(robot.Wait(kMotionBeforeCut_s).outcome, MotionOutcome::kDone);
+
+  const double cut_s = emulator.CloseLine();
+  const auto cut = Clock::now();
+  const MotionResult lost = robot.WaitUntilIdle(kStepTimeout_s);
+  const double detect_s = std::chrono::duration<double>(Clock::now() - cut).count();
+  EXPECT_EQ(lost.outcome, MotionOutcome::kFault);
+  EXPECT_EQ(lost.status.error, HalError::kDisconnected) << lost.status.message;
+  EXPECT_FALSE(robot.health().connected);
+  const auto deadline = Clock::now() + std::chrono::seconds(5);
+  while (emulator.watchdog_firings_s().empty() && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(emulator.watchdog_firings_s().size(), 1u) << "the base must halt by itself";
+  const double halt_s = emulator.watchdog_firings_s()[0] - cut_s;
+  std::printf("line cut: fault seen after %.3f s, base halted %.3f s after the cut\n", detect_s,
+              halt_s);
+  EXPECT_LE(halt_s, kLineLossHalt_s);
+
+  emulator.ReopenLine();
+  HalStatus back{HalError::kDisconnected, "not tried"};
+  const auto retry_until = Clock::now() + std::chrono::seconds(10);
+  while (!back.ok() && Clock::now() < retry_until) {
+    back = robot.Halt();
+    if (!back.ok()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(back.ok()) << back.message;
+  EXPECT_TRUE(robot.health().connected);
+  EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
+  // The encoder baselines survived: odometry still matches the truth, coasting included.
+  const nav::Pose2 truth = TruthOf(emulator);
+  const nav::Pose2 odo = robot.odometry_pose();
+  EXPECT_LE(std::hypot(odo.x_m - truth.x_m, odo.y_m - truth.y_m), kSamePose_m);
+  EXPECT_GT(truth.x_m, scene.robot.start.x_m) << "it did move before the cut";
+  ASSERT_TRUE(robot.TranslateRelative(0.1).ok());
+  EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
 }
 
 TEST(B12, MissingLineIsATypedFaultNotAnException) {
