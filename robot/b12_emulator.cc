@@ -298,6 +298,12 @@ struct B12Emulator::Impl {
                                         (velocity < 0 ? kStatusNegative : 0));
     };
     const double rotate_cw_radps = -world.rotate_velocity_radps();
+    ++reports_sent;
+    const B12FaultOptions& faults = options.faults;
+    const bool corrupt =
+        faults.corrupt_every_nth_report > 0 && reports_sent % faults.corrupt_every_nth_report == 0;
+    const bool truncate = faults.truncate_every_nth_report > 0 &&
+                          reports_sent % faults.truncate_every_nth_report == 0;
     std::string out;
     for (const ReportItem& item : kReportItems) {
       if ((report_mask & item.bit) == 0) continue;
@@ -325,7 +331,10 @@ struct B12Emulator::Impl {
       } else if (tag == "RSF") {
         value = status(world.rotating(), rotate_cw_radps);
       }
-      out += Hex(item.tag, value, digits) + "\r\n";
+      std::string line = Hex(item.tag, value, digits);
+      if (corrupt && tag == "TPH") line.back() = '#';
+      if (truncate && tag == "RSF") continue;
+      out += line + "\r\n";
     }
     if (!out.empty()) Send(out);
   }
@@ -401,6 +410,7 @@ struct B12Emulator::Impl {
   double last_watchdog_s = -1.0;
   std::vector<double> watchdog_firings;
   std::uint8_t latched_bumps = 0;
+  long reports_sent = 0;
 
   std::atomic<bool> stop{false};
   std::thread thread;

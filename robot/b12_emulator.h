@@ -38,6 +38,11 @@ namespace fbn::robot {
 /// Faults the emulator can inject on the line (all off by default).
 struct B12FaultOptions {
   double reply_delay_s = 0.0;  ///< hold every byte to the host back this long
+  /// If > 0, every n-th status report has one item corrupted (a hex digit of TPH turned into
+  /// '#'), so the host sees line garbage in the middle of a report.
+  int corrupt_every_nth_report = 0;
+  /// If > 0, every n-th status report loses its last item (RSF), as if bytes were dropped.
+  int truncate_every_nth_report = 0;
 };
 
 struct B12EmulatorOptions {

@@ -39,6 +39,7 @@ constexpr double kLineLossHalt_s = 0.2;
 /// The emulator's loop notices an expired watchdog within a few ms (2 ms poll); keep a margin.
 constexpr double kWatchdogLoopLatency_s = 0.05;
 constexpr double kMotionBeforeCut_s = 0.5;
+constexpr double kSlowReply_s = 2.0;  // the fault: replies 2 s late
 
 sim::Scene OpenFloor() {
   sim::Scene scene;
@@ -272,6 +273,47 @@ TEST(B12, LineClosedMidMotionIsAFaultTheBaseHaltsAndTheDriverReconnects) {
   EXPECT_GT(truth.x_m, scene.robot.start.x_m) << "it did move before the cut";
   ASSERT_TRUE(robot.TranslateRelative(0.1).ok());
   EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
+}
+
+TEST(B12, GarbageAndDroppedReportItemsCostReportsNotTheMotion) {
+  const sim::Scene scene = OpenFloor();
+  B12EmulatorOptions options;
+  options.faults.corrupt_every_nth_report = 2;
+  options.faults.truncate_every_nth_report = 3;
+  B12Emulator emulator(scene, options);
+  emulator.Start();
+  B12Robot robot(emulator.slave_path(), {B12Config{}, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  const std::vector<DriveStepResult> results =
+      DriveScript(robot, sim::ParseMotionScript("translate 0.5; rotate 90deg; translate 0.3"),
+                  {kStepTimeout_s});
+  ASSERT_EQ(results.size(), 3u);
+  for (const DriveStepResult& r : results) EXPECT_EQ(r.result.outcome, MotionOutcome::kDone);
+  const nav::Pose2 truth = TruthOf(emulator);
+  const nav::Pose2 odo = robot.odometry_pose();
+  EXPECT_LE(std::hypot(odo.x_m - truth.x_m, odo.y_m - truth.y_m), kSamePose_m);
+  EXPECT_LE(std::abs(AngleDiff(odo.yaw_rad, truth.yaw_rad)), kSameYaw_rad);
+  EXPECT_GT(robot.reports_rejected(), 0) << "the damaged reports must be refused";
+  EXPECT_GT(robot.reports_received(), robot.reports_rejected());
+}
+
+TEST(B12, RepliesDelayedTwoSecondsAreATimeout) {
+  const sim::Scene scene = OpenFloor();
+  B12EmulatorOptions options;
+  options.faults.reply_delay_s = kSlowReply_s;
+  B12Emulator emulator(scene, options);
+  emulator.Start();
+  B12Config config;
+  config.reply_timeout_s = kSlowReply_s / 2.0;
+  const auto begin = Clock::now();
+  B12Robot robot(emulator.slave_path(), {config, scene.robot.start});
+  const double waited_s = std::chrono::duration<double>(Clock::now() - begin).count();
+  EXPECT_FALSE(robot.health().connected);
+  EXPECT_NE(robot.health().detail.find("no TW/RW reply"), std::string::npos)
+      << robot.health().detail;
+  EXPECT_GE(waited_s, config.reply_timeout_s);
+  EXPECT_LT(waited_s, kSlowReply_s);
+  EXPECT_EQ(robot.WaitUntilIdle(1.0).outcome, MotionOutcome::kFault);
 }
 
 TEST(B12, MissingLineIsATypedFaultNotAnException) {
