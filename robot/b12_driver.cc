@@ -11,6 +11,7 @@
 
 #include "robot/b12_protocol.h"
 #include "robot/serial_port.h"
+#include "sim/world.h"
 
 namespace fbn::robot {
 namespace {
@@ -41,9 +42,6 @@ int LowestClosedSwitch(std::uint8_t closed) {
   }
   return 0;
 }
-
-const char* kSwitchNames[] = {"front", "front_left", "rear_left",
-                              "rear",  "rear_right", "front_right"};
 
 }  // namespace
 
@@ -264,8 +262,12 @@ struct B12Robot::Impl {
     HaltAndSettle();
     MotionResult result;
     result.outcome = MotionOutcome::kBumped;
-    result.bump = BumpReport{index, index < 6 ? kSwitchNames[index] : "unknown",
-                             std::chrono::duration<double>(Clock::now() - created).count()};
+    result.bump =
+        BumpReport{index,
+                   index < sim::kBumpSwitchCount
+                       ? std::string(sim::kBumpSwitchNames[static_cast<std::size_t>(index)])
+                       : "unknown",
+                   std::chrono::duration<double>(Clock::now() - created).count()};
     return result;
   }
 
@@ -275,6 +277,10 @@ struct B12Robot::Impl {
     const auto deadline = Clock::now() + Seconds(std::max(0.0, duration_s));
     while (true) {
       if (pending_bumps != 0) return Bumped();
+      if (watchdog_messages != watchdog_messages_seen) {
+        watchdog_messages_seen = watchdog_messages;
+        return Faulted({HalError::kDevice, "the base's watchdog stopped the motors (%WDT)"});
+      }
       if (until_rest && fence_passed && at_rest) {
         if (HalStatus s = ReadEncoders(); !s.ok()) return Faulted(s);
         return {};
@@ -344,6 +350,7 @@ struct B12Robot::Impl {
   std::uint8_t pending_bumps = 0;
   int reports = 0;
   int watchdog_messages = 0;
+  int watchdog_messages_seen = 0;  ///< the ones already reported as a fault
 };
 
 B12Robot::B12Robot(std::string device_path, const B12RobotOptions& options)

@@ -17,7 +17,9 @@
 /// line when the command left can never end a wait early.
 ///
 /// Watchdog: WD is re-armed only from inside the driver's calls. When the navigation loop stops
-/// calling (crashed, stuck), the base halts both axes within the configured watchdog period.
+/// calling (crashed, stuck), the base halts both axes within the configured watchdog period; the
+/// next WaitUntilIdle or Wait then returns kFault (kDevice, "%WDT") once. BumpReport::time_s is
+/// seconds since the driver was built.
 ///
 /// Failure: a read/write error or a reply timeout attempts a halt, closes the line and comes back
 /// as HalStatus / MotionOutcome::kFault; each later call tries to reopen the line, with a

@@ -176,8 +176,11 @@ TEST(B12, SilentHostIsHaltedByTheBaseWatchdogWithinItsPeriod) {
               braking_s);
   EXPECT_TRUE(idle);
   EXPECT_LE(stop_s, braking_s + kWatchdogSlack_s);
-  const MotionResult rest = robot.WaitUntilIdle(kStepTimeout_s);
-  EXPECT_EQ(rest.outcome, MotionOutcome::kDone);
+  const MotionResult stopped = robot.WaitUntilIdle(kStepTimeout_s);
+  EXPECT_EQ(stopped.outcome, MotionOutcome::kFault) << "the motion did not finish as commanded";
+  EXPECT_EQ(stopped.status.error, HalError::kDevice);
+  EXPECT_NE(stopped.status.message.find("WDT"), std::string::npos) << stopped.status.message;
+  EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
   EXPECT_LT(TruthOf(emulator).x_m, scene.robot.start.x_m + 1.0);
   EXPECT_EQ(robot.watchdog_messages(), 1) << "%WDT motors stopped reaches the driver";
 }
