@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   AddDriveCommand(app);
   AddFlowCommands(app);
   AddPlanCommand(app);
+  AddB12EmulatorCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
