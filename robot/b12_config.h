@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Calibration and line settings of one RWI B12 base, loadable from a small YAML file
-/// (config/b12.yaml, docs/b12.md).
+/// (robot/b12.yaml, docs/b12.md).
 ///
 /// Every field has a default (hardware notes §1): 19200 baud, about 128 translate counts per cm
 /// (calibrate), 1024 rotate counts per turn, a 1 s host watchdog, a 0.1 s status report. The

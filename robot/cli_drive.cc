@@ -124,7 +124,7 @@ void AddDriveCommand(CLI::App& app) {
                   "Seconds a translate, rotate or halt may take")
       ->capture_default_str();
   cmd->add_option("--b12-config", args->b12_config,
-                  "B12 calibration file (config/b12.yaml; default: built-in values)");
+                  "B12 calibration file (robot/b12.yaml; default: built-in values)");
   cmd->callback([args] { Drive(*args); });
 }
 

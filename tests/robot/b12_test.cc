@@ -328,7 +328,7 @@ TEST(B12, MissingLineIsATypedFaultNotAnException) {
 }
 
 TEST(B12Config, LoadsTheShippedFileAndNamesFileLineAndKeyOnError) {
-  const B12Config shipped = LoadB12Config(std::string(FBN_SOURCE_DIR) + "/config/b12.yaml");
+  const B12Config shipped = LoadB12Config(std::string(FBN_SOURCE_DIR) + "/robot/b12.yaml");
   EXPECT_EQ(shipped.baud, 19200);
   EXPECT_EQ(shipped.translate_counts_per_m, 12800.0);
   EXPECT_EQ(shipped.rotate_counts_per_rev, 1024.0);
