@@ -24,6 +24,11 @@ if(FBN_WERROR)
 endif()
 if(FBN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # The sanitizers' instrumentation makes GCC's -Wmaybe-uninitialized misfire inside libstdc++
+  # (std::regex, std::function); the Release build keeps the warning as an error.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
 
