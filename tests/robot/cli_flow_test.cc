@@ -12,8 +12,10 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include "tests/robot/run_fbn.h"
 
 namespace {
 
@@ -26,23 +28,8 @@ constexpr int kExitBadInput = 2;
 constexpr double kMaxPairMeanEpe_px = 0.6;
 constexpr char kSideways[] = "\"rotate -90deg; translate 0.05; rotate 90deg\"";
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result RunFbn(const std::string& args) {
-  const std::string cmd = std::string(FBN_BINARY_PATH) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = fbn::test::FbnRun;
+using fbn::test::RunFbn;
 
 fs::path FreshTempDir(const std::string& name) {
   const fs::path dir =

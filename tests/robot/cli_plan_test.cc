@@ -11,8 +11,10 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include "tests/robot/run_fbn.h"
 
 namespace {
 
@@ -22,23 +24,8 @@ constexpr int kExitOk = 0;
 constexpr int kExitBadInput = 2;
 constexpr double kLengthTolerance_cells = 1e-9;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result RunFbn(const std::string& args) {
-  const std::string cmd = std::string(FBN_BINARY_PATH) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = fbn::test::FbnRun;
+using fbn::test::RunFbn;
 
 class CliPlan : public ::testing::Test {
  protected:
