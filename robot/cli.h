@@ -38,6 +38,7 @@ void AddDriveCommand(CLI::App& app);
 void AddFlowCommands(CLI::App& app);  ///< flow, flow-eval, depth (robot/cli_flow.cc)
 void AddPlanCommand(CLI::App& app);
 void AddB12EmulatorCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);  ///< robot/cli_run.cc
 
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
 std::pair<int, int> ParseSize(const std::string& text, const std::string& what);

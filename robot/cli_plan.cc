@@ -16,14 +16,13 @@
 #include "robot/artifacts.h"
 #include "robot/cli.h"
 #include "robot/output_dir.h"
+#include "robot/pictures.h"
 
 namespace fbn::robot {
 namespace {
 
 // Pictures are scaled up (nearest neighbour) until their longer side reaches this.
 constexpr int kMinPictureSide_px = 512;
-// |J| below this fraction of the largest current is drawn as the darkest colour.
-constexpr double kCurrentDynamicRange = 1e-3;
 
 struct PlanArgs {
   std::string map;
@@ -79,38 +78,6 @@ void DrawCells(cv::Mat& image, const std::vector<nav::GridCell>& cells, int scal
   }
 }
 
-// The dynamic field's current magnitude, log scale; obstacles black.
-cv::Mat FieldPicture(const cv::Mat& rho, nav::GridCell start, nav::GridCell goal) {
-  const nav::DynamicField field = nav::SolveDynamicField(rho, start, goal);
-  cv::Mat magnitude;
-  cv::magnitude(field.current_x, field.current_y, magnitude);
-  double max_j = 0.0;
-  cv::minMaxLoc(magnitude, nullptr, &max_j);
-  cv::Mat grey(rho.size(), CV_8UC1, cv::Scalar(0));
-  if (max_j > 0.0) {
-    const double floor_j = max_j * kCurrentDynamicRange;
-    for (int y = 0; y < rho.rows; ++y) {
-      for (int x = 0; x < rho.cols; ++x) {
-        const double j = std::max(magnitude.at<double>(y, x), floor_j);
-        grey.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(
-            255.0 * std::log(j / floor_j) / std::log(max_j / floor_j));
-      }
-    }
-  }
-  cv::Mat colour;
-  cv::applyColorMap(grey, colour, cv::COLORMAP_INFERNO);
-  for (int y = 0; y < rho.rows; ++y) {
-    for (int x = 0; x < rho.cols; ++x) {
-      if (!nav::IsConducting(rho, {x, y}))
-        colour.at<cv::Vec3b>(y, x) = cv::Vec3b(0, 0, 0);
-      else if (!field.in_field.at<std::uint8_t>(y, x)) {
-        colour.at<cv::Vec3b>(y, x) = cv::Vec3b(96, 96, 96);
-      }
-    }
-  }
-  return colour;
-}
-
 void Plan(const PlanArgs& args) {
   const nav::GridCell start = ParseCell(args.start, "--start");
   const nav::GridCell goal = ParseCell(args.goal, "--goal");
@@ -153,8 +120,8 @@ void Plan(const PlanArgs& args) {
   cv::Mat base;
   cv::cvtColor(nav::ConductivityToImage(rho), base, cv::COLOR_GRAY2BGR);
   const bool ends_ok = nav::IsConducting(rho, start) && nav::IsConducting(rho, goal);
-  cv::Mat field =
-      Upscaled(ends_ok && args.planner == "df" ? FieldPicture(rho, start, goal) : base, scale);
+  cv::Mat field = Upscaled(
+      ends_ok && args.planner == "df" ? CurrentFieldPicture(rho, start, goal) : base, scale);
   DrawCells(field, result.field_points, scale, cv::Scalar(255, 160, 0), 1);
   WriteImage(out.File("field.png"), field);
 

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   AddFlowCommands(app);
   AddPlanCommand(app);
   AddB12EmulatorCommand(app);
+  AddRunCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,151 @@
+#include "nav/floor_motion.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+
+namespace fbn::nav {
+namespace {
+
+struct FloorSample {
+  Eigen::Vector3d X_C1;    ///< the floor point seen by the pixel, frame C1, metres
+  Eigen::Vector2d target;  ///< the pixel moved by the measured flow
+};
+
+std::vector<FloorSample> CollectSamples(const cv::Mat& flow, const PinholeCamera& camera,
+                                        const FloorPlane& floor,
+                                        const FloorMotionOptions& options) {
+  std::vector<FloorSample> samples;
+  const int stride = options.sample_stride_px;
+  for (int l = stride / 2; l < flow.rows; l += stride) {
+    const cv::Vec2f* row = flow.ptr<cv::Vec2f>(l);
+    for (int k = stride / 2; k < flow.cols; k += stride) {
+      const cv::Vec2f u = row[k];
+      if (!std::isfinite(u[0]) || !std::isfinite(u[1])) continue;
+      const Eigen::Vector3d p = camera.Normalized(k, l);
+      const double z_m = floor.Depth(p);
+      if (z_m == kInvalidDepth_m || z_m > options.max_floor_depth_m) continue;
+      samples.push_back({z_m * p, Eigen::Vector2d(k + u[0], l + u[1])});
+    }
+  }
+  return samples;
+}
+
+}  // namespace
+
+std::string FloorMotionOptions::Problems() const {
+  std::ostringstream out;
+  auto positive = [&](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) out << name << " must be finite and > 0, is " << v << "\n";
+  };
+  if (sample_stride_px < 1) out << "sample_stride_px must be >= 1, is " << sample_stride_px << "\n";
+  positive(max_floor_depth_m, "max_floor_depth_m");
+  positive(cauchy_scale_px, "cauchy_scale_px");
+  positive(inlier_threshold_px, "inlier_threshold_px");
+  if (iterations < 1) out << "iterations must be >= 1, is " << iterations << "\n";
+  if (!(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0)) {
+    out << "min_inlier_fraction must lie in [0, 1], is " << min_inlier_fraction << "\n";
+  }
+  if (min_inliers < 6) out << "min_inliers must be >= 6 (six unknowns), is " << min_inliers << "\n";
+  return out.str();
+}
+
+void FloorMotionOptions::Validate() const {
+  const std::string problems = Problems();
+  if (!problems.empty()) throw std::invalid_argument("bad FloorMotionOptions:\n" + problems);
+}
+
+FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera,
+                                const FloorPlane& floor, const Eigen::Isometry3d& X_C2C1_odometry,
+                                const FloorMotionOptions& options) {
+  options.Validate();
+  if (flow.type() != CV_32FC2 || flow.cols != camera.width_px() ||
+      flow.rows != camera.height_px()) {
+    throw std::invalid_argument("RefineMotionOnFloor: the flow must be CV_32FC2 of the camera's " +
+                                std::to_string(camera.width_px()) + "x" +
+                                std::to_string(camera.height_px()));
+  }
+  FloorMotion result;
+  result.X_C2C1 = X_C2C1_odometry;
+  const std::vector<FloorSample> samples = CollectSamples(flow, camera, floor, options);
+  result.samples = static_cast<int>(samples.size());
+  if (result.samples < options.min_inliers) return result;
+
+  const double ax = camera.alpha_x_px(), ay = camera.alpha_y_px();
+  const double cx = camera.c_x_px(), cy = camera.c_y_px();
+  Eigen::Matrix3d R = X_C2C1_odometry.rotation();
+  Eigen::Vector3d T = X_C2C1_odometry.translation();
+  const double c2 = options.cauchy_scale_px * options.cauchy_scale_px;
+
+  // Residual of one sample under (R, T); false where the point falls behind camera 2.
+  auto residual = [&](const FloorSample& s, Eigen::Vector3d& RX, Eigen::Vector2d& r) {
+    RX = R * s.X_C1;
+    const Eigen::Vector3d X2 = RX + T;
+    if (X2.z() <= 0.0) return false;
+    r = Eigen::Vector2d(ax * X2.x() / X2.z() + cx, ay * X2.y() / X2.z() + cy) - s.target;
+    return true;
+  };
+
+  // Cauchy-weighted iterations, then kPolishIterations of plain least squares on the inliers
+  // (Cauchy weights still let far outliers pull a little).
+  constexpr int kPolishIterations = 3;
+  for (int iteration = 0; iteration < options.iterations + kPolishIterations; ++iteration) {
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (const FloorSample& s : samples) {
+      Eigen::Vector3d RX;
+      Eigen::Vector2d r;
+      if (!residual(s, RX, r)) continue;
+      const Eigen::Vector3d X2 = RX + T;
+      const double iz = 1.0 / X2.z();
+      Eigen::Matrix<double, 2, 3> dpi_dX;
+      dpi_dX << ax * iz, 0.0, -ax * X2.x() * iz * iz, 0.0, ay * iz, -ay * X2.y() * iz * iz;
+      // Left perturbation R ← exp([ω]×)·R, T ← T + t: dX₂/dω = −[R·X₁]×, dX₂/dt = I.
+      Eigen::Matrix3d skew;
+      skew << 0.0, -RX.z(), RX.y(), RX.z(), 0.0, -RX.x(), -RX.y(), RX.x(), 0.0;
+      Eigen::Matrix<double, 2, 6> J;
+      J.leftCols<3>() = -dpi_dX * skew;
+      J.rightCols<3>() = dpi_dX;
+      const bool polishing = iteration >= options.iterations;
+      if (polishing && r.norm() > options.inlier_threshold_px) continue;
+      const double w = polishing ? 1.0 : 1.0 / (1.0 + r.squaredNorm() / c2);
+      H.noalias() += w * J.transpose() * J;
+      g.noalias() += w * J.transpose() * r;
+    }
+    const Eigen::Matrix<double, 6, 1> delta = -H.ldlt().solve(g);
+    if (!delta.allFinite()) return result;
+    const Eigen::Vector3d omega = delta.head<3>();
+    if (omega.norm() > 0.0) R = Eigen::AngleAxisd(omega.norm(), omega.normalized()) * R;
+    T += delta.tail<3>();
+    if (delta.norm() < 1e-12) {
+      if (iteration >= options.iterations) break;
+      iteration = options.iterations - 1;  // converged: go on to the polish
+    }
+  }
+
+  int inliers = 0;
+  double sum_sq = 0.0;
+  for (const FloorSample& s : samples) {
+    Eigen::Vector3d RX;
+    Eigen::Vector2d r;
+    if (!residual(s, RX, r) || r.norm() > options.inlier_threshold_px) continue;
+    ++inliers;
+    sum_sq += r.squaredNorm();
+  }
+  result.inliers = inliers;
+  result.inlier_rms_px = inliers > 0 ? std::sqrt(sum_sq / inliers) : 0.0;
+  if (inliers < options.min_inliers ||
+      inliers < options.min_inlier_fraction * static_cast<double>(result.samples)) {
+    return result;
+  }
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = T;
+  result.X_C2C1 = X;
+  result.refined = true;
+  return result;
+}
+
+}  // namespace fbn::nav

@@ -1,0 +1,524 @@
+#include "robot/navigator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <sstream>
+#include <stdexcept>
+
+#include "nav/astar_planner.h"
+#include "nav/dynamic_field_planner.h"
+#include "nav/floor_plane.h"
+#include "nav/flow_prior.h"
+#include "nav/harmonic_planner.h"
+#include "nav/potential_field_planner.h"
+
+namespace fbn::robot {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+double WrapAngle(double a) {
+  a = std::remainder(a, 2.0 * M_PI);
+  return a <= -M_PI ? a + 2.0 * M_PI : a;
+}
+
+Eigen::Isometry3d RobotInWorld(const nav::Pose2& pose) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(pose.x_m, pose.y_m, 0.0);
+  X.linear() = Eigen::AngleAxisd(pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return X;
+}
+
+Eigen::Vector2d WorldToBase(const nav::Pose2& pose, const Eigen::Vector2d& p_W) {
+  const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
+  const Eigen::Vector2d d = p_W - Eigen::Vector2d(pose.x_m, pose.y_m);
+  return {c * d.x() + s * d.y(), -s * d.x() + c * d.y()};
+}
+
+// Each cell the minimum of its factor × factor block (partial blocks at the edges included).
+cv::Mat MinPool(const cv::Mat& rho, int factor) {
+  if (factor == 1) return rho.clone();
+  const int cols = (rho.cols + factor - 1) / factor, rows = (rho.rows + factor - 1) / factor;
+  cv::Mat out(rows, cols, CV_64FC1, cv::Scalar(1.0));
+  for (int y = 0; y < rho.rows; ++y) {
+    const double* in = rho.ptr<double>(y);
+    double* o = out.ptr<double>(y / factor);
+    for (int x = 0; x < rho.cols; ++x) o[x / factor] = std::min(o[x / factor], in[x]);
+  }
+  return out;
+}
+
+// The conducting cell of `source`'s 8-connected region (no corner cutting) nearest to `target`;
+// nullopt when the source does not conduct.
+std::optional<nav::GridCell> NearestReachable(const cv::Mat& grid, nav::GridCell source,
+                                              nav::GridCell target) {
+  if (!nav::IsConducting(grid, source)) return std::nullopt;
+  cv::Mat seen(grid.size(), CV_8UC1, cv::Scalar(0));
+  std::deque<nav::GridCell> queue{source};
+  seen.at<std::uint8_t>(source.y, source.x) = 1;
+  nav::GridCell best = source;
+  auto d2 = [&](nav::GridCell c) {
+    const double dx = c.x - target.x, dy = c.y - target.y;
+    return dx * dx + dy * dy;
+  };
+  double best_d2 = d2(source);
+  while (!queue.empty()) {
+    const nav::GridCell c = queue.front();
+    queue.pop_front();
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const nav::GridCell n{c.x + dx, c.y + dy};
+        if ((dx == 0 && dy == 0) || !nav::IsConducting(grid, n)) continue;
+        if (seen.at<std::uint8_t>(n.y, n.x) || !nav::IsValidStep(grid, c, n)) continue;
+        seen.at<std::uint8_t>(n.y, n.x) = 1;
+        queue.push_back(n);
+        if (d2(n) < best_d2) {
+          best_d2 = d2(n);
+          best = n;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+template <typename Options>
+void AppendProblems(std::ostringstream& out, const std::string& prefix, const Options& options) {
+  std::istringstream lines(options.Problems());
+  for (std::string line; std::getline(lines, line);) out << prefix << line << "\n";
+}
+
+// The source: the conducting cell nearest the bottom middle within the band of the grid's
+// bottom rows and middle columns (fractions of the grid's height and width).
+std::optional<nav::GridCell> SourceCell(const cv::Mat& grid, double band) {
+  const int cx = grid.cols / 2, bottom = grid.rows - 1;
+  const int max_dy = static_cast<int>(band * grid.rows),
+            max_dx = static_cast<int>(band * grid.cols);
+  std::optional<nav::GridCell> best;
+  double best_d2 = 0.0;
+  for (int dy = 0; dy <= max_dy; ++dy) {
+    for (int dx = -max_dx; dx <= max_dx; ++dx) {
+      const nav::GridCell c{cx + dx, bottom - dy};
+      if (!nav::IsConducting(grid, c)) continue;
+      const double d2 = double(dx) * dx + double(dy) * dy;
+      if (!best || d2 < best_d2) {
+        best = c;
+        best_d2 = d2;
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+const char* ToString(CycleKind kind) {
+  switch (kind) {
+    case CycleKind::kPlanned:
+      return "planned";
+    case CycleKind::kTurnToGoal:
+      return "turn_to_goal";
+    case CycleKind::kSearchTurn:
+      return "search_turn";
+    case CycleKind::kNoPath:
+      return "no_path";
+    case CycleKind::kMotionFailed:
+      return "motion_failed";
+  }
+  return "?";
+}
+
+const char* ToString(NavigationOutcome outcome) {
+  switch (outcome) {
+    case NavigationOutcome::kGoalReached:
+      return "goal_reached";
+    case NavigationOutcome::kNoPath:
+      return "no_path";
+    case NavigationOutcome::kCycleBudget:
+      return "cycle_budget";
+    case NavigationOutcome::kFault:
+      return "fault";
+  }
+  return "?";
+}
+
+std::string NavigatorOptions::Problems() const {
+  std::ostringstream p;
+  auto positive = [&](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) p << name << " must be finite and > 0, is " << v << "\n";
+  };
+  positive(baseline_m, "baseline_m");
+  positive(goal_radius_m, "goal_radius_m");
+  positive(max_drive_per_cycle_m, "max_drive_per_cycle_m");
+  positive(look_ahead_m, "look_ahead_m");
+  positive(max_goal_bearing_rad, "max_goal_bearing_rad");
+  positive(search_turn_rad, "search_turn_rad");
+  positive(motion_timeout_s, "motion_timeout_s");
+  if (!(finish_drive_m >= 0.0)) p << "finish_drive_m must be >= 0, is " << finish_drive_m << "\n";
+  if (!(clearance_margin_m >= 0.0)) {
+    p << "clearance_margin_m must be >= 0, is " << clearance_margin_m << "\n";
+  }
+  if (!(retreat_m >= 0.0)) p << "retreat_m must be >= 0, is " << retreat_m << "\n";
+  if (max_cycles < 1) p << "max_cycles must be >= 1, is " << max_cycles << "\n";
+  if (plan_downsample < 1) p << "plan_downsample must be >= 1, is " << plan_downsample << "\n";
+  if (!(source_band > 0.0 && source_band <= 1.0)) {
+    p << "source_band must lie in (0, 1], is " << source_band << "\n";
+  }
+  if (no_path_cycles < 1) p << "no_path_cycles must be >= 1, is " << no_path_cycles << "\n";
+  if (!MakePlannerByName(planner)) {
+    p << "planner must be df, potential, harmonic or astar, is \"" << planner << "\"\n";
+  }
+  AppendProblems(p, "flow.", flow);
+  AppendProblems(p, "floor_motion.", floor_motion);
+  AppendProblems(p, "depth.", depth);
+  AppendProblems(p, "obstacles.", obstacles);
+  AppendProblems(p, "enlargement.", enlargement);
+  AppendProblems(p, "rcm.", rcm);
+  return p.str();
+}
+
+void NavigatorOptions::Validate() const {
+  const std::string problems = Problems();
+  if (!problems.empty()) throw std::invalid_argument("bad NavigatorOptions:\n" + problems);
+}
+
+std::unique_ptr<nav::Planner> MakePlannerByName(const std::string& name) {
+  if (name == "df") return std::make_unique<nav::DynamicFieldPlanner>();
+  if (name == "potential") return std::make_unique<nav::PotentialFieldPlanner>();
+  if (name == "harmonic") return std::make_unique<nav::HarmonicPlanner>();
+  if (name == "astar") return std::make_unique<nav::AStarPlanner>();
+  return nullptr;
+}
+
+std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
+                                                 const std::vector<Eigen::Vector2d>& waypoints_W) {
+  std::vector<nav::MotionCommand> commands;
+  Eigen::Vector2d at(pose_W.x_m, pose_W.y_m);
+  double heading = pose_W.yaw_rad;
+  for (const Eigen::Vector2d& w : waypoints_W) {
+    const Eigen::Vector2d leg = w - at;
+    const double length = leg.norm();
+    if (length < 1e-6) continue;
+    const double turn = WrapAngle(std::atan2(leg.y(), leg.x()) - heading);
+    if (std::abs(turn) > 1e-9) commands.push_back({nav::MotionCommand::Kind::kRotate, turn});
+    commands.push_back({nav::MotionCommand::Kind::kTranslate, length});
+    heading += turn;
+    at = w;
+  }
+  return commands;
+}
+
+struct Navigator::Impl {
+  Camera& camera;
+  Robot& robot;
+  NavigatorSetup setup;
+  NavigatorOptions options;
+  nav::LkHsFlow flow;
+  std::unique_ptr<nav::Planner> planner;
+  nav::FloorPlane floor_C;  ///< the floor z = 0 of B seen from C (the mount is rigid)
+  int bumps = 0;
+  int side = 1;  ///< the next baseline move's direction: +1 left, −1 right
+
+  Impl(Camera& c, Robot& r, const NavigatorSetup& s, const NavigatorOptions& o)
+      : camera(c),
+        robot(r),
+        setup(s),
+        options(o),
+        flow(o.flow),
+        planner(MakePlannerByName(o.planner)),
+        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)) {}
+
+  // Starts a motion and waits for it; counts bumps; backs off after one.
+  MotionResult Drive(const nav::MotionCommand& command, CycleRecord& record) {
+    const HalStatus started = command.kind == nav::MotionCommand::Kind::kRotate
+                                  ? robot.RotateRelative(command.value)
+                                  : robot.TranslateRelative(command.value);
+    if (!started.ok()) return {MotionOutcome::kFault, std::nullopt, started};
+    MotionResult result = robot.WaitUntilIdle(options.motion_timeout_s);
+    if (result.outcome == MotionOutcome::kBumped) {
+      ++bumps;
+      record.bump = result.bump;
+      if (command.kind == nav::MotionCommand::Kind::kTranslate && options.retreat_m > 0.0) {
+        const double back = command.value > 0.0 ? -options.retreat_m : options.retreat_m;
+        if (robot.TranslateRelative(back).ok()) robot.WaitUntilIdle(options.motion_timeout_s);
+      }
+    }
+    return result;
+  }
+
+  // The floor point (B frame) of a plan-grid cell's centre pixel; nullopt off the floor.
+  std::optional<Eigen::Vector2d> CellToFloor_B(nav::GridCell cell) const {
+    const double f = options.plan_downsample;
+    const nav::PinholeCamera& model = camera.model();
+    const double k = std::min((cell.x + 0.5) * f - 0.5, model.width_px() - 1.0);
+    const double l = std::min((cell.y + 0.5) * f - 0.5, model.height_px() - 1.0);
+    const Eigen::Vector3d p = model.Normalized(k, l);
+    const double z = floor_C.Depth(p);
+    if (z == nav::kInvalidDepth_m) return std::nullopt;
+    const Eigen::Vector3d X_B = setup.X_BC * (z * p);
+    return Eigen::Vector2d(X_B.x(), X_B.y());
+  }
+
+  // The plan-grid cell seeing the floor point p_B, clamped into the grid; also whether it was
+  // inside the image (in front of the camera, within the frame).
+  std::pair<nav::GridCell, bool> FloorToCell(const Eigen::Vector2d& p_B,
+                                             const cv::Size& grid) const {
+    const nav::PinholeCamera& model = camera.model();
+    const Eigen::Vector3d X_C = setup.X_BC.inverse() * Eigen::Vector3d(p_B.x(), p_B.y(), 0.0);
+    double k = model.c_x_px(), l = model.height_px() - 1.0;
+    bool inside = false;
+    if (X_C.z() > 1e-6) {
+      k = model.alpha_x_px() * X_C.x() / X_C.z() + model.c_x_px();
+      l = model.alpha_y_px() * X_C.y() / X_C.z() + model.c_y_px();
+      inside = k >= 0 && l >= 0 && k <= model.width_px() - 1.0 && l <= model.height_px() - 1.0;
+    }
+    const int f = options.plan_downsample;
+    const int x = std::clamp(static_cast<int>(std::lround((k + 0.5) / f - 0.5)), 0, grid.width - 1);
+    const int y =
+        std::clamp(static_cast<int>(std::lround((l + 0.5) / f - 0.5)), 0, grid.height - 1);
+    return {{x, y}, inside};
+  }
+
+  NavigationResult Run(const Eigen::Vector2d& goal_W,
+                       const std::function<void(const CycleRecord&)>& on_cycle) {
+    NavigationResult result;
+    int no_path_streak = 0;
+    auto finish = [&](NavigationOutcome outcome, int cycles) {
+      result.outcome = outcome;
+      result.cycles = cycles;
+      result.bumps = bumps;
+      return result;
+    };
+    for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
+      CycleRecord record;
+      record.index = cycle;
+      record.odometry_start_W = robot.odometry_pose();
+      const Eigen::Vector2d goal_B = WorldToBase(record.odometry_start_W, goal_W);
+      if (goal_B.norm() <= options.goal_radius_m) {
+        return finish(NavigationOutcome::kGoalReached, cycle);
+      }
+      auto emit = [&] {
+        if (on_cycle) on_cycle(record);
+      };
+      auto fail = [&](const MotionResult& m) {
+        record.kind = CycleKind::kMotionFailed;
+        emit();
+        if (m.outcome == MotionOutcome::kFault) {
+          result.status = m.status;
+          return true;
+        }
+        return false;
+      };
+
+      const double bearing = std::atan2(goal_B.y(), goal_B.x());
+      if (std::abs(bearing) > options.max_goal_bearing_rad) {
+        record.kind = CycleKind::kTurnToGoal;
+        record.commands = {{nav::MotionCommand::Kind::kRotate, bearing}};
+        const MotionResult m = Drive(record.commands.front(), record);
+        record.commands_driven = 1;
+        if (m.outcome == MotionOutcome::kFault || m.outcome == MotionOutcome::kTimeout) {
+          if (fail(m)) return finish(NavigationOutcome::kFault, cycle + 1);
+          continue;
+        }
+        emit();
+        continue;
+      }
+
+      // Image one, the baseline move, image two.
+      Clock::time_point t = Clock::now();
+      GrabResult g1 = camera.Grab();
+      if (!g1.status.ok()) {
+        result.status = g1.status;
+        emit();
+        return finish(NavigationOutcome::kFault, cycle + 1);
+      }
+      record.frame1 = g1.frame;
+      const nav::Pose2 pose1 = robot.odometry_pose();
+      const nav::MotionCommand baseline[] = {
+          {nav::MotionCommand::Kind::kRotate, side * M_PI / 2.0},
+          {nav::MotionCommand::Kind::kTranslate, options.baseline_m},
+          {nav::MotionCommand::Kind::kRotate, -side * M_PI / 2.0}};
+      side = -side;
+      for (int step = 0; step < 3; ++step) {
+        const MotionResult m = Drive(baseline[step], record);
+        if (m.outcome == MotionOutcome::kDone) continue;
+        if (fail(m)) return finish(NavigationOutcome::kFault, cycle + 1);
+        if (m.outcome == MotionOutcome::kBumped) {
+          // No room to the side here: face the way the robot came and back off along it.
+          if (step >= 1) Drive({nav::MotionCommand::Kind::kRotate, baseline[2].value}, record);
+          Drive({nav::MotionCommand::Kind::kTranslate, -options.retreat_m}, record);
+        }
+        break;
+      }
+      if (record.kind == CycleKind::kMotionFailed) continue;
+      GrabResult g2 = camera.Grab();
+      if (!g2.status.ok()) {
+        result.status = g2.status;
+        emit();
+        return finish(NavigationOutcome::kFault, cycle + 1);
+      }
+      record.frame2 = g2.frame;
+      const nav::Pose2 pose2 = robot.odometry_pose();
+      record.stage_ms["capture"] = MillisecondsSince(t);
+
+      const nav::PinholeCamera& model = camera.model();
+      const Eigen::Isometry3d X_WC1 = RobotInWorld(pose1) * setup.X_BC;
+      const Eigen::Isometry3d X_WC2 = RobotInWorld(pose2) * setup.X_BC;
+      record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
+
+      t = Clock::now();
+      record.prior_flow = nav::FloorPriorFlow(model, floor_C, record.X_C2C1_odometry);
+      record.flow = flow.Compute(record.frame1.image, record.frame2.image, &record.prior_flow);
+      record.stage_ms["flow"] = MillisecondsSince(t);
+
+      t = Clock::now();
+      record.motion = nav::RefineMotionOnFloor(record.flow, model, floor_C, record.X_C2C1_odometry,
+                                               options.floor_motion);
+      record.depth = nav::DepthFromFlow(record.flow, record.frame1.image, model,
+                                        record.motion.X_C2C1, options.depth);
+      record.stage_ms["depth"] = MillisecondsSince(t);
+
+      t = Clock::now();
+      record.basic_obstacles =
+          nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
+      record.stage_ms["obstacles"] = MillisecondsSince(t);
+      t = Clock::now();
+      record.enlarged_obstacles = nav::EnlargeObstacles(
+          record.basic_obstacles, model, floor_C, setup.robot_radius_m + options.clearance_margin_m,
+          options.enlargement);
+      record.stage_ms["enlargement"] = MillisecondsSince(t);
+      t = Clock::now();
+      record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
+      record.plan_grid = MinPool(record.conductivity, options.plan_downsample);
+      record.stage_ms["rcm"] = MillisecondsSince(t);
+
+      // Source and goal cells. Plans are made in view one's robot frame B1.
+      t = Clock::now();
+      const cv::Size grid = record.plan_grid.size();
+      const std::optional<nav::GridCell> source = SourceCell(record.plan_grid, options.source_band);
+      const Eigen::Vector2d goal_B1 = WorldToBase(pose1, goal_W);
+      const double goal_distance = goal_B1.norm();
+      const auto [goal_cell, goal_in_view] = FloorToCell(goal_B1, grid);
+      record.goal_is_final = goal_in_view && goal_distance <= options.look_ahead_m;
+      nav::GridCell target = goal_cell;
+      if (!record.goal_is_final) {
+        const Eigen::Vector2d ahead =
+            goal_B1.normalized() * std::min(goal_distance, options.look_ahead_m);
+        target = FloorToCell(ahead, grid).first;
+      }
+      if (!source) {
+        record.stage_ms["plan"] = MillisecondsSince(t);
+        record.kind = CycleKind::kSearchTurn;
+        const double turn = bearing >= 0.0 ? options.search_turn_rad : -options.search_turn_rad;
+        record.commands = {{nav::MotionCommand::Kind::kRotate, turn}};
+        const MotionResult m = Drive(record.commands.front(), record);
+        record.commands_driven = 1;
+        if (m.outcome == MotionOutcome::kFault) {
+          result.status = m.status;
+          emit();
+          return finish(NavigationOutcome::kFault, cycle + 1);
+        }
+        emit();
+        continue;
+      }
+      record.source = *source;
+      record.goal = record.goal_is_final
+                        ? target
+                        : *NearestReachable(record.plan_grid, record.source, target);
+      nav::PlanResult plan = planner->Plan(record.plan_grid, record.source, record.goal);
+      if (plan.status != nav::PlanStatus::kOk && record.goal_is_final) {
+        // The visible goal cannot be reached from here: say so when it persists, meanwhile go
+        // as near as this view allows.
+        if (++no_path_streak >= options.no_path_cycles) {
+          record.plan = plan;
+          record.kind = CycleKind::kNoPath;
+          record.stage_ms["plan"] = MillisecondsSince(t);
+          emit();
+          return finish(NavigationOutcome::kNoPath, cycle + 1);
+        }
+        record.goal = *NearestReachable(record.plan_grid, record.source, target);
+        plan = planner->Plan(record.plan_grid, record.source, record.goal);
+      } else if (plan.status == nav::PlanStatus::kOk) {
+        no_path_streak = 0;
+      }
+      record.plan = plan;
+      record.stage_ms["plan"] = MillisecondsSince(t);
+      if (plan.status != nav::PlanStatus::kOk || record.goal == record.source) {
+        record.kind = CycleKind::kSearchTurn;
+        const double turn = bearing >= 0.0 ? options.search_turn_rad : -options.search_turn_rad;
+        record.commands = {{nav::MotionCommand::Kind::kRotate, turn}};
+        const MotionResult m = Drive(record.commands.front(), record);
+        record.commands_driven = 1;
+        if (m.outcome == MotionOutcome::kFault) {
+          result.status = m.status;
+          emit();
+          return finish(NavigationOutcome::kFault, cycle + 1);
+        }
+        emit();
+        continue;
+      }
+
+      // Turning points → floor (eq. 2.3) → W; the real goal replaces the last one when final.
+      for (const nav::GridCell& c : plan.turning_points) {
+        const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
+        if (!p_B1) continue;
+        const Eigen::Vector3d p_W = RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
+        record.waypoints_W.emplace_back(p_W.x(), p_W.y());
+      }
+      record.commands = WaypointCommands(robot.odometry_pose(), record.waypoints_W);
+      double total_m = 0.0;
+      for (const nav::MotionCommand& c : record.commands) {
+        if (c.kind == nav::MotionCommand::Kind::kTranslate) total_m += c.value;
+      }
+      const double budget_m = total_m <= options.max_drive_per_cycle_m + options.finish_drive_m
+                                  ? total_m
+                                  : options.max_drive_per_cycle_m;
+      double driven_m = 0.0;
+      for (const nav::MotionCommand& planned : record.commands) {
+        nav::MotionCommand c = planned;
+        if (c.kind == nav::MotionCommand::Kind::kTranslate) {
+          c.value = std::min(c.value, budget_m - driven_m);
+          if (c.value <= 1e-6) break;
+          driven_m += c.value;
+        }
+        const MotionResult m = Drive(c, record);
+        ++record.commands_driven;
+        if (m.outcome == MotionOutcome::kFault) {
+          result.status = m.status;
+          record.kind = CycleKind::kMotionFailed;
+          emit();
+          return finish(NavigationOutcome::kFault, cycle + 1);
+        }
+        if (m.outcome != MotionOutcome::kDone) break;
+      }
+      emit();
+    }
+    const bool reached = WorldToBase(robot.odometry_pose(), goal_W).norm() <= options.goal_radius_m;
+    return finish(reached ? NavigationOutcome::kGoalReached : NavigationOutcome::kCycleBudget,
+                  options.max_cycles);
+  }
+};
+
+Navigator::Navigator(Camera& camera, Robot& robot, const NavigatorSetup& setup,
+                     const NavigatorOptions& options) {
+  options.Validate();
+  if (!(setup.robot_radius_m > 0.0)) {
+    throw std::invalid_argument("NavigatorSetup: robot_radius_m must be positive");
+  }
+  impl_ = std::make_unique<Impl>(camera, robot, setup, options);
+}
+
+Navigator::~Navigator() = default;
+
+NavigationResult Navigator::Run(const Eigen::Vector2d& goal_W,
+                                const std::function<void(const CycleRecord&)>& on_cycle) {
+  return impl_->Run(goal_W, on_cycle);
+}
+
+}  // namespace fbn::robot
