@@ -96,6 +96,8 @@ void AppendProblems(std::ostringstream& out, const std::string& prefix, const Op
 
 // The source: the conducting cell nearest the bottom middle within the band of the grid's
 // bottom rows and middle columns (fractions of the grid's height and width).
+}  // namespace
+
 std::optional<nav::GridCell> SourceCell(const cv::Mat& grid, double band) {
   const int cx = grid.cols / 2, bottom = grid.rows - 1;
   const int max_dy = static_cast<int>(band * grid.rows),
@@ -115,8 +117,6 @@ std::optional<nav::GridCell> SourceCell(const cv::Mat& grid, double band) {
   }
   return best;
 }
-
-}  // namespace
 
 const char* ToString(CycleKind kind) {
   switch (kind) {
@@ -212,6 +212,35 @@ std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
     at = w;
   }
   return commands;
+}
+
+void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_C,
+                  double enlarge_radius_m, const NavigatorOptions& options, nav::LkHsFlow& flow,
+                  CycleRecord& record) {
+  Clock::time_point t = Clock::now();
+  record.prior_flow = nav::FloorPriorFlow(model, floor_C, record.X_C2C1_odometry);
+  record.flow = flow.Compute(record.frame1.image, record.frame2.image, &record.prior_flow);
+  record.stage_ms["flow"] = MillisecondsSince(t);
+
+  t = Clock::now();
+  record.motion = nav::RefineMotionOnFloor(record.flow, model, floor_C, record.X_C2C1_odometry,
+                                           options.floor_motion);
+  record.depth = nav::DepthFromFlow(record.flow, record.frame1.image, model, record.motion.X_C2C1,
+                                    options.depth);
+  record.stage_ms["depth"] = MillisecondsSince(t);
+
+  t = Clock::now();
+  record.basic_obstacles =
+      nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
+  record.stage_ms["obstacles"] = MillisecondsSince(t);
+  t = Clock::now();
+  record.enlarged_obstacles = nav::EnlargeObstacles(record.basic_obstacles, model, floor_C,
+                                                    enlarge_radius_m, options.enlargement);
+  record.stage_ms["enlargement"] = MillisecondsSince(t);
+  t = Clock::now();
+  record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
+  record.plan_grid = MinPool(record.conductivity, options.plan_downsample);
+  record.stage_ms["rcm"] = MillisecondsSince(t);
 }
 
 struct Navigator::Impl {
@@ -372,31 +401,8 @@ struct Navigator::Impl {
       const Eigen::Isometry3d X_WC2 = RobotInWorld(pose2) * setup.X_BC;
       record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
 
-      t = Clock::now();
-      record.prior_flow = nav::FloorPriorFlow(model, floor_C, record.X_C2C1_odometry);
-      record.flow = flow.Compute(record.frame1.image, record.frame2.image, &record.prior_flow);
-      record.stage_ms["flow"] = MillisecondsSince(t);
-
-      t = Clock::now();
-      record.motion = nav::RefineMotionOnFloor(record.flow, model, floor_C, record.X_C2C1_odometry,
-                                               options.floor_motion);
-      record.depth = nav::DepthFromFlow(record.flow, record.frame1.image, model,
-                                        record.motion.X_C2C1, options.depth);
-      record.stage_ms["depth"] = MillisecondsSince(t);
-
-      t = Clock::now();
-      record.basic_obstacles =
-          nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
-      record.stage_ms["obstacles"] = MillisecondsSince(t);
-      t = Clock::now();
-      record.enlarged_obstacles = nav::EnlargeObstacles(
-          record.basic_obstacles, model, floor_C, setup.robot_radius_m + options.clearance_margin_m,
-          options.enlargement);
-      record.stage_ms["enlargement"] = MillisecondsSince(t);
-      t = Clock::now();
-      record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
-      record.plan_grid = MinPool(record.conductivity, options.plan_downsample);
-      record.stage_ms["rcm"] = MillisecondsSince(t);
+      PerceivePair(model, floor_C, setup.robot_radius_m + options.clearance_margin_m, options, flow,
+                   record);
 
       // Source and goal cells. Plans are made in view one's robot frame B1.
       t = Clock::now();

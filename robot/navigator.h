@@ -30,6 +30,7 @@
 #include "nav/calibration.h"
 #include "nav/depth.h"
 #include "nav/floor_motion.h"
+#include "nav/floor_plane.h"
 #include "nav/lk_hs_flow.h"
 #include "nav/obstacle_enlargement.h"
 #include "nav/obstacle_map.h"
@@ -162,6 +163,18 @@ class Navigator {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The stages of a cycle between the images and the planner, on the record's frame1/frame2
+/// images and X_C2C1_odometry: flow (floor prior) → motion refined on the floor → depth
+/// (eq. 2.4) → basic obstacle map → enlargement by enlarge_radius_m → RCM → planning grid.
+/// Fills the record's maps, motion and stage_ms.
+void PerceivePair(const nav::PinholeCamera& camera, const nav::FloorPlane& floor_C,
+                  double enlarge_radius_m, const NavigatorOptions& options, nav::LkHsFlow& flow,
+                  CycleRecord& record);
+
+/// The source cell: the conducting cell nearest the bottom middle of the planning grid within
+/// `band` of its height (bottom rows) and width (either side); nullopt when none conducts.
+std::optional<nav::GridCell> SourceCell(const cv::Mat& plan_grid, double band);
 
 /// The planner of a name ("df", "potential", "harmonic", "astar"); nullptr for another name.
 std::unique_ptr<nav::Planner> MakePlannerByName(const std::string& name);

@@ -1,0 +1,98 @@
+// `fbn run`: the FBN cycle on scenes in the simulator, judged on the simulator's ground truth.
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "robot/scene_run.h"
+#include "run_fbn.h"
+#include "sim/scene.h"
+
+namespace fbn::robot {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kPanels[][20] = {"1_left_image",  "2_right_image", "3_flow",
+                                "4_depth",       "5_obstacles",   "6_RCM",
+                                "7_dynamic_field", "8_motion_path"};
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("fbn_run_test_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The paper's experiment, as the README's main command runs it.
+TEST(Run, PaperRoomReachesTheGoalWithoutCollision) {
+  const fs::path out = FreshDir("paper_room");
+  const test::FbnRun run =
+      test::RunFbn("run " FBN_SOURCE_DIR "/scenes/paper_room.yaml --out " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json m = ReadJson(out / "metrics.json");
+  const sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
+  EXPECT_TRUE(m["goal_reached"].get<bool>()) << run.output;
+  EXPECT_LE(m["final_distance_to_goal_m"].get<double>(), scene.expect.goal_radius_m);
+  EXPECT_EQ(m["collisions"].get<int>(), 0);
+  EXPECT_LE(m["cycles"].get<int>(), scene.expect.max_cycles);
+  EXPECT_TRUE(m["success"].get<bool>());
+  // The driven path is no shorter than the optimum (a check on both measurements).
+  EXPECT_GE(m["path_length_m"].get<double>(), m["optimal_length_m"].get<double>());
+
+  // Every imaging cycle has the eight panels, and the report shows each cycle's sheet.
+  const std::string report = ReadText(out / "report.html");
+  int imaging_cycles = 0;
+  for (const nlohmann::json& c : m["cycle_metrics"]) {
+    if (!c.contains("panels")) continue;
+    ++imaging_cycles;
+    const fs::path folder = out / fs::path(c["panels"].get<std::string>()).parent_path();
+    for (const char* panel : kPanels) {
+      EXPECT_TRUE(fs::exists(folder / (std::string(panel) + ".png"))) << folder << " " << panel;
+    }
+    EXPECT_NE(report.find(c["panels"].get<std::string>()), std::string::npos);
+  }
+  EXPECT_GT(imaging_cycles, 0);
+  EXPECT_TRUE(fs::exists(out / "topdown.png"));
+}
+
+TEST(Run, OptimalLengthOfAnEmptyRoomIsTheStraightLine) {
+  const sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/empty_room.yaml");
+  const double straight_m = (scene.goal_W - Eigen::Vector2d(scene.robot.start.x_m,
+                                                            scene.robot.start.y_m))
+                                .norm();
+  // On a 2 cm grid the start and goal snap to cell centres: within one cell of the line.
+  constexpr double kResolution_m = 0.02;
+  EXPECT_NEAR(OptimalPathLength_m(scene, kResolution_m), straight_m, kResolution_m);
+  const sim::Scene enclosed = sim::LoadScene(FBN_SOURCE_DIR "/scenes/unreachable.yaml");
+  EXPECT_LT(OptimalPathLength_m(enclosed, kResolution_m), 0.0);
+}
+
+TEST(Run, BadInputExitsTwoAndWritesNothing) {
+  const fs::path out = FreshDir("bad");
+  test::FbnRun r = test::RunFbn("run /nonexistent/scene.yaml --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/scene.yaml"), std::string::npos) << r.output;
+  r = test::RunFbn("run " FBN_SOURCE_DIR "/scenes/paper_room.yaml --planner dijkstra --out " +
+                   out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--planner"), std::string::npos) << r.output;
+  r = test::RunFbn("run " FBN_SOURCE_DIR "/tests/data/bad_scenes/" + std::string("missing_room.yaml") +
+                   " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace fbn::robot
