@@ -1,0 +1,72 @@
+#pragma once
+/// @file
+/// Stage 5 of the FBN pipeline, enlarging the obstacles by the robot's size (paper section 2.4,
+/// figure 2.1). docs/obstacles.md derives it and records what it measures.
+///
+/// The obstacle map lives in the image, where a robot radius is many pixels near the robot and
+/// few far away, so a fixed dilation is wrong. The paper warps the map with U, the motion field
+/// of the floor under a move of one robot radius,
+///
+///     I′[x] = I[x + U(x)],                                            (section 2.4)
+///
+/// which shifts everything the map shows along the floor by that move, in metres, whatever its
+/// distance; the enlarged map is the most obstacle-like (largest) value of the map and its warped
+/// copies. U comes from FloorPriorFlow (eq. 2.3 depth, then the motion): with X_C2C1 the pure
+/// translation s (in C, parallel to the floor), x + U(x) is the pixel of the floor point
+/// P(x) + s, so I′ shows at P what I shows at P + s: the map shifted by −s on the floor.
+///
+/// Moves. A move d(φ) = cos φ·left + sin φ·back, φ = π·j/(half_disc_moves − 1), j = 0 … n − 1,
+/// where back is the floor direction from the scene towards the robot (minus the optical axis
+/// projected on the floor) and left = N × forward: n = 3 gives the paper's left, right and
+/// forward moves (the forward move of the robot brings obstacles closer by r: their near side
+/// grows towards the robot); n = 5 adds the two diagonals, which round the near corners.
+/// grow_far_side adds the mirrored moves (the far side, usually hidden behind the obstacle).
+///
+/// Sweeps. A single warp of one radius copies a thin obstacle (a 2 cm marker) r away and leaves
+/// the floor between copy and original free. Each move is therefore swept from 0 to r: on the
+/// floor the image is a homography, so the floor points P(x) + λ·s, λ ∈ [0, 1], lie on the image
+/// segment from x to x + U(x), which is sampled every sweep_step_px (nearest pixel).
+///
+/// Unknown (NaN) pixels do not grow. A NaN pixel stays NaN unless an enlarged obstacle of at
+/// least obstacle_threshold covers it; NaN samples are skipped in the maximum. Pixels whose ray
+/// misses the floor (above the horizon) or meets it beyond max_floor_depth_m are not warped.
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "nav/calibration.h"
+#include "nav/floor_plane.h"
+#include "nav/obstacle_map.h"
+
+namespace fbn::nav {
+
+struct EnlargementOptions {
+  /// Moves spread over the half disc on the robot's side (≥ 3; 3 = the paper's left, right,
+  /// forward).
+  int half_disc_moves = 5;
+  /// Also the mirrored moves, growing the far side of obstacles.
+  bool grow_far_side = false;
+  /// Sample spacing along each swept move, px (> 0).
+  double sweep_step_px = 1.0;
+  /// An enlarged value at least this large overwrites an unknown pixel.
+  double obstacle_threshold = kDefaultObstacleThreshold;
+  /// Floor beyond this depth is not warped, metres.
+  double max_floor_depth_m = 20.0;
+
+  /// Every invalid field with its value, one per line; empty when usable.
+  std::string Problems() const;
+  /// Throws std::invalid_argument with Problems() unless it is empty.
+  void Validate() const;
+};
+
+/// The obstacle map (CV_32FC1, obstacle-likeness, NaN unknown; the camera's size) enlarged by
+/// robot_radius_m on the floor. Same type and conventions. Throws std::invalid_argument on an
+/// empty or mistyped map, a size other than the camera's, a radius that is not positive and
+/// finite, a camera whose optical axis is normal to the floor (no forward direction), or bad
+/// options.
+cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camera,
+                         const FloorPlane& floor, double robot_radius_m,
+                         const EnlargementOptions& options = {});
+
+}  // namespace fbn::nav

@@ -1,0 +1,189 @@
+#include "nav/obstacle_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace fbn::nav {
+namespace {
+
+constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
+
+bool IsValidDepth(float z_m, double max_depth_m) {
+  return std::isfinite(z_m) && z_m != kInvalidDepth_m && z_m > 0.0f && z_m <= max_depth_m;
+}
+
+/// Median of the valid depths in a side × side window around each valid pixel. Near the image
+/// border the window shrinks symmetrically (a one-sided window would bias the median on a
+/// slanted surface).
+cv::Mat ValidMedian(const cv::Mat& depth_m, int side_px, double max_depth_m) {
+  const int half = side_px / 2;
+  cv::Mat out(depth_m.size(), CV_32FC1, cv::Scalar(kInvalidDepth_m));
+  std::vector<float> window;
+  window.reserve(static_cast<std::size_t>(side_px) * side_px);
+  for (int l = 0; l < depth_m.rows; ++l) {
+    const int half_l = std::min({half, l, depth_m.rows - 1 - l});
+    for (int k = 0; k < depth_m.cols; ++k) {
+      if (!IsValidDepth(depth_m.at<float>(l, k), max_depth_m)) continue;
+      const int half_k = std::min({half, k, depth_m.cols - 1 - k});
+      window.clear();
+      for (int j = l - half_l; j <= l + half_l; ++j) {
+        const float* row = depth_m.ptr<float>(j);
+        for (int i = k - half_k; i <= k + half_k; ++i) {
+          if (IsValidDepth(row[i], max_depth_m)) window.push_back(row[i]);
+        }
+      }
+      const auto middle = window.begin() + static_cast<std::ptrdiff_t>(window.size() / 2);
+      std::nth_element(window.begin(), middle, window.end());
+      out.at<float>(l, k) = *middle;
+    }
+  }
+  return out;
+}
+
+double Ramp(double value, double start, double end) {
+  return std::clamp((value - start) / (end - start), 0.0, 1.0);
+}
+
+bool CheckRange(std::ostringstream& out, const char* name, double value, double lo) {
+  if (!std::isfinite(value) || !(value >= lo)) {
+    out << name << " must be finite and >= " << lo << ", is " << value << "\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string ObstacleMapOptions::Problems() const {
+  std::ostringstream out;
+  if (depth_median_px < 0 || (depth_median_px > 1 && depth_median_px % 2 == 0)) {
+    out << "depth_median_px must be 0, 1 or odd, is " << depth_median_px << "\n";
+  }
+  if (derivative_step_px < 1) {
+    out << "derivative_step_px must be >= 1, is " << derivative_step_px << "\n";
+  }
+  if (CheckRange(out, "slope_free_rad", slope_free_rad, 0.0) &&
+      CheckRange(out, "slope_obstacle_rad", slope_obstacle_rad, 0.0) &&
+      !(slope_obstacle_rad > slope_free_rad)) {
+    out << "slope_obstacle_rad must exceed slope_free_rad, are " << slope_obstacle_rad << " and "
+        << slope_free_rad << "\n";
+  }
+  if (CheckRange(out, "height_free_m", height_free_m, 0.0) &&
+      CheckRange(out, "height_obstacle_m", height_obstacle_m, 0.0) &&
+      !(height_obstacle_m > height_free_m)) {
+    out << "height_obstacle_m must exceed height_free_m, are " << height_obstacle_m << " and "
+        << height_free_m << "\n";
+  }
+  if (!(max_depth_m > 0.0)) out << "max_depth_m must be > 0, is " << max_depth_m << "\n";
+  return out.str();
+}
+
+void ObstacleMapOptions::Validate() const {
+  const std::string problems = Problems();
+  if (!problems.empty()) throw std::invalid_argument("bad ObstacleMapOptions:\n" + problems);
+}
+
+cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
+                         const FloorPlane& floor, const ObstacleMapOptions& options) {
+  options.Validate();
+  if (depth_m.empty() || depth_m.type() != CV_32FC1) {
+    throw std::invalid_argument("BasicObstacleMap: depth must be a non-empty CV_32FC1 image");
+  }
+  if (depth_m.cols != camera.width_px() || depth_m.rows != camera.height_px()) {
+    throw std::invalid_argument("BasicObstacleMap: depth is " + std::to_string(depth_m.cols) + "x" +
+                                std::to_string(depth_m.rows) + ", the camera " +
+                                std::to_string(camera.width_px()) + "x" +
+                                std::to_string(camera.height_px()));
+  }
+  const cv::Mat z_m = options.depth_median_px > 1
+                          ? ValidMedian(depth_m, options.depth_median_px, options.max_depth_m)
+                          : depth_m;
+  const int w = depth_m.cols, h = depth_m.rows;
+  // X = Z·p per pixel; NaN marks unknown.
+  std::vector<Eigen::Vector3d> X(static_cast<std::size_t>(w) * h);
+  for (int l = 0; l < h; ++l) {
+    const float* row = z_m.ptr<float>(l);
+    for (int k = 0; k < w; ++k) {
+      X[static_cast<std::size_t>(l) * w + k] =
+          IsValidDepth(row[k], options.max_depth_m)
+              ? Eigen::Vector3d(row[k] * camera.Normalized(k, l))
+              : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  auto at = [&](int k, int l) -> const Eigen::Vector3d& {
+    return X[static_cast<std::size_t>(l) * w + k];
+  };
+  // The shorter of the forward and backward difference along (dk, dl); NaN if neither exists.
+  const int step = options.derivative_step_px;
+  auto derivative = [&](int k, int l, int dk, int dl) {
+    const Eigen::Vector3d& x0 = at(k, l);
+    Eigen::Vector3d best = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    double best_norm = std::numeric_limits<double>::infinity();
+    for (int sign : {1, -1}) {
+      const int kk = k + sign * step * dk, ll = l + sign * step * dl;
+      if (kk < 0 || ll < 0 || kk >= w || ll >= h || !at(kk, ll).allFinite()) continue;
+      const Eigen::Vector3d d = sign * (at(kk, ll) - x0);
+      if (d.norm() < best_norm) {
+        best_norm = d.norm();
+        best = d;
+      }
+    }
+    return best;
+  };
+  const Eigen::Vector3d& N = floor.normal_C();
+  cv::Mat map(h, w, CV_32FC1, cv::Scalar(kNan));
+  for (int l = 0; l < h; ++l) {
+    float* out = map.ptr<float>(l);
+    for (int k = 0; k < w; ++k) {
+      const Eigen::Vector3d& x0 = at(k, l);
+      if (!x0.allFinite()) continue;
+      const Eigen::Vector3d dk = derivative(k, l, 1, 0);
+      const Eigen::Vector3d dl = derivative(k, l, 0, 1);
+      Eigen::Vector3d n = dk.cross(dl);
+      const double norm = n.norm();
+      if (!std::isfinite(norm) || !(norm > 0.0)) continue;
+      n /= norm;
+      if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
+      const double slope_rad = std::acos(std::clamp(n.dot(N), -1.0, 1.0));
+      const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
+      out[k] = static_cast<float>(
+          std::max(Ramp(slope_rad, options.slope_free_rad, options.slope_obstacle_rad),
+                   Ramp(std::abs(height_m), options.height_free_m, options.height_obstacle_m)));
+    }
+  }
+  return map;
+}
+
+cv::Mat ObstacleMask(const cv::Mat& map, double threshold) {
+  if (map.empty() || map.type() != CV_32FC1) {
+    throw std::invalid_argument("ObstacleMask: map must be a non-empty CV_32FC1 image");
+  }
+  cv::Mat mask(map.size(), CV_8UC1);
+  for (int l = 0; l < map.rows; ++l) {
+    const float* in = map.ptr<float>(l);
+    unsigned char* out = mask.ptr<unsigned char>(l);
+    for (int k = 0; k < map.cols; ++k) out[k] = in[k] >= threshold ? 255 : 0;
+  }
+  return mask;
+}
+
+cv::Mat UnknownMask(const cv::Mat& map) {
+  if (map.empty() || map.type() != CV_32FC1) {
+    throw std::invalid_argument("UnknownMask: map must be a non-empty CV_32FC1 image");
+  }
+  cv::Mat mask(map.size(), CV_8UC1);
+  for (int l = 0; l < map.rows; ++l) {
+    const float* in = map.ptr<float>(l);
+    unsigned char* out = mask.ptr<unsigned char>(l);
+    for (int k = 0; k < map.cols; ++k) out[k] = std::isnan(in[k]) ? 255 : 0;
+  }
+  return mask;
+}
+
+}  // namespace fbn::nav

@@ -1,0 +1,84 @@
+#pragma once
+/// @file
+/// Stage 4 of the FBN pipeline, the basic obstacle map (paper section 2.4). docs/obstacles.md
+/// derives it and records what it measures on rendered scenes.
+///
+/// Per pixel (k, l) with a depth Z (CV_32FC1 metres, kInvalidDepth_m = unknown):
+///
+///     X = Z·p,  p = K⁻¹(k, l, 1)                        the 3-D point in the camera frame C
+///     n = ∂X/∂k × ∂X/∂l, normalised, flipped so n·X < 0  the surface normal, towards the camera
+///     cos θ = n · N                                      N the floor normal (towards the camera)
+///     h = N·X − N·P_floor                                the height above the floor, metres
+///
+/// The paper keeps cos θ: 1 on free floor, "very different from 1" on obstacles. A normal alone
+/// cannot tell a box top or a table from the floor (both horizontal), so the height above the
+/// known floor is used beside it, and the map is
+///
+///     o = max( ramp(θ; slope_free_rad, slope_obstacle_rad), ramp(|h|; height_free_m,
+///              height_obstacle_m) )
+///
+/// with ramp(v; a, b) = clamp((v − a)/(b − a), 0, 1): 0 = floor, 1 = obstacle. |h| because a
+/// drop below the floor is as impassable as a step up. The paper avoids a straight comparison of
+/// measured and floor depth because calibration error and floor irregularities move the floor's
+/// depth; the height is that comparison, but along the floor normal and with a tolerance of
+/// height_free_m, which those errors (a few millimetres of floor, a camera height known to a
+/// centimetre) stay inside.
+///
+/// Derivatives are one-sided differences over derivative_step_px: of the forward and the
+/// backward difference the one with the smaller ‖ΔX‖ is taken, so a pixel beside a depth
+/// discontinuity takes its normal from its own surface, not from the jump (a floor pixel next to
+/// a box stays floor). A pixel is unknown (NaN in the map) when its depth is invalid or beyond
+/// max_depth_m, or when neither difference exists along either axis.
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "nav/calibration.h"
+#include "nav/floor_plane.h"
+
+namespace fbn::nav {
+
+struct ObstacleMapOptions {
+  /// Side of a median filter over the valid depths of each window before the points are formed,
+  /// px (odd; 0 or 1: none). Invalid pixels stay invalid; a valid pixel takes the median of the
+  /// valid depths around it. Removes isolated outliers of estimated depth.
+  int depth_median_px = 0;
+  /// h of the one-sided differences X(k ± h) − X(k), px (≥ 1). Larger h averages depth noise
+  /// over a longer baseline but widens the band of mixed normals at obstacle edges.
+  int derivative_step_px = 3;
+  /// Surface tilt θ from the floor at which obstacle-likeness starts to rise above 0, and where
+  /// it reaches 1, radians.
+  double slope_free_rad = 0.6;
+  double slope_obstacle_rad = 1.0;
+  /// |height| above (or below) the floor at which obstacle-likeness starts to rise, and where it
+  /// reaches 1, metres.
+  double height_free_m = 0.03;
+  double height_obstacle_m = 0.05;
+  /// Depths beyond this are unknown, metres.
+  double max_depth_m = 20.0;
+
+  /// Every invalid field with its value, one per line; empty when usable.
+  std::string Problems() const;
+  /// Throws std::invalid_argument with Problems() unless it is empty.
+  void Validate() const;
+};
+
+/// The basic obstacle map of a depth map (CV_32FC1, metres, the camera's size) seen by camera
+/// above floor: CV_32FC1, obstacle-likeness in [0, 1] (1 = obstacle, 0 = floor), NaN = unknown.
+/// Throws std::invalid_argument on an empty or mistyped depth map, a size other than the
+/// camera's, or bad options.
+cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
+                         const FloorPlane& floor, const ObstacleMapOptions& options = {});
+
+/// Default threshold of ObstacleMask: the middle of obstacle-likeness.
+inline constexpr double kDefaultObstacleThreshold = 0.5;
+
+/// CV_8UC1, 255 where map (CV_32FC1) ≥ threshold, 0 elsewhere and where it is NaN (unknown).
+/// Throws std::invalid_argument on an empty or mistyped map.
+cv::Mat ObstacleMask(const cv::Mat& map, double threshold = kDefaultObstacleThreshold);
+
+/// CV_8UC1, 255 where map (CV_32FC1) is NaN (unknown), 0 elsewhere.
+cv::Mat UnknownMask(const cv::Mat& map);
+
+}  // namespace fbn::nav
