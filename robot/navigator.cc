@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <deque>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "nav/astar_planner.h"
 #include "nav/dynamic_field_planner.h"
@@ -18,6 +20,18 @@ namespace fbn::robot {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+/// Cell of the obstacle memory's de-duplication grid, metres.
+constexpr double kMemoryCell_m = 0.02;
+/// An obstacle's contact is the lowest pixel of a vertical run of this many obstacle pixels.
+constexpr int kMemoryMinRun_px = 8;
+/// Squared distance a leg may come nearer a contact already within reach before it counts as
+/// approaching it, m².
+constexpr double kLegApproachTol_m2 = 1e-6;
+/// A swept disc clears remembered contacts this far inside its edge, metres.
+constexpr double kSweptMargin_m = 0.02;
+/// Rows at the image's bottom edge not searched (the derivatives' border).
+constexpr int kMemoryBorder_px = 3;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -96,12 +110,37 @@ void AppendProblems(std::ostringstream& out, const std::string& prefix, const Op
 
 // The source: the conducting cell nearest the bottom middle within the band of the grid's
 // bottom rows and middle columns (fractions of the grid's height and width).
+// Squared distance of q from the segment a–b.
+double SegmentDistance2(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                        const Eigen::Vector2d& q) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - q).squaredNorm();
+}
+
+// Cells whose centre pixel sees the floor farther than range_m (or not at all) insulate: depth
+// from the baseline is too poor there to plan through.
+void BlockBeyondRange(cv::Mat& grid, const nav::PinholeCamera& camera, const nav::FloorPlane& floor,
+                      int factor, double range_m) {
+  for (int y = 0; y < grid.rows; ++y) {
+    double* row = grid.ptr<double>(y);
+    for (int x = 0; x < grid.cols; ++x) {
+      const double k = std::min((x + 0.5) * factor - 0.5, camera.width_px() - 1.0);
+      const double l = std::min((y + 0.5) * factor - 0.5, camera.height_px() - 1.0);
+      const double z = floor.Depth(camera.Normalized(k, l));
+      if (z == nav::kInvalidDepth_m || z > range_m) row[x] = 0.0;
+    }
+  }
+}
+
 }  // namespace
 
-std::optional<nav::GridCell> SourceCell(const cv::Mat& grid, double band) {
+std::optional<nav::GridCell> SourceCell(const cv::Mat& grid, double band, double width,
+                                        const std::function<bool(nav::GridCell)>& acceptable) {
   const int cx = grid.cols / 2, bottom = grid.rows - 1;
   const int max_dy = static_cast<int>(band * grid.rows),
-            max_dx = static_cast<int>(band * grid.cols);
+            max_dx = static_cast<int>(width * grid.cols);
   std::optional<nav::GridCell> best;
   double best_d2 = 0.0;
   for (int dy = 0; dy <= max_dy; ++dy) {
@@ -109,10 +148,10 @@ std::optional<nav::GridCell> SourceCell(const cv::Mat& grid, double band) {
       const nav::GridCell c{cx + dx, bottom - dy};
       if (!nav::IsConducting(grid, c)) continue;
       const double d2 = double(dx) * dx + double(dy) * dy;
-      if (!best || d2 < best_d2) {
-        best = c;
-        best_d2 = d2;
-      }
+      if (best && d2 >= best_d2) continue;
+      if (acceptable && !acceptable(c)) continue;
+      best = c;
+      best_d2 = d2;
     }
   }
   return best;
@@ -164,11 +203,26 @@ std::string NavigatorOptions::Problems() const {
   if (!(clearance_margin_m >= 0.0)) {
     p << "clearance_margin_m must be >= 0, is " << clearance_margin_m << "\n";
   }
+  if (!(leg_clearance_m >= 0.0)) {
+    p << "leg_clearance_m must be >= 0, is " << leg_clearance_m << "\n";
+  }
+  if (!(stand_in_backoff_m >= 0.0)) {
+    p << "stand_in_backoff_m must be >= 0, is " << stand_in_backoff_m << "\n";
+  }
+  if (!(occlusion_depth_fraction > 0.0 && occlusion_depth_fraction <= 1.0)) {
+    p << "occlusion_depth_fraction must lie in (0, 1], is " << occlusion_depth_fraction << "\n";
+  }
   if (!(retreat_m >= 0.0)) p << "retreat_m must be >= 0, is " << retreat_m << "\n";
   if (max_cycles < 1) p << "max_cycles must be >= 1, is " << max_cycles << "\n";
   if (plan_downsample < 1) p << "plan_downsample must be >= 1, is " << plan_downsample << "\n";
   if (!(source_band > 0.0 && source_band <= 1.0)) {
     p << "source_band must lie in (0, 1], is " << source_band << "\n";
+  }
+  if (!(source_width > 0.0 && source_width <= 0.5)) {
+    p << "source_width must lie in (0, 0.5], is " << source_width << "\n";
+  }
+  if (!(plan_range_m >= look_ahead_m) || !std::isfinite(plan_range_m)) {
+    p << "plan_range_m must be finite and >= look_ahead_m, is " << plan_range_m << "\n";
   }
   if (no_path_cycles < 1) p << "no_path_cycles must be >= 1, is " << no_path_cycles << "\n";
   if (!MakePlannerByName(planner)) {
@@ -240,6 +294,7 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
   t = Clock::now();
   record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
   record.plan_grid = MinPool(record.conductivity, options.plan_downsample);
+  BlockBeyondRange(record.plan_grid, model, floor_C, options.plan_downsample, options.plan_range_m);
   record.stage_ms["rcm"] = MillisecondsSince(t);
 }
 
@@ -252,7 +307,35 @@ struct Navigator::Impl {
   std::unique_ptr<nav::Planner> planner;
   nav::FloorPlane floor_C;  ///< the floor z = 0 of B seen from C (the mount is rigid)
   int bumps = 0;
-  int side = 1;  ///< the next baseline move's direction: +1 left, −1 right
+  int side = 1;                 ///< the next baseline move's direction: +1 left, −1 right
+  bool searching = false;       ///< the last cycle was a search turn
+  bool search_pending = false;  ///< this cycle turned to search
+  int search_sign = 1;          ///< the way the current search turns
+  /// Floor contacts of the obstacles seen so far, odometry W (one per kMemoryCell_m cell).
+  std::vector<Eigen::Vector2d> memory_W;
+  std::unordered_set<std::int64_t> memory_cells;
+  HalStatus record_status;  ///< the fault of the last failed motion
+
+  // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
+  // (left when the record has no grid). False when the HAL failed (record_status says why).
+  bool SearchTurn(CycleRecord& record) {
+    record.kind = CycleKind::kSearchTurn;
+    double left = 0.0, right = 0.0;
+    const cv::Mat& g = record.plan_grid;
+    for (int y = g.rows - 1 - static_cast<int>(options.source_band * g.rows); y >= 0 && y < g.rows;
+         ++y) {
+      for (int x = 0; x < g.cols; ++x) (x < g.cols / 2 ? left : right) += g.at<double>(y, x);
+    }
+    // A search keeps turning the way it started, so it sweeps instead of rocking.
+    if (!searching) search_sign = left >= right ? 1 : -1;
+    const double turn = search_sign * options.search_turn_rad;
+    record.commands = {{nav::MotionCommand::Kind::kRotate, turn}};
+    const MotionResult m = Drive(record.commands.front(), record);
+    record.commands_driven = 1;
+    search_pending = true;
+    record_status = m.status;
+    return m.outcome != MotionOutcome::kFault;
+  }
 
   Impl(Camera& c, Robot& r, const NavigatorSetup& s, const NavigatorOptions& o)
       : camera(c),
@@ -269,7 +352,12 @@ struct Navigator::Impl {
                                   ? robot.RotateRelative(command.value)
                                   : robot.TranslateRelative(command.value);
     if (!started.ok()) return {MotionOutcome::kFault, std::nullopt, started};
+    const nav::Pose2 before = robot.odometry_pose();
     MotionResult result = robot.WaitUntilIdle(options.motion_timeout_s);
+    if (result.outcome == MotionOutcome::kDone) {
+      const nav::Pose2 after = robot.odometry_pose();
+      Forget({before.x_m, before.y_m}, {after.x_m, after.y_m});
+    }
     if (result.outcome == MotionOutcome::kBumped) {
       ++bumps;
       record.bump = result.bump;
@@ -292,6 +380,76 @@ struct Navigator::Impl {
     if (z == nav::kInvalidDepth_m) return std::nullopt;
     const Eigen::Vector3d X_B = setup.X_BC * (z * p);
     return Eigen::Vector2d(X_B.x(), X_B.y());
+  }
+
+  // Adds the floor contacts of this cycle's obstacles to the memory: in every second column,
+  // the lowest pixel of the lowest run of kMemoryMinRun_px obstacle pixels (specks of noise are
+  // not obstacles), above a border of kMemoryBorder_px, mapped to the floor (eq. 2.3) and W.
+  void Remember(const CycleRecord& record, const nav::Pose2& pose1) {
+    const nav::PinholeCamera& model = camera.model();
+    const cv::Mat& o = record.basic_obstacles;
+    const Eigen::Isometry3d X_WC = RobotInWorld(pose1) * setup.X_BC;
+    for (int k = 0; k < o.cols; k += 2) {
+      int run = 0;
+      for (int l = o.rows - 1 - kMemoryBorder_px; l >= 0; --l) {
+        const float v = o.at<float>(l, k);
+        run = std::isfinite(v) && v >= nav::kDefaultObstacleThreshold ? run + 1 : 0;
+        if (run < kMemoryMinRun_px) continue;
+        const int contact_l = l + kMemoryMinRun_px - 1;  // the run's lowest pixel
+        const Eigen::Vector3d p = model.Normalized(k, contact_l);
+        const double z = floor_C.Depth(p);
+        if (z != nav::kInvalidDepth_m && z <= options.plan_range_m) {
+          const Eigen::Vector3d X_W = X_WC * (z * p);
+          const std::int64_t key =
+              (static_cast<std::int64_t>(std::lround(X_W.x() / kMemoryCell_m)) << 32) ^
+              (std::lround(X_W.y() / kMemoryCell_m) & 0xffffffff);
+          if (memory_cells.insert(key).second) memory_W.emplace_back(X_W.x(), X_W.y());
+        }
+        break;
+      }
+    }
+  }
+
+  // Drops the remembered contacts the robot's disc has just swept from a to b without a bump:
+  // nothing stands there (a contact within kSweptMargin_m of the disc's edge is kept).
+  void Forget(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const double r = setup.robot_radius_m - kSweptMargin_m;
+    std::erase_if(memory_W,
+                  [&](const Eigen::Vector2d& q) { return SegmentDistance2(a, b, q) < r * r; });
+  }
+
+  // Whether the robot's disc can drive the straight leg a → b (W) without coming within its
+  // radius (plus leg_clearance_m) of a remembered obstacle contact it is not that close to
+  // already.
+  bool LegClear(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+    const double r = setup.robot_radius_m + options.leg_clearance_m;
+    for (const Eigen::Vector2d& q : memory_W) {
+      const double closest2 = SegmentDistance2(a, b, q);
+      // Too close, and closer than the robot already is (a leg that moves away is fine).
+      if (closest2 < r * r && closest2 < (q - a).squaredNorm() - kLegApproachTol_m2) return false;
+    }
+    return true;
+  }
+
+  // Whether something stands in front of the goal in view one: the depth measured around the
+  // goal's cell is well short of the goal's own depth (unknown depth is no evidence).
+  bool Occluded(const CycleRecord& record, const Eigen::Vector2d& goal_B,
+                nav::GridCell cell) const {
+    const Eigen::Vector3d X_C = setup.X_BC.inverse() * Eigen::Vector3d(goal_B.x(), goal_B.y(), 0.0);
+    const int f = options.plan_downsample;
+    std::vector<float> depths;
+    for (int l = (cell.y - 1) * f; l < (cell.y + 2) * f; ++l) {
+      for (int k = (cell.x - 1) * f; k < (cell.x + 2) * f; ++k) {
+        if (l < 0 || k < 0 || l >= record.depth.depth_m.rows || k >= record.depth.depth_m.cols) {
+          continue;
+        }
+        const float z = record.depth.depth_m.at<float>(l, k);
+        if (z != nav::kInvalidDepth_m) depths.push_back(z);
+      }
+    }
+    if (depths.empty()) return false;
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    return depths[depths.size() / 2] < options.occlusion_depth_fraction * X_C.z();
   }
 
   // The plan-grid cell seeing the floor point p_B, clamped into the grid; also whether it was
@@ -346,7 +504,12 @@ struct Navigator::Impl {
       };
 
       const double bearing = std::atan2(goal_B.y(), goal_B.x());
-      if (std::abs(bearing) > options.max_goal_bearing_rad) {
+      // After a search turn the robot looks where it turned; it turns back toward the goal only
+      // when the goal has fallen behind it.
+      searching = search_pending;
+      search_pending = false;
+      const double max_bearing = searching ? M_PI / 2.0 : options.max_goal_bearing_rad;
+      if (std::abs(bearing) > max_bearing) {
         record.kind = CycleKind::kTurnToGoal;
         record.commands = {{nav::MotionCommand::Kind::kRotate, bearing}};
         const MotionResult m = Drive(record.commands.front(), record);
@@ -407,11 +570,21 @@ struct Navigator::Impl {
       // Source and goal cells. Plans are made in view one's robot frame B1.
       t = Clock::now();
       const cv::Size grid = record.plan_grid.size();
-      const std::optional<nav::GridCell> source = SourceCell(record.plan_grid, options.source_band);
+      if (record.motion.refined) Remember(record, pose1);
+      const nav::Pose2 here = robot.odometry_pose();
+      const std::optional<nav::GridCell> source = SourceCell(
+          record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {
+            const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
+            if (!p_B1) return false;
+            const Eigen::Vector3d p_W =
+                RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
+            return LegClear(Eigen::Vector2d(here.x_m, here.y_m), p_W.head<2>());
+          });
       const Eigen::Vector2d goal_B1 = WorldToBase(pose1, goal_W);
       const double goal_distance = goal_B1.norm();
       const auto [goal_cell, goal_in_view] = FloorToCell(goal_B1, grid);
-      record.goal_is_final = goal_in_view && goal_distance <= options.look_ahead_m;
+      record.goal_is_final = goal_in_view && goal_distance <= options.look_ahead_m &&
+                             !Occluded(record, goal_B1, goal_cell);
       nav::GridCell target = goal_cell;
       if (!record.goal_is_final) {
         const Eigen::Vector2d ahead =
@@ -420,13 +593,8 @@ struct Navigator::Impl {
       }
       if (!source) {
         record.stage_ms["plan"] = MillisecondsSince(t);
-        record.kind = CycleKind::kSearchTurn;
-        const double turn = bearing >= 0.0 ? options.search_turn_rad : -options.search_turn_rad;
-        record.commands = {{nav::MotionCommand::Kind::kRotate, turn}};
-        const MotionResult m = Drive(record.commands.front(), record);
-        record.commands_driven = 1;
-        if (m.outcome == MotionOutcome::kFault) {
-          result.status = m.status;
+        if (!SearchTurn(record)) {
+          result.status = record_status;
           emit();
           return finish(NavigationOutcome::kFault, cycle + 1);
         }
@@ -456,13 +624,8 @@ struct Navigator::Impl {
       record.plan = plan;
       record.stage_ms["plan"] = MillisecondsSince(t);
       if (plan.status != nav::PlanStatus::kOk || record.goal == record.source) {
-        record.kind = CycleKind::kSearchTurn;
-        const double turn = bearing >= 0.0 ? options.search_turn_rad : -options.search_turn_rad;
-        record.commands = {{nav::MotionCommand::Kind::kRotate, turn}};
-        const MotionResult m = Drive(record.commands.front(), record);
-        record.commands_driven = 1;
-        if (m.outcome == MotionOutcome::kFault) {
-          result.status = m.status;
+        if (!SearchTurn(record)) {
+          result.status = record_status;
           emit();
           return finish(NavigationOutcome::kFault, cycle + 1);
         }
@@ -482,8 +645,13 @@ struct Navigator::Impl {
       for (const nav::MotionCommand& c : record.commands) {
         if (c.kind == nav::MotionCommand::Kind::kTranslate) total_m += c.value;
       }
-      const double budget_m = total_m <= options.max_drive_per_cycle_m + options.finish_drive_m
-                                  ? total_m
+      // A stand-in goal (the nearest reachable cell to where the robot wants to go) lies on an
+      // obstacle's enlarged edge: stop short of it.
+      const bool stand_in = !(record.goal_is_final && record.goal == target);
+      const double plan_m =
+          stand_in ? std::max(0.0, total_m - options.stand_in_backoff_m) : total_m;
+      const double budget_m = plan_m <= options.max_drive_per_cycle_m + options.finish_drive_m
+                                  ? plan_m
                                   : options.max_drive_per_cycle_m;
       double driven_m = 0.0;
       for (const nav::MotionCommand& planned : record.commands) {

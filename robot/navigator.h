@@ -58,18 +58,32 @@ struct NavigatorOptions {
   /// Goals farther than this are approached through an intermediate goal this far along their
   /// direction: depth from a 5 cm baseline is poor beyond it, metres.
   double look_ahead_m = 2.5;
+  /// Planning-grid cells seeing the floor farther than this insulate, metres (≥ look_ahead_m).
+  double plan_range_m = 3.0;
   /// A goal whose bearing exceeds this is turned toward before the cycle images, radians.
   double max_goal_bearing_rad = 0.5;
   /// Planning grid: the RCM reduced by this factor, each cell the minimum of its block (an
   /// obstacle anywhere in the block blocks the cell).
   int plan_downsample = 2;
   /// The source is the conducting cell nearest the bottom middle of the planning grid within
-  /// this fraction of its height (bottom rows) and width (either side of the middle).
+  /// this fraction of its height (bottom rows) ...
   double source_band = 0.15;
+  /// ... and this fraction of its width either side of the middle.
+  double source_width = 0.45;
   /// Consecutive cycles in which the visible goal cannot be reached before reporting no path.
   int no_path_cycles = 2;
   /// Turn made when nothing conducts around the source, radians.
   double search_turn_rad = 0.6;
+  /// The first leg of a plan, from the robot to the source's floor point, crosses floor below
+  /// the image; it is taken only where it keeps the robot's radius plus this from every obstacle
+  /// contact remembered from earlier and this cycle's views, metres.
+  double leg_clearance_m = 0.0;
+  /// When the cycle's goal is a stand-in (the reachable cell nearest to where the robot wants
+  /// to go, on an obstacle's enlarged edge), the drive stops this short of it, metres.
+  double stand_in_backoff_m = 0.2;
+  /// The goal counts as hidden behind something when the depth measured around its pixel is
+  /// below this fraction of its own depth; a hidden goal is approached like a far one.
+  double occlusion_depth_fraction = 0.8;
   /// Backing off after a bump, metres.
   double retreat_m = 0.15;
   /// Longest a single motion may take, seconds.
@@ -173,8 +187,11 @@ void PerceivePair(const nav::PinholeCamera& camera, const nav::FloorPlane& floor
                   CycleRecord& record);
 
 /// The source cell: the conducting cell nearest the bottom middle of the planning grid within
-/// `band` of its height (bottom rows) and width (either side); nullopt when none conducts.
-std::optional<nav::GridCell> SourceCell(const cv::Mat& plan_grid, double band);
+/// `band` of its height (bottom rows) and `width` of its width either side of the middle;
+/// nullopt when none conducts.
+/// `acceptable`, if set, must also hold for it.
+std::optional<nav::GridCell> SourceCell(const cv::Mat& plan_grid, double band, double width,
+                                        const std::function<bool(nav::GridCell)>& acceptable = {});
 
 /// The planner of a name ("df", "potential", "harmonic", "astar"); nullptr for another name.
 std::unique_ptr<nav::Planner> MakePlannerByName(const std::string& name);

@@ -71,7 +71,8 @@ void BM_FullCycle(benchmark::State& state) {
     PerceivePair(camera, floor_C, scene.robot.radius_m + options.clearance_margin_m, options, flow,
                  record);
     const auto t1 = std::chrono::steady_clock::now();
-    const std::optional<nav::GridCell> source = SourceCell(record.plan_grid, options.source_band);
+    const std::optional<nav::GridCell> source =
+        SourceCell(record.plan_grid, options.source_band, options.source_width);
     if (!source) {
       state.SkipWithError("the source does not conduct in the paper's room");
       break;
