@@ -6,6 +6,8 @@ add_library(fbn_robot STATIC ${FBN_ROBOT_SOURCES})
 target_include_directories(fbn_robot PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fbn_robot PUBLIC fbn_nav fbn_sim CLI11::CLI11 spdlog::spdlog util
                       nlohmann_json::nlohmann_json Threads::Threads)
+# fbn suite's default scene list: every scene of the source tree.
+target_compile_definitions(fbn_robot PRIVATE FBN_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 
 add_executable(fbn fbn_main.cc)
 target_link_libraries(fbn PRIVATE fbn_robot)

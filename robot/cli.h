@@ -29,6 +29,18 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A command that has done its work and reports its outcome only by the exit status (fbn suite
+/// with unmet expectations exits 1): main() returns status() and prints nothing more.
+class ExitStatus : public std::exception {
+ public:
+  explicit ExitStatus(int status) : status_(status) {}
+  int status() const { return status_; }
+  const char* what() const noexcept override { return "exit status requested"; }
+
+ private:
+  int status_;
+};
+
 /// Each Add*Command registers a subcommand on `app`; the callback it installs does the work and
 /// throws InputError for bad input.
 void AddSceneCommand(CLI::App& app);
@@ -38,6 +50,7 @@ void AddDriveCommand(CLI::App& app);
 void AddFlowCommands(CLI::App& app);  ///< flow, flow-eval, depth (robot/cli_flow.cc)
 void AddPlanCommand(CLI::App& app);
 void AddB12EmulatorCommand(CLI::App& app);
+void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli_suite.cc, docs/suite.md)
 
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
 std::pair<int, int> ParseSize(const std::string& text, const std::string& what);

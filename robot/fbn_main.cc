@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   AddFlowCommands(app);
   AddPlanCommand(app);
   AddB12EmulatorCommand(app);
+  AddSuiteCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -39,6 +40,8 @@ int main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::fprintf(stderr, "fbn: %s\n", e.what());
     return kExitBadInput;
+  } catch (const ExitStatus& e) {
+    return e.status();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fbn: internal error: %s\n", e.what());
     return kExitInternal;

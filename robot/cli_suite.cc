@@ -1,0 +1,292 @@
+// fbn suite: scenes × planners through `fbn run` in parallel processes, checked against each
+// scene's expectations (docs/suite.md).
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "robot/artifacts.h"
+#include "robot/cli.h"
+#include "robot/output_dir.h"
+#include "robot/suite.h"
+#include "sim/scene.h"
+
+namespace fbn::robot {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// The exit status when some run did not meet its scene's expectations.
+constexpr int kExitExpectationsUnmet = 1;
+// Width of the progress bar on a terminal, in characters.
+constexpr int kBarWidth = 30;
+// How often the progress bar is redrawn while no run finishes.
+constexpr std::chrono::milliseconds kRedrawInterval(200);
+
+struct SuiteArgs {
+  std::vector<std::string> scenes;
+  int jobs = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::string shard;
+  std::string junit;
+  std::vector<std::string> planners;
+  std::string out;
+};
+
+struct SceneEntry {
+  fs::path file;
+  sim::Scene scene;
+};
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// Loads every file (all problems of all files in one SceneError) and checks that the scene
+// names can name distinct folders.
+std::vector<SceneEntry> LoadScenes(const std::vector<fs::path>& files) {
+  std::vector<SceneEntry> entries;
+  std::vector<std::string> problems;
+  std::map<std::string, fs::path> by_name;
+  for (const fs::path& file : files) {
+    try {
+      entries.push_back({file, sim::LoadScene(file)});
+    } catch (const sim::SceneError& e) {
+      problems.insert(problems.end(), e.problems().begin(), e.problems().end());
+      continue;
+    }
+    const std::string& name = entries.back().scene.name;
+    if (name.find('/') != std::string::npos || name.front() == '.') {
+      throw InputError(file.string() + ": scene name \"" + name +
+                       "\" cannot name the run's folder (no '/', no leading '.')");
+    }
+    const auto [it, inserted] = by_name.emplace(name, file);
+    if (!inserted) {
+      throw InputError("scene name \"" + name + "\" is used by both " + it->second.string() +
+                       " and " + file.string() + "; the suite needs distinct names");
+    }
+  }
+  if (!problems.empty()) throw sim::SceneError(problems);
+  return entries;
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out.flush()) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+// Writes `text` to `path` whole or not at all (a temporary file beside it, then a rename).
+void WriteTextAtomically(const fs::path& path, const std::string& text) {
+  const fs::path temporary = path.string() + ".partial-" + std::to_string(getpid());
+  WriteText(temporary, text);
+  fs::rename(temporary, path);
+}
+
+// Progress on stdout: on a terminal one line redrawn in place, otherwise one line per run.
+class Progress {
+ public:
+  Progress(std::size_t total, bool terminal)
+      : total_(total), terminal_(terminal), start_(Clock::now()) {}
+
+  void Started() {
+    ++running_;
+    Redraw();
+  }
+
+  void Finished(const SuiteRun& run) {
+    --running_;
+    ++done_;
+    if (!run.ok()) ++failures_;
+    const std::string line = "[" + std::to_string(done_) + "/" + std::to_string(total_) + "] " +
+                             run.scene + " " + run.planner + " " + (run.ok() ? "ok" : "FAIL") +
+                             " " + FormatSeconds(run.wall_time_s) +
+                             (run.ok() ? "" : ": " + run.unmet.front());
+    if (terminal_) {
+      if (!run.ok()) std::printf("\r\033[K%s\n", line.c_str());
+      Redraw();
+    } else {
+      std::printf("%s\n", line.c_str());
+    }
+    std::fflush(stdout);
+  }
+
+  void Redraw() {
+    if (!terminal_) return;
+    const int filled = total_ == 0 ? kBarWidth : static_cast<int>(kBarWidth * done_ / total_);
+    std::printf("\r\033[K[%s%s] %zu/%zu  running %zu  failures %zu  %s",
+                std::string(filled, '#').c_str(), std::string(kBarWidth - filled, '.').c_str(),
+                done_, total_, running_, failures_, FormatSeconds(Seconds(start_)).c_str());
+    std::fflush(stdout);
+  }
+
+  void Done() {
+    if (terminal_) std::printf("\n");
+    std::fflush(stdout);
+  }
+
+ private:
+  static std::string FormatSeconds(double s) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f s", s);
+    return buf;
+  }
+
+  std::size_t total_;
+  bool terminal_;
+  Clock::time_point start_;
+  std::size_t done_ = 0, running_ = 0, failures_ = 0;
+};
+
+nlohmann::json RunsJson(const std::vector<SuiteRun>& runs) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const SuiteRun& run : runs) {
+    j.push_back({{"scene", run.scene},
+                 {"planner", run.planner},
+                 {"scene_file", run.scene_file.string()},
+                 {"out_dir", run.out_dir.string()},
+                 {"ok", run.ok()},
+                 {"unmet", run.unmet},
+                 {"wall_time_s", run.wall_time_s}});
+  }
+  return j;
+}
+
+void Suite(const SuiteArgs& args) {
+  const Clock::time_point start = Clock::now();
+  if (args.jobs < 1) {
+    throw InputError("--jobs: expected a whole number >= 1, found " + std::to_string(args.jobs));
+  }
+  const std::vector<std::string> planners = ParsePlanners(args.planners);
+  const Shard shard = args.shard.empty() ? Shard{} : ParseShard(args.shard);
+  const std::vector<fs::path> files = ResolveSceneFiles(args.scenes, FBN_SCENES_DIR);
+  const std::vector<SceneEntry> scenes = LoadScenes(files);
+  if (!args.junit.empty()) {
+    const fs::path parent = fs::absolute(args.junit).parent_path();
+    if (fs::is_directory(args.junit)) throw InputError("--junit " + args.junit + ": is a folder");
+    if (!fs::is_directory(parent)) {
+      throw InputError("--junit " + args.junit + ": folder " + parent.string() + " does not exist");
+    }
+  }
+  if (fs::exists(args.out) && !fs::is_directory(args.out)) {
+    throw InputError("--out " + args.out + ": exists and is not a folder");
+  }
+  const fs::path executable = fs::read_symlink("/proc/self/exe");
+
+  std::vector<SuiteRun> runs;
+  std::vector<const sim::Expectations*> expectations;
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    if (!InShard(i, shard)) continue;
+    for (const std::string& planner : planners) {
+      SuiteRun run;
+      run.scene = scenes[i].scene.name;
+      run.planner = planner;
+      run.scene_file = scenes[i].file;
+      run.out_dir = fs::path(run.scene) / planner;
+      runs.push_back(run);
+      expectations.push_back(&scenes[i].scene.expect);
+    }
+  }
+
+  OutputDir out(args.out);
+  std::vector<Job> jobs;
+  for (const SuiteRun& run : runs) {
+    const fs::path dir = out.File(run.out_dir / "stderr.log").parent_path();
+    jobs.push_back({{executable.string(), "run", run.scene_file.string(), "--planner", run.planner,
+                     "--out", dir.string(), "--quiet"},
+                    dir / "stdout.log",
+                    dir / "stderr.log"});
+  }
+
+  std::printf("fbn suite: %zu scene(s) x %zu planner(s) = %zu run(s)%s, %d at a time\n",
+              runs.size() / planners.size(), planners.size(), runs.size(),
+              args.shard.empty() ? "" : (" (shard " + args.shard + ")").c_str(), args.jobs);
+  std::fflush(stdout);
+  Progress progress(runs.size(), isatty(STDOUT_FILENO) == 1);
+  JobEvents events;
+  events.on_start = [&](std::size_t) { progress.Started(); };
+  events.on_tick = [&] { progress.Redraw(); };
+  events.on_finish = [&](std::size_t i, const JobResult& result) {
+    runs[i].wall_time_s = result.wall_time_s;
+    CheckRun(*expectations[i], result.wait_status,
+             jobs[i].stdout_file.parent_path() / "metrics.json", jobs[i].stderr_file, runs[i]);
+    progress.Finished(runs[i]);
+  };
+  RunJobs(jobs, args.jobs, events, kRedrawInterval);
+  progress.Done();
+  const double total_time_s = Seconds(start);
+
+  const std::string suite_name = args.shard.empty() ? "fbn suite" : "fbn suite " + args.shard;
+  const std::string junit = JunitXml(runs, suite_name, total_time_s);
+  std::string summary = "# " + suite_name + "\n\n" + SummaryMarkdown(runs);
+  if (planners.size() > 1) {
+    const std::string comparison = ComparisonMarkdown(runs, planners);
+    WriteText(out.File("comparison.md"), comparison);
+    summary += "\n## Planners compared\n\n" + comparison;
+  }
+  WriteText(out.File("summary.md"), summary);
+  WriteText(out.File("junit.xml"), junit);
+  const auto failed =
+      std::count_if(runs.begin(), runs.end(), [](const SuiteRun& r) { return !r.ok(); });
+  WriteJson(out.File("suite.json"), {{"shard", args.shard.empty() ? "1/1" : args.shard},
+                                     {"planners", planners},
+                                     {"jobs", args.jobs},
+                                     {"wall_time_s", total_time_s},
+                                     {"runs_failed", failed},
+                                     {"runs", RunsJson(runs)}});
+  out.Commit();
+  if (!args.junit.empty()) WriteTextAtomically(args.junit, junit);
+
+  std::printf("\n%s\n", summary.c_str());
+  std::printf("fbn suite: %zu of %zu run(s) met their expectations, %.1f s; into %s\n",
+              runs.size() - static_cast<std::size_t>(failed), runs.size(), total_time_s,
+              out.target().c_str());
+  std::fflush(stdout);
+  if (failed > 0) {
+    for (const SuiteRun& run : runs) {
+      for (const std::string& unmet : run.unmet) {
+        std::fprintf(stderr, "fbn suite: FAIL %s (%s, %s): %s\n", run.scene.c_str(),
+                     run.planner.c_str(), run.scene_file.c_str(), unmet.c_str());
+      }
+    }
+    throw ExitStatus(kExitExpectationsUnmet);
+  }
+}
+
+}  // namespace
+
+void AddSuiteCommand(CLI::App& app) {
+  auto args = std::make_shared<SuiteArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "suite", "Run scenes x planners through `fbn run` in parallel and check expectations");
+  cmd->footer(
+      "SCENES are scene files or folders (every *.yaml in them); none: every scene of " +
+      std::string(FBN_SCENES_DIR) +
+      ". Each scene x planner runs as `fbn run SCENE --planner P --out DIR/SCENE/P --quiet` "
+      "(stderr in DIR/SCENE/P/stderr.log) and is checked against the scene's expect block. "
+      "Writes DIR/summary.md, DIR/junit.xml, DIR/suite.json and, with several planners, "
+      "DIR/comparison.md. --shard K/N runs the scenes i (0-based, sorted by path) with "
+      "i % N == K - 1.\n"
+      "Exit status: 0 every run met its expectations, 1 some did not (each named on stderr) or an "
+      "internal failure, 2 bad input (nothing is written). Details: docs/suite.md.");
+  cmd->add_option("scenes", args->scenes, "Scene files or folders (default: the scenes folder)");
+  cmd->add_option("--jobs,-j", args->jobs, "Runs at a time (default: the number of CPUs)");
+  cmd->add_option("--shard", args->shard, "K/N: run only shard K of N (1 <= K <= N)");
+  cmd->add_option("--junit", args->junit, "Also write the JUnit XML to FILE");
+  cmd->add_option("--planner", args->planners,
+                  "df (default), potential, harmonic, astar; comma-separated or repeated")
+      ->allow_extra_args(false);
+  cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
+  cmd->callback([args] { Suite(*args); });
+}
+
+}  // namespace fbn::robot

@@ -1,0 +1,485 @@
+#include "robot/suite.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+#include <thread>
+
+#include "robot/cli.h"
+
+extern char** environ;
+
+namespace fbn::robot {
+namespace fs = std::filesystem;
+namespace {
+
+// How long RunJobs() sleeps between looks at its children.
+constexpr std::chrono::milliseconds kPollInterval(10);
+// The longest excerpt of a child's stderr quoted in a failure.
+constexpr std::size_t kMaxQuotedStderr = 300;
+// Shown in a table cell that has no value.
+constexpr const char* kNoValue = "–";
+
+std::string Format(const char* format, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, value);
+  return buf;
+}
+
+std::string Quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
+
+std::optional<int> ParseWholeNumber(std::string_view text) {
+  int value = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
+  return value;
+}
+
+using IsType = bool (nlohmann::json::*)() const noexcept;
+
+// The value of `key` in `object` when `object` is an object and `is` holds for the value.
+template <typename T>
+std::optional<T> Typed(const nlohmann::json& object, const char* key, IsType is) {
+  if (!object.is_object()) return std::nullopt;
+  const auto it = object.find(key);
+  if (it == object.end() || !((*it).*is)()) return std::nullopt;
+  return it->get<T>();
+}
+
+// Typed(), noting in `unmet` when the field is missing or of another type.
+template <typename T>
+std::optional<T> RequiredField(const nlohmann::json& metrics, const char* key, IsType is,
+                               const char* type, std::vector<std::string>& unmet) {
+  const std::optional<T> value = Typed<T>(metrics, key, is);
+  if (!value) unmet.push_back(std::string("metrics.json: \"") + key + "\" missing or not " + type);
+  return value;
+}
+
+std::optional<bool> BoolField(const nlohmann::json& metrics, const char* key,
+                              std::vector<std::string>& unmet) {
+  return RequiredField<bool>(metrics, key, &nlohmann::json::is_boolean, "true/false", unmet);
+}
+
+std::optional<double> NumberField(const nlohmann::json& metrics, const char* key,
+                                  std::vector<std::string>& unmet) {
+  return RequiredField<double>(metrics, key, &nlohmann::json::is_number, "a number", unmet);
+}
+
+// A metric of a run, if the run has metrics and the field is a number.
+std::optional<double> Metric(const SuiteRun& run, const char* key) {
+  if (!run.metrics) return std::nullopt;
+  return Typed<double>(*run.metrics, key, &nlohmann::json::is_number);
+}
+
+std::optional<bool> BoolMetric(const SuiteRun& run, const char* key) {
+  if (!run.metrics) return std::nullopt;
+  return Typed<bool>(*run.metrics, key, &nlohmann::json::is_boolean);
+}
+
+// path_length_m / optimal_length_m of a run that reached the goal with a positive optimal length.
+std::optional<double> PathRatio(const SuiteRun& run) {
+  const std::optional<bool> reached = BoolMetric(run, "goal_reached");
+  const std::optional<double> length = Metric(run, "path_length_m");
+  const std::optional<double> optimal = Metric(run, "optimal_length_m");
+  if (!reached.value_or(false) || !length || !optimal || !(*optimal > 0.0)) return std::nullopt;
+  return *length / *optimal;
+}
+
+std::string Cell(const std::optional<double>& value, const char* format) {
+  return value ? Format(format, *value) : std::string(kNoValue);
+}
+
+// Markdown table cells cannot hold '|' or line breaks.
+std::string MarkdownCell(std::string_view text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '|') {
+      out += "\\|";
+    } else if (c == '\n' || c == '\r') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::optional<double> Median(std::vector<double> values) {
+  if (values.empty()) return std::nullopt;
+  std::sort(values.begin(), values.end());
+  const std::size_t mid = values.size() / 2;
+  return values.size() % 2 == 1 ? values[mid] : 0.5 * (values[mid - 1] + values[mid]);
+}
+
+// The first non-empty line of a file, shortened to kMaxQuotedStderr; empty if none.
+std::string FirstLine(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (line.size() > kMaxQuotedStderr) line = line.substr(0, kMaxQuotedStderr) + "…";
+    return line;
+  }
+  return {};
+}
+
+pid_t Spawn(const Job& job) {
+  if (job.argv.empty()) throw std::invalid_argument("RunJobs: a job without argv");
+  std::vector<char*> argv;
+  for (const std::string& arg : job.argv) argv.push_back(const_cast<char*>(arg.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, job.stdout_file.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, job.stderr_file.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    throw std::runtime_error(job.argv[0] + ": cannot start (output to " + job.stderr_file.string() +
+                             "): " + std::strerror(rc));
+  }
+  return pid;
+}
+
+}  // namespace
+
+std::vector<fs::path> ResolveSceneFiles(const std::vector<std::string>& args,
+                                        const fs::path& default_dir) {
+  std::vector<std::string> sources = args;
+  if (sources.empty()) sources.push_back(default_dir.string());
+  std::vector<fs::path> files;
+  for (const std::string& arg : sources) {
+    const fs::path path(arg);
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (!fs::exists(status)) throw InputError(arg + ": no such scene file or folder");
+    if (fs::is_regular_file(status)) {
+      files.push_back(path.lexically_normal());
+    } else if (fs::is_directory(status)) {
+      const std::size_t before = files.size();
+      for (const fs::directory_entry& entry : fs::directory_iterator(path)) {
+        if (entry.is_regular_file() && entry.path().extension() == ".yaml") {
+          files.push_back(entry.path().lexically_normal());
+        }
+      }
+      if (files.size() == before) throw InputError(arg + ": folder holds no *.yaml scene file");
+    } else {
+      throw InputError(arg + ": neither a scene file nor a folder");
+    }
+  }
+  std::sort(files.begin(), files.end());
+  std::set<fs::path> seen;
+  std::vector<fs::path> unique;
+  for (const fs::path& file : files) {
+    if (seen.insert(fs::weakly_canonical(file)).second) unique.push_back(file);
+  }
+  return unique;
+}
+
+Shard ParseShard(const std::string& text) {
+  const std::string expected =
+      "--shard: expected K/N, whole numbers with 1 <= K <= N (e.g. 2/4), found " + Quoted(text);
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos) throw InputError(expected);
+  const std::optional<int> k = ParseWholeNumber(std::string_view(text).substr(0, slash));
+  const std::optional<int> n = ParseWholeNumber(std::string_view(text).substr(slash + 1));
+  if (!k || !n) throw InputError(expected);
+  if (*n < 1) throw InputError(expected + ": N must be at least 1");
+  if (*k < 1 || *k > *n) {
+    throw InputError(expected + ": K must lie in 1.." + std::to_string(*n));
+  }
+  return {*k, *n};
+}
+
+bool InShard(std::size_t i, Shard shard) {
+  return i % static_cast<std::size_t>(shard.count) == static_cast<std::size_t>(shard.index - 1);
+}
+
+std::vector<fs::path> SelectShard(const std::vector<fs::path>& items, Shard shard) {
+  std::vector<fs::path> selected;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (InShard(i, shard)) selected.push_back(items[i]);
+  }
+  return selected;
+}
+
+std::vector<std::string> ParsePlanners(const std::vector<std::string>& values) {
+  std::vector<std::string> planners;
+  for (const std::string& value : values) {
+    std::stringstream list(value);
+    std::string name;
+    bool any = false;
+    while (std::getline(list, name, ',')) {
+      any = true;
+      if (std::find(std::begin(kSuitePlanners), std::end(kSuitePlanners), name) ==
+          std::end(kSuitePlanners)) {
+        throw InputError("--planner " + value + ": expected df, potential, harmonic or astar, " +
+                         "found " + Quoted(name));
+      }
+      if (std::find(planners.begin(), planners.end(), name) == planners.end()) {
+        planners.push_back(name);
+      }
+    }
+    if (!any || value.back() == ',') {
+      throw InputError("--planner " + Quoted(value) + ": an empty planner name");
+    }
+  }
+  if (planners.empty()) planners.emplace_back(kDefaultSuitePlanner);
+  return planners;
+}
+
+std::vector<std::string> UnmetExpectations(const sim::Expectations& expect,
+                                           const nlohmann::json& metrics) {
+  if (!metrics.is_object()) {
+    return {std::string("metrics.json: expected a JSON object, found ") + metrics.type_name()};
+  }
+  std::vector<std::string> unmet;
+  if (expect.goal_reachable) {
+    const std::optional<bool> reached = BoolField(metrics, "goal_reached", unmet);
+    const std::optional<double> distance = NumberField(metrics, "final_distance_to_goal_m", unmet);
+    if (reached && distance && (!*reached || !(*distance <= expect.goal_radius_m))) {
+      unmet.push_back("goal: expected reached within " + Format("%.2f", expect.goal_radius_m) +
+                      " m, measured goal_reached " + (*reached ? "true" : "false") +
+                      " at a final distance of " + Format("%.2f", *distance) + " m");
+    }
+  } else {
+    const std::optional<bool> no_path = BoolField(metrics, "no_path_reported", unmet);
+    if (no_path && !*no_path) {
+      unmet.push_back(
+          "no path: expected the run to report that there is no path (goal_reachable false), "
+          "measured no_path_reported false");
+    }
+  }
+  if (const std::optional<double> collisions = NumberField(metrics, "collisions", unmet);
+      collisions && !(*collisions <= expect.max_collisions)) {
+    unmet.push_back("collisions: expected at most " + std::to_string(expect.max_collisions) +
+                    ", measured " + Format("%g", *collisions));
+  }
+  if (const std::optional<double> cycles = NumberField(metrics, "cycles", unmet);
+      cycles && !(*cycles <= expect.max_cycles)) {
+    unmet.push_back("cycles: expected at most " + std::to_string(expect.max_cycles) +
+                    ", measured " + Format("%g", *cycles));
+  }
+  return unmet;
+}
+
+std::string DescribeWaitStatus(int wait_status) {
+  if (WIFEXITED(wait_status))
+    return "exited with status " + std::to_string(WEXITSTATUS(wait_status));
+  if (WIFSIGNALED(wait_status)) {
+    const int sig = WTERMSIG(wait_status);
+    const char* name = strsignal(sig);
+    return "killed by signal " + std::to_string(sig) + (name ? std::string(" (") + name + ")" : "");
+  }
+  return "ended with wait status " + std::to_string(wait_status);
+}
+
+void CheckRun(const sim::Expectations& expect, int wait_status, const fs::path& metrics_file,
+              const fs::path& stderr_file, SuiteRun& run) {
+  run.metrics.reset();
+  run.unmet.clear();
+  if (!WIFEXITED(wait_status) || WEXITSTATUS(wait_status) != kExitOk) {
+    std::string message = "fbn run " + DescribeWaitStatus(wait_status);
+    const std::string first = FirstLine(stderr_file);
+    message += first.empty() ? " (its stderr is empty)" : ": " + first;
+    run.unmet.push_back(message);
+    return;
+  }
+  std::ifstream in(metrics_file);
+  if (!in) {
+    run.unmet.push_back("metrics.json: missing (" + metrics_file.string() + " cannot be read)");
+    return;
+  }
+  try {
+    run.metrics = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    run.unmet.push_back("metrics.json: not valid JSON: " + std::string(e.what()));
+    return;
+  }
+  run.unmet = UnmetExpectations(expect, *run.metrics);
+}
+
+std::string XmlEscape(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') {
+          out += '?';
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out;
+}
+
+std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite_name,
+                     double total_time_s) {
+  const auto failures =
+      std::count_if(runs.begin(), runs.end(), [](const SuiteRun& r) { return !r.ok(); });
+  std::string xml = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  xml += "<testsuite name=\"" + XmlEscape(suite_name) + "\" tests=\"" +
+         std::to_string(runs.size()) + "\" failures=\"" + std::to_string(failures) +
+         "\" errors=\"0\" skipped=\"0\" time=\"" + Format("%.3f", total_time_s) + "\">\n";
+  for (const SuiteRun& run : runs) {
+    xml += "  <testcase classname=\"" + XmlEscape(run.scene) + "\" name=\"" +
+           XmlEscape(run.planner) + "\" file=\"" + XmlEscape(run.scene_file.string()) +
+           "\" time=\"" + Format("%.3f", run.wall_time_s) + "\"";
+    if (run.ok()) {
+      xml += "/>\n";
+      continue;
+    }
+    xml += ">\n    <failure type=\"unmet expectation\" message=\"" + XmlEscape(run.unmet.front()) +
+           "\">";
+    for (const std::string& line : run.unmet) xml += XmlEscape(line) + "\n";
+    xml += "output: " + XmlEscape(run.out_dir.string()) + "</failure>\n  </testcase>\n";
+  }
+  xml += "</testsuite>\n";
+  return xml;
+}
+
+std::string SummaryMarkdown(const std::vector<SuiteRun>& runs) {
+  std::string md =
+      "| scene | planner | result | goal reached | final distance m | collisions | cycles | "
+      "path m | optimal m | time s |\n"
+      "|---|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const SuiteRun& run : runs) {
+    const std::optional<bool> reached = BoolMetric(run, "goal_reached");
+    md += "| " + MarkdownCell(run.scene) + " | " + MarkdownCell(run.planner) + " | " +
+          (run.ok() ? "ok" : "**FAIL**") + " | " +
+          (reached ? (*reached ? "yes" : "no") : std::string(kNoValue)) + " | " +
+          Cell(Metric(run, "final_distance_to_goal_m"), "%.2f") + " | " +
+          Cell(Metric(run, "collisions"), "%g") + " | " + Cell(Metric(run, "cycles"), "%g") +
+          " | " + Cell(Metric(run, "path_length_m"), "%.2f") + " | " +
+          Cell(Metric(run, "optimal_length_m"), "%.2f") + " | " + Format("%.1f", run.wall_time_s) +
+          " |\n";
+  }
+  bool header = false;
+  for (const SuiteRun& run : runs) {
+    for (const std::string& unmet : run.unmet) {
+      if (!header) md += "\nUnmet expectations:\n\n";
+      header = true;
+      md += "- " + run.scene + " (" + run.planner + "): " + unmet + "\n";
+    }
+  }
+  return md;
+}
+
+std::string ComparisonMarkdown(const std::vector<SuiteRun>& runs,
+                               const std::vector<std::string>& planners) {
+  std::string md =
+      "| planner | runs | expectations met | goal reached | collisions | "
+      "path / optimal (median) | time s (median) |\n"
+      "|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const std::string& planner : planners) {
+    int count = 0, met = 0, reached = 0;
+    double collisions = 0.0;
+    std::vector<double> ratios, times;
+    for (const SuiteRun& run : runs) {
+      if (run.planner != planner) continue;
+      ++count;
+      met += run.ok() ? 1 : 0;
+      reached += BoolMetric(run, "goal_reached").value_or(false) ? 1 : 0;
+      collisions += Metric(run, "collisions").value_or(0.0);
+      if (const std::optional<double> ratio = PathRatio(run)) ratios.push_back(*ratio);
+      times.push_back(run.wall_time_s);
+    }
+    md += "| " + MarkdownCell(planner) + " | " + std::to_string(count) + " | " +
+          std::to_string(met) + " | " + std::to_string(reached) + " | " + Format("%g", collisions) +
+          " | " + Cell(Median(ratios), "%.3f") + " | " + Cell(Median(times), "%.1f") + " |\n";
+  }
+  return md;
+}
+
+std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
+                               const JobEvents& events, std::chrono::milliseconds tick) {
+  if (max_parallel < 1) throw std::invalid_argument("RunJobs: max_parallel must be >= 1");
+  using Clock = std::chrono::steady_clock;
+  struct Running {
+    pid_t pid;
+    std::size_t job;
+    Clock::time_point start;
+  };
+  std::vector<JobResult> results(jobs.size());
+  std::vector<Running> running;
+  std::size_t next = 0;
+  std::string spawn_error;
+  Clock::time_point last_tick = Clock::now();
+  while (!running.empty() || (next < jobs.size() && spawn_error.empty())) {
+    while (spawn_error.empty() && next < jobs.size() &&
+           running.size() < static_cast<std::size_t>(max_parallel)) {
+      try {
+        running.push_back({Spawn(jobs[next]), next, Clock::now()});
+      } catch (const std::exception& e) {
+        spawn_error = e.what();
+        break;
+      }
+      if (events.on_start) events.on_start(next);
+      ++next;
+    }
+    bool finished = false;
+    for (auto it = running.begin(); it != running.end();) {
+      int status = 0;
+      const pid_t r = waitpid(it->pid, &status, WNOHANG);
+      if (r == 0 || (r < 0 && errno == EINTR)) {
+        ++it;
+        continue;
+      }
+      if (r < 0) {
+        throw std::runtime_error("waitpid(" + std::to_string(it->pid) +
+                                 "): " + std::strerror(errno));
+      }
+      const std::size_t job = it->job;
+      results[job] = {status, std::chrono::duration<double>(Clock::now() - it->start).count()};
+      it = running.erase(it);
+      finished = true;
+      if (events.on_finish) events.on_finish(job, results[job]);
+    }
+    if (finished || running.empty()) continue;
+    if (Clock::now() - last_tick >= tick) {
+      last_tick = Clock::now();
+      if (events.on_tick) events.on_tick();
+    }
+    std::this_thread::sleep_for(kPollInterval);
+  }
+  if (!spawn_error.empty()) throw std::runtime_error(spawn_error);
+  return results;
+}
+
+}  // namespace fbn::robot

@@ -1,0 +1,138 @@
+#pragma once
+/// @file
+/// The pieces of `fbn suite` (docs/suite.md): which scene files to run, the shard of them this
+/// process runs, the planners, the child processes, the check of each run's metrics.json against
+/// its scene's expectations, and the reports (markdown tables, JUnit XML).
+///
+/// Everything here but RunJobs() is a pure function of its arguments; bad user input throws
+/// InputError (robot/cli.h) with a message naming the option or file.
+
+#include <chrono>
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/scene.h"
+
+namespace fbn::robot {
+
+/// The planners `fbn run --planner` accepts, in the order the reports list them.
+inline constexpr std::string_view kSuitePlanners[] = {"df", "potential", "harmonic", "astar"};
+inline constexpr std::string_view kDefaultSuitePlanner = "df";
+
+/// The scene files named by `args`, sorted by path and without repeats (compared as canonical
+/// paths). An argument is a scene file or a folder, which stands for every `*.yaml` directly in
+/// it. No arguments stands for `default_dir`. Throws InputError naming an argument that does not
+/// exist, is neither a file nor a folder, or is a folder without `*.yaml`.
+std::vector<std::filesystem::path> ResolveSceneFiles(const std::vector<std::string>& args,
+                                                     const std::filesystem::path& default_dir);
+
+/// Shard K of N (1 ≤ K ≤ N): item i (0-based) of the sorted list belongs to it iff i % N == K − 1.
+/// The N shards of a list are pairwise disjoint and together hold every item.
+struct Shard {
+  int index = 1;  ///< K, 1-based
+  int count = 1;  ///< N
+};
+
+/// Parses "K/N" (decimal integers, 1 ≤ K ≤ N); throws InputError naming --shard and the text.
+Shard ParseShard(const std::string& text);
+
+/// Whether item i (0-based) of a sorted list belongs to `shard`.
+bool InShard(std::size_t i, Shard shard);
+
+/// The items of `items` that belong to `shard`, in their order.
+std::vector<std::filesystem::path> SelectShard(const std::vector<std::filesystem::path>& items,
+                                               Shard shard);
+
+/// The planners of the --planner values: each value one name or a comma-separated list; repeats
+/// dropped, first mention kept; no values gives {kDefaultSuitePlanner}. Throws InputError naming
+/// an unknown or empty name.
+std::vector<std::string> ParsePlanners(const std::vector<std::string>& values);
+
+/// The expectations of `expect` that the metrics of one `fbn run` (its metrics.json, docs/suite.md)
+/// do not meet, each a sentence naming what was expected and what was measured:
+///  - goal_reachable true: goal_reached and final_distance_to_goal_m ≤ goal_radius_m;
+///  - goal_reachable false: no_path_reported;
+///  - collisions ≤ max_collisions; cycles ≤ max_cycles.
+/// A field that these rules need and that is missing or of the wrong type is itself an unmet
+/// expectation naming the field. Empty: every expectation met.
+std::vector<std::string> UnmetExpectations(const sim::Expectations& expect,
+                                           const nlohmann::json& metrics);
+
+/// Describes a waitpid() status for people: "exited with status 2", "killed by signal 9 (Killed)".
+std::string DescribeWaitStatus(int wait_status);
+
+/// The outcome of one scene × planner run of the suite.
+struct SuiteRun {
+  std::string scene;    ///< the scene's name (its `name:` field)
+  std::string planner;  ///< as passed to `fbn run --planner`
+  std::filesystem::path scene_file;
+  std::filesystem::path out_dir;          ///< relative to the suite's output folder: SCENE/PLANNER
+  double wall_time_s = 0.0;               ///< of the child process, measured by the suite
+  std::optional<nlohmann::json> metrics;  ///< metrics.json, when it was read and parsed
+  std::vector<std::string> unmet;         ///< empty: the run met every expectation
+  bool ok() const { return unmet.empty(); }
+};
+
+/// Checks a finished child: a non-zero exit or a signal is an unmet expectation naming it (with
+/// the first line of `stderr_file`, if any); so is a missing or unparsable `metrics_file`; else
+/// UnmetExpectations(). Fills `run.metrics` and `run.unmet`.
+void CheckRun(const sim::Expectations& expect, int wait_status,
+              const std::filesystem::path& metrics_file, const std::filesystem::path& stderr_file,
+              SuiteRun& run);
+
+/// `text` with &, <, >, " and ' replaced by XML entities, and control characters other than tab,
+/// newline and carriage return (not allowed in XML 1.0) replaced by '?'.
+std::string XmlEscape(std::string_view text);
+
+/// JUnit XML: one <testsuite name="suite_name"> with one <testcase classname="SCENE"
+/// name="PLANNER" time="S"> per run; a run with unmet expectations holds one <failure
+/// message="first unmet expectation"> whose text lists all of them.
+std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite_name,
+                     double total_time_s);
+
+/// A markdown table, one row per run (scene, planner, result, goal reached, final distance,
+/// collisions, cycles, path length / optimal length, time), then one line per unmet
+/// expectation.
+std::string SummaryMarkdown(const std::vector<SuiteRun>& runs);
+
+/// A markdown table, one row per planner of `planners`: runs that met every expectation, runs
+/// that reached the goal, total collisions, median of path_length_m / optimal_length_m over the
+/// runs that reached the goal with a positive optimal length, median wall time.
+std::string ComparisonMarkdown(const std::vector<SuiteRun>& runs,
+                               const std::vector<std::string>& planners);
+
+/// One child process: argv[0] is the executable's path (not searched in PATH); stdin is
+/// /dev/null, stdout and stderr go to the files (created or truncated).
+struct Job {
+  std::vector<std::string> argv;
+  std::filesystem::path stdout_file;
+  std::filesystem::path stderr_file;
+};
+
+struct JobResult {
+  int wait_status = 0;  ///< as waitpid() reports it
+  double wall_time_s = 0.0;
+};
+
+/// Callbacks of RunJobs(), each optional; called on the calling thread.
+struct JobEvents {
+  std::function<void(std::size_t job)> on_start;
+  std::function<void(std::size_t job, const JobResult& result)> on_finish;
+  std::function<void()> on_tick;  ///< about every `tick` while jobs run and none finished
+};
+
+/// Runs the jobs, in their order, at most `max_parallel` (≥ 1) at a time, and returns their
+/// results by index. Throws std::runtime_error when a process cannot be started (no partial
+/// results: the processes already started are waited for first).
+std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
+                               const JobEvents& events,
+                               std::chrono::milliseconds tick = std::chrono::milliseconds(100));
+
+}  // namespace fbn::robot

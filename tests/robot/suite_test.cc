@@ -1,0 +1,522 @@
+// fbn suite: sharding, scene lists, expectation checks, reports, the process pool, and the
+// command as a user runs it (bad input; with `fbn run` built, the must-show runs).
+#include "robot/suite.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "robot/cli.h"
+#include "tests/robot/run_fbn.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using fbn::robot::ComparisonMarkdown;
+using fbn::robot::InputError;
+using fbn::robot::Job;
+using fbn::robot::JobEvents;
+using fbn::robot::JobResult;
+using fbn::robot::Shard;
+using fbn::robot::SuiteRun;
+using fbn::sim::Expectations;
+
+constexpr int kExitOk = 0;
+constexpr int kExitUnmet = 1;
+constexpr int kExitBadInput = 2;
+// Each sleeping job of the process-pool tests, and how much of a second job's time jobs 2 must
+// save at least (scheduling on a loaded machine takes some).
+constexpr double kSleep_s = 0.4;
+constexpr double kMinSaving_s = 0.5 * kSleep_s;
+
+const fs::path kSourceDir = FBN_SOURCE_DIR;
+const fs::path kScenesDir = kSourceDir / "scenes";
+const fs::path kFailingScene = kSourceDir / "tests/data/suite/impossible_expectation.yaml";
+
+fs::path FreshTempDir() {
+  const fs::path dir = fs::temp_directory_path() / ("fbn_suite_test_" + std::to_string(getpid())) /
+                       ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::vector<fs::path> Names(int count) {
+  std::vector<fs::path> names;
+  for (int i = 0; i < count; ++i) names.push_back("scene_" + std::to_string(100 + i) + ".yaml");
+  return names;
+}
+
+std::size_t Count(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos;
+       at = text.find(needle, at + needle.size())) {
+    ++n;
+  }
+  return n;
+}
+
+// The values of attribute `name` in `xml`, entities decoded: a scan, enough for our writer.
+std::vector<std::string> AttributeValues(const std::string& xml, const std::string& name) {
+  std::vector<std::string> values;
+  const std::string key = " " + name + "=\"";
+  for (std::size_t at = xml.find(key); at != std::string::npos; at = xml.find(key, at + 1)) {
+    const std::size_t begin = at + key.size();
+    const std::string raw = xml.substr(begin, xml.find('"', begin) - begin);
+    std::string value;
+    for (std::size_t i = 0; i < raw.size(); ++i) {
+      if (raw[i] != '&') {
+        value += raw[i];
+        continue;
+      }
+      const std::size_t semi = raw.find(';', i);
+      const std::string entity = raw.substr(i, semi - i + 1);
+      value += entity == "&amp;"    ? '&'
+               : entity == "&lt;"   ? '<'
+               : entity == "&gt;"   ? '>'
+               : entity == "&quot;" ? '"'
+               : entity == "&apos;" ? '\''
+                                    : '#';
+      i = semi;
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
+nlohmann::json Metrics(const std::string& text) { return nlohmann::json::parse(text); }
+
+// A metrics.json as `fbn run` writes it for a run that reached the goal cleanly.
+const char* const kGoodMetrics = R"({"scene": "paper_room", "planner": "df", "success": true,
+  "goal_reached": true, "no_path_reported": false, "final_distance_to_goal_m": 0.12,
+  "collisions": 0, "bumps": 0, "cycles": 7, "path_length_m": 5.3, "optimal_length_m": 5.0,
+  "wall_time_s": 2.1})";
+
+TEST(SuiteShard, ParsesValidAndRejectsMalformed) {
+  const Shard s = fbn::robot::ParseShard("2/5");
+  EXPECT_EQ(s.index, 2);
+  EXPECT_EQ(s.count, 5);
+  EXPECT_EQ(fbn::robot::ParseShard("1/1").count, 1);
+  for (const char* bad : {"0/2", "3/2", "x/y", "1/0", "0/0", "-1/2", "1", "/2", "1/", "1/2/3",
+                          " 1/2", "1/2 ", "+1/2", "99999999999/2", ""}) {
+    try {
+      fbn::robot::ParseShard(bad);
+      ADD_FAILURE() << "accepted \"" << bad << "\"";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--shard"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string("\"") + bad + "\""), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(SuiteShard, PartitionsExactly) {
+  for (int size : {0, 1, 2, 3, 5, 7, 14, 31}) {
+    const std::vector<fs::path> all = Names(size);
+    for (int n = 1; n <= 5; ++n) {
+      std::multiset<fs::path> together;
+      std::size_t smallest = all.size(), largest = 0;
+      for (int k = 1; k <= n; ++k) {
+        const std::vector<fs::path> part = fbn::robot::SelectShard(all, {k, n});
+        EXPECT_TRUE(std::is_sorted(part.begin(), part.end())) << k << "/" << n;
+        together.insert(part.begin(), part.end());
+        smallest = std::min(smallest, part.size());
+        largest = std::max(largest, part.size());
+      }
+      // Every item exactly once (disjoint and complete), and the shards balanced.
+      EXPECT_EQ(together, std::multiset<fs::path>(all.begin(), all.end()))
+          << size << " items, " << n << " shards";
+      EXPECT_LE(largest - std::min(smallest, largest), 1u) << size << " items, " << n;
+    }
+  }
+}
+
+TEST(SuiteScenes, ResolvesFilesAndFoldersSortedWithoutRepeats) {
+  const fs::path dir = FreshTempDir();
+  fs::create_directories(dir / "set");
+  for (const char* name : {"b.yaml", "a.yaml", "notes.txt"}) std::ofstream(dir / "set" / name);
+  std::ofstream(dir / "z.yaml");
+  const std::vector<fs::path> files = fbn::robot::ResolveSceneFiles(
+      {(dir / "z.yaml").string(), (dir / "set").string(), (dir / "set/a.yaml").string(),
+       (dir / "set/../set/b.yaml").string()},
+      kScenesDir);
+  const std::vector<fs::path> expected = {dir / "set/a.yaml", dir / "set/b.yaml", dir / "z.yaml"};
+  EXPECT_EQ(files, expected);
+
+  const std::vector<fs::path> defaults = fbn::robot::ResolveSceneFiles({}, kScenesDir);
+  std::vector<fs::path> listed;
+  for (const auto& entry : fs::directory_iterator(kScenesDir)) {
+    if (entry.path().extension() == ".yaml") listed.push_back(entry.path());
+  }
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(defaults, listed);
+
+  fs::create_directories(dir / "empty");
+  for (const fs::path& bad : {dir / "missing.yaml", dir / "empty"}) {
+    try {
+      fbn::robot::ResolveSceneFiles({bad.string()}, kScenesDir);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(SuitePlanners, CommaListsRepeatsAndDefault) {
+  EXPECT_EQ(fbn::robot::ParsePlanners({}), std::vector<std::string>{"df"});
+  EXPECT_EQ(fbn::robot::ParsePlanners({"astar,df", "potential", "df"}),
+            (std::vector<std::string>{"astar", "df", "potential"}));
+  for (const char* bad : {"rrt", "df,", "df,,astar", "", "DF"}) {
+    EXPECT_THROW(fbn::robot::ParsePlanners({bad}), InputError) << bad;
+  }
+}
+
+TEST(SuiteExpectations, GoodRunMeetsAll) {
+  EXPECT_TRUE(fbn::robot::UnmetExpectations(Expectations{}, Metrics(kGoodMetrics)).empty());
+}
+
+TEST(SuiteExpectations, GoalNotReachedOrTooFar) {
+  nlohmann::json m = Metrics(kGoodMetrics);
+  m["goal_reached"] = false;
+  std::vector<std::string> unmet = fbn::robot::UnmetExpectations(Expectations{}, m);
+  ASSERT_EQ(unmet.size(), 1u);
+  EXPECT_NE(unmet[0].find("goal: expected reached within 0.25 m"), std::string::npos) << unmet[0];
+  EXPECT_NE(unmet[0].find("goal_reached false"), std::string::npos) << unmet[0];
+
+  m = Metrics(kGoodMetrics);
+  m["final_distance_to_goal_m"] = 0.31;
+  unmet = fbn::robot::UnmetExpectations(Expectations{}, m);
+  ASSERT_EQ(unmet.size(), 1u);
+  EXPECT_NE(unmet[0].find("0.31 m"), std::string::npos) << unmet[0];
+
+  Expectations wide;
+  wide.goal_radius_m = 0.35;
+  EXPECT_TRUE(fbn::robot::UnmetExpectations(wide, m).empty());
+}
+
+TEST(SuiteExpectations, UnreachableGoalNeedsNoPathReport) {
+  Expectations unreachable;
+  unreachable.goal_reachable = false;
+  const nlohmann::json reported = Metrics(R"({"goal_reached": false, "no_path_reported": true,
+      "final_distance_to_goal_m": 4.5, "collisions": 0, "cycles": 2})");
+  EXPECT_TRUE(fbn::robot::UnmetExpectations(unreachable, reported).empty());
+  const std::vector<std::string> unmet =
+      fbn::robot::UnmetExpectations(unreachable, Metrics(kGoodMetrics));
+  ASSERT_EQ(unmet.size(), 1u);
+  EXPECT_NE(unmet[0].find("no path"), std::string::npos) << unmet[0];
+  EXPECT_NE(unmet[0].find("no_path_reported false"), std::string::npos) << unmet[0];
+}
+
+TEST(SuiteExpectations, CollisionsAndCyclesBounds) {
+  Expectations expect;
+  expect.max_collisions = 1;
+  expect.max_cycles = 7;
+  nlohmann::json m = Metrics(kGoodMetrics);
+  m["collisions"] = 1;
+  EXPECT_TRUE(fbn::robot::UnmetExpectations(expect, m).empty());  // both at their bound
+  m["collisions"] = 2;
+  m["cycles"] = 8;
+  const std::vector<std::string> unmet = fbn::robot::UnmetExpectations(expect, m);
+  ASSERT_EQ(unmet.size(), 2u);
+  EXPECT_EQ(unmet[0], "collisions: expected at most 1, measured 2");
+  EXPECT_EQ(unmet[1], "cycles: expected at most 7, measured 8");
+}
+
+TEST(SuiteExpectations, MissingOrMistypedFieldsAreUnmet) {
+  const std::vector<std::string> unmet = fbn::robot::UnmetExpectations(
+      Expectations{}, Metrics(R"({"goal_reached": "yes", "collisions": null, "cycles": 3})"));
+  ASSERT_EQ(unmet.size(), 3u);
+  EXPECT_NE(unmet[0].find("\"goal_reached\" missing or not true/false"), std::string::npos);
+  EXPECT_NE(unmet[1].find("\"final_distance_to_goal_m\" missing"), std::string::npos);
+  EXPECT_NE(unmet[2].find("\"collisions\" missing or not a number"), std::string::npos);
+  const std::vector<std::string> not_object =
+      fbn::robot::UnmetExpectations(Expectations{}, Metrics("[1, 2]"));
+  ASSERT_EQ(not_object.size(), 1u);
+  EXPECT_NE(not_object[0].find("expected a JSON object, found array"), std::string::npos);
+}
+
+TEST(SuiteCheckRun, ChildFailuresAndBadMetricsFiles) {
+  const fs::path dir = FreshTempDir();
+  const fs::path metrics = dir / "metrics.json";
+  const fs::path err = dir / "stderr.log";
+  std::ofstream(err) << "\n  \nfbn: bad scene: something\nsecond line\n";
+  SuiteRun run;
+  const int exited_2 = 2 << 8;  // the waitpid status of exit(2)
+  fbn::robot::CheckRun(Expectations{}, exited_2, metrics, err, run);
+  ASSERT_EQ(run.unmet.size(), 1u);
+  EXPECT_EQ(run.unmet[0], "fbn run exited with status 2: fbn: bad scene: something");
+
+  const int killed = SIGKILL;  // the waitpid status of a SIGKILL
+  fbn::robot::CheckRun(Expectations{}, killed, metrics, err, run);
+  ASSERT_EQ(run.unmet.size(), 1u);
+  EXPECT_NE(run.unmet[0].find("killed by signal 9"), std::string::npos) << run.unmet[0];
+
+  fbn::robot::CheckRun(Expectations{}, 0, metrics, err, run);
+  ASSERT_EQ(run.unmet.size(), 1u);
+  EXPECT_NE(run.unmet[0].find("metrics.json: missing"), std::string::npos) << run.unmet[0];
+
+  std::ofstream(metrics) << R"({"goal_reached": tru)";
+  fbn::robot::CheckRun(Expectations{}, 0, metrics, err, run);
+  ASSERT_EQ(run.unmet.size(), 1u);
+  EXPECT_NE(run.unmet[0].find("metrics.json: not valid JSON"), std::string::npos) << run.unmet[0];
+
+  std::ofstream(metrics) << kGoodMetrics;
+  fbn::robot::CheckRun(Expectations{}, 0, metrics, err, run);
+  EXPECT_TRUE(run.ok()) << run.unmet.front();
+  ASSERT_TRUE(run.metrics.has_value());
+  EXPECT_EQ((*run.metrics)["cycles"], 7);
+}
+
+std::vector<SuiteRun> SampleRuns() {
+  SuiteRun good;
+  good.scene = "paper_room";
+  good.planner = "df";
+  good.wall_time_s = 2.0;
+  good.metrics = Metrics(kGoodMetrics);
+  SuiteRun bad = good;
+  bad.scene = "trap <\"&'>";
+  bad.planner = "potential";
+  bad.wall_time_s = 4.0;
+  bad.metrics = Metrics(
+      R"({"goal_reached": false, "final_distance_to_goal_m": 2.0, "collisions": 3, "cycles": 20,
+          "path_length_m": 9.0, "optimal_length_m": 5.0})");
+  bad.unmet = {"goal: expected <0.25 m & \"reached\"",
+               "collisions: expected at most 0, measured 3"};
+  SuiteRun astar = good;
+  astar.planner = "astar";
+  astar.wall_time_s = 1.0;
+  astar.metrics->at("path_length_m") = 5.0;
+  return {good, bad, astar};
+}
+
+TEST(SuiteReports, JunitXmlParsesBack) {
+  const std::vector<SuiteRun> runs = SampleRuns();
+  const std::string xml = fbn::robot::JunitXml(runs, "fbn suite 1/2", 7.25);
+  EXPECT_EQ(xml.rfind("<?xml", 0), 0u);
+  EXPECT_EQ(Count(xml, "<testsuite "), 1u);
+  EXPECT_EQ(Count(xml, "</testsuite>"), 1u);
+  EXPECT_EQ(Count(xml, "<testcase "), runs.size());
+  EXPECT_EQ(Count(xml, "<failure "), 1u);
+  EXPECT_EQ(AttributeValues(xml, "tests"), std::vector<std::string>{"3"});
+  EXPECT_EQ(AttributeValues(xml, "failures"), std::vector<std::string>{"1"});
+  EXPECT_EQ(AttributeValues(xml, "classname"),
+            (std::vector<std::string>{"paper_room", "trap <\"&'>", "paper_room"}));
+  EXPECT_EQ(AttributeValues(xml, "message"), std::vector<std::string>{runs[1].unmet[0]});
+  EXPECT_EQ(AttributeValues(xml, "time"),
+            (std::vector<std::string>{"7.250", "2.000", "4.000", "1.000"}));
+  // No raw markup characters from the data: every '<' opens one of our elements.
+  for (std::size_t at = xml.find('<'); at != std::string::npos; at = xml.find('<', at + 1)) {
+    const std::string tag = xml.substr(at, std::string("</testsuite").size());
+    EXPECT_TRUE(tag.rfind("<?xml", 0) == 0 || tag.rfind("<testsuite", 0) == 0 ||
+                tag.rfind("</testsuite", 0) == 0 || tag.rfind("<testcase", 0) == 0 ||
+                tag.rfind("</testcase", 0) == 0 || tag.rfind("<failure", 0) == 0 ||
+                tag.rfind("</failure", 0) == 0)
+        << tag;
+  }
+  EXPECT_NE(xml.find("collisions: expected at most 0, measured 3\n"), std::string::npos);
+  EXPECT_EQ(fbn::robot::XmlEscape(std::string("a\x01"
+                                              "b\tc")),
+            "a?b\tc");
+}
+
+TEST(SuiteReports, SummaryAndComparisonTables) {
+  const std::vector<SuiteRun> runs = SampleRuns();
+  const std::string summary = fbn::robot::SummaryMarkdown(runs);
+  EXPECT_EQ(Count(summary, "\n| "), runs.size());  // one row per run after the header row
+  EXPECT_NE(summary.find("| paper_room | df | ok | yes | 0.12 | 0 | 7 | 5.30 | 5.00 | 2.0 |"),
+            std::string::npos)
+      << summary;
+  EXPECT_NE(summary.find("| trap <\"&'> | potential | **FAIL** | no |"), std::string::npos);
+  EXPECT_NE(summary.find("- trap <\"&'> (potential): collisions: expected at most 0"),
+            std::string::npos);
+
+  const std::string table = ComparisonMarkdown(runs, {"df", "potential", "astar", "harmonic"});
+  // df: 5.3 / 5.0; potential never reached the goal, so it has no ratio; harmonic had no run.
+  EXPECT_NE(table.find("| df | 1 | 1 | 1 | 0 | 1.060 | 2.0 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| potential | 1 | 0 | 0 | 3 | – | 4.0 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| astar | 1 | 1 | 1 | 0 | 1.000 | 1.0 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| harmonic | 0 | 0 | 0 | 0 | – | – |"), std::string::npos) << table;
+}
+
+Job Shell(const fs::path& dir, int i, const std::string& script) {
+  return {{"/bin/sh", "-c", script},
+          dir / ("out_" + std::to_string(i)),
+          dir / ("err_" + std::to_string(i))};
+}
+
+TEST(SuiteJobs, AtMostNAtOnceOutputsCapturedStatusesKept) {
+  const fs::path dir = FreshTempDir();
+  std::vector<Job> jobs;
+  for (int i = 0; i < 5; ++i) {
+    jobs.push_back(Shell(dir, i,
+                         "sleep 0.1; echo out" + std::to_string(i) + "; echo err" +
+                             std::to_string(i) + " >&2; exit " + std::to_string(i)));
+  }
+  int running = 0, most = 0;
+  std::vector<std::size_t> finished;
+  JobEvents events;
+  events.on_start = [&](std::size_t) { most = std::max(most, ++running); };
+  events.on_finish = [&](std::size_t i, const JobResult&) {
+    --running;
+    finished.push_back(i);
+  };
+  const std::vector<JobResult> results = fbn::robot::RunJobs(jobs, 2, events);
+  EXPECT_EQ(most, 2);
+  EXPECT_EQ(finished.size(), jobs.size());
+  ASSERT_EQ(results.size(), jobs.size());
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_TRUE(WIFEXITED(results[i].wait_status));
+    EXPECT_EQ(WEXITSTATUS(results[i].wait_status), i);
+    EXPECT_GE(results[i].wall_time_s, 0.1);
+    std::ifstream out(jobs[i].stdout_file), err(jobs[i].stderr_file);
+    std::string out_line, err_line;
+    std::getline(out, out_line);
+    std::getline(err, err_line);
+    EXPECT_EQ(out_line, "out" + std::to_string(i));
+    EXPECT_EQ(err_line, "err" + std::to_string(i));
+  }
+  EXPECT_EQ(fbn::robot::DescribeWaitStatus(results[3].wait_status), "exited with status 3");
+}
+
+TEST(SuiteJobs, TwoAtOnceIsFasterThanOne) {
+  const fs::path dir = FreshTempDir();
+  std::vector<Job> jobs;
+  for (int i = 0; i < 4; ++i) jobs.push_back(Shell(dir, i, "sleep " + std::to_string(kSleep_s)));
+  const auto timed = [&](int parallel) {
+    const auto t0 = std::chrono::steady_clock::now();
+    fbn::robot::RunJobs(jobs, parallel, {});
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const double one = timed(1);
+  const double two = timed(2);
+  EXPECT_GE(one, 4 * kSleep_s);
+  EXPECT_LT(two, one - 2 * kMinSaving_s) << "jobs 1: " << one << " s, jobs 2: " << two << " s";
+}
+
+TEST(SuiteJobs, UnstartableProgramThrows) {
+  const fs::path dir = FreshTempDir();
+  const std::vector<Job> jobs = {{{(dir / "no_such_program").string()}, dir / "o", dir / "e"}};
+  EXPECT_THROW(fbn::robot::RunJobs(jobs, 1, {}), std::runtime_error);
+}
+
+// --- fbn suite as a user runs it -------------------------------------------------------------
+
+TEST(SuiteCli, BadInputExitsTwoNamingItAndWritesNothing) {
+  const fs::path dir = FreshTempDir();
+  std::ofstream(dir / "a_file") << "x";
+  const std::string scene = (kScenesDir / "empty_room.yaml").string();
+  const std::string bad_scene = (kSourceDir / "tests/data/bad_scenes/bad_bool.yaml").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {scene + " --shard 0/2", "--shard"},
+      {scene + " --shard 3/2", "\"3/2\""},
+      {scene + " --shard x/y", "\"x/y\""},
+      {scene + " --planner rrt", "\"rrt\""},
+      {scene + " --planner df,", "--planner"},
+      {scene + " --jobs 0", "--jobs"},
+      {scene + " --jobs two", "--jobs"},
+      {(dir / "missing.yaml").string(), "missing.yaml: no such scene file"},
+      {bad_scene, "bad_bool.yaml"},
+      {scene + " --junit " + (dir / "no_dir/junit.xml").string(), "no_dir"},
+  };
+  for (const auto& [args, expected] : cases) {
+    const fs::path out = dir / "out";
+    const fbn::test::FbnRun r = fbn::test::RunFbn("suite " + args + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, kExitBadInput) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << args;
+  }
+  const fbn::test::FbnRun r =
+      fbn::test::RunFbn("suite " + scene + " --out " + (dir / "a_file").string());
+  EXPECT_EQ(r.exit_code, kExitBadInput) << r.output;
+  EXPECT_NE(r.output.find("not a folder"), std::string::npos) << r.output;
+}
+
+nlohmann::json ReadJson(const fs::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
+// Runs the whole default suite, in shards; the check holds whatever each run's outcome.
+TEST(SuiteCli, ShardsPartitionTheDefaultSuite) {
+  const fs::path dir = FreshTempDir();
+  constexpr int kShards = 3;
+  std::multiset<fs::path> together;
+  for (int k = 1; k <= kShards; ++k) {
+    const fs::path out = dir / ("shard" + std::to_string(k));
+    const fbn::test::FbnRun r =
+        fbn::test::RunFbn("suite --shard " + std::to_string(k) + "/" + std::to_string(kShards) +
+                          " --out " + out.string());
+    EXPECT_NE(r.exit_code, kExitBadInput) << r.output;
+    const nlohmann::json suite = ReadJson(out / "suite.json");
+    for (const auto& run : suite["runs"]) {
+      together.insert(fs::path(run["scene_file"].get<std::string>()));
+    }
+  }
+  const std::vector<fs::path> all = fbn::robot::ResolveSceneFiles({}, kScenesDir);
+  EXPECT_EQ(together, std::multiset<fs::path>(all.begin(), all.end()));
+}
+
+// The tests below need `fbn run`; they skip, saying so, only while it is not part of fbn.
+// (Without it, `fbn run --help` prints fbn's own help, whose usage line has no "run".)
+bool FbnRunAvailable() {
+  const fbn::test::FbnRun r = fbn::test::RunFbn("run --help");
+  return r.exit_code == kExitOk && r.output.find(" run [OPTIONS]") != std::string::npos;
+}
+
+#define SKIP_WITHOUT_FBN_RUN()                                                              \
+  if (!FbnRunAvailable()) {                                                                 \
+    GTEST_SKIP() << "`fbn run --help` fails: the run subcommand is not built into fbn yet " \
+                    "(issue 6); this test runs once it is";                                 \
+  }
+
+TEST(SuiteCli, FailingExpectationExitsOneNamingSceneAndExpectation) {
+  SKIP_WITHOUT_FBN_RUN();
+  const fs::path dir = FreshTempDir();
+  const fbn::test::FbnRun r =
+      fbn::test::RunFbn("suite " + kFailingScene.string() + " --jobs 1 --junit " +
+                        (dir / "junit.xml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, kExitUnmet) << r.output;
+  EXPECT_NE(r.output.find("FAIL impossible_expectation"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no path: expected"), std::string::npos) << r.output;
+  std::ifstream junit(dir / "junit.xml");
+  const std::string xml((std::istreambuf_iterator<char>(junit)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(Count(xml, "<failure "), 1u) << xml;
+  EXPECT_TRUE(fs::exists(dir / "out/impossible_expectation/df/metrics.json"));
+  EXPECT_TRUE(fs::exists(dir / "out/summary.md"));
+}
+
+TEST(SuiteCli, JobsTwoIsFasterThanJobsOne) {
+  SKIP_WITHOUT_FBN_RUN();
+  const fs::path dir = FreshTempDir();
+  const std::string args = "suite " + (kScenesDir / "empty_room.yaml").string() + " " +
+                           kFailingScene.string() + " --planner df,astar";
+  const auto timed = [&](int jobs, fbn::test::FbnRun& r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    r = fbn::test::RunFbn(args + " --jobs " + std::to_string(jobs) + " --out " +
+                          (dir / ("jobs" + std::to_string(jobs))).string());
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  fbn::test::FbnRun one, two;
+  const double one_s = timed(1, one);
+  const double two_s = timed(2, two);
+  // The failing scene fails under both planners: the suite exits 1, and runs every job.
+  EXPECT_EQ(one.exit_code, kExitUnmet) << one.output;
+  EXPECT_EQ(two.exit_code, kExitUnmet) << two.output;
+  EXPECT_EQ(ReadJson(dir / "jobs2/suite.json")["runs"].size(), 4u);
+  EXPECT_LT(two_s, one_s) << "jobs 1: " << one_s << " s, jobs 2: " << two_s << " s";
+  EXPECT_TRUE(fs::exists(dir / "jobs2/comparison.md"));
+}
+
+}  // namespace
