@@ -1,9 +1,12 @@
 // fbn suite: scenes × planners through `fbn run` in parallel processes, checked against each
 // scene's expectations (docs/suite.md).
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -28,6 +31,8 @@ using Clock = std::chrono::steady_clock;
 
 // The exit status when some run did not meet its scene's expectations.
 constexpr int kExitExpectationsUnmet = 1;
+// Stopped by signal S: exit status kExitSignalBase + S, as shells report it.
+constexpr int kExitSignalBase = 128;
 // Width of the progress bar on a terminal, in characters.
 constexpr int kBarWidth = 30;
 // How often the progress bar is redrawn while no run finishes.
@@ -39,7 +44,37 @@ struct SuiteArgs {
   std::string shard;
   std::string junit;
   std::vector<std::string> planners;
+  double timeout_s = 0.0;
   std::string out;
+};
+
+// The signal (SIGINT, SIGTERM) that asked the suite to stop; 0 while none did.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void OnStopSignal(int signal) { g_stop_signal = signal; }
+
+// Catches SIGINT and SIGTERM while it lives, so that the suite can stop its runs and leave no
+// output folder behind; restores the previous handlers.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal = 0;
+    struct sigaction action = {};
+    action.sa_handler = OnStopSignal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ = {};
+  struct sigaction old_term_ = {};
 };
 
 struct SceneEntry {
@@ -166,6 +201,10 @@ void Suite(const SuiteArgs& args) {
   if (args.jobs < 1) {
     throw InputError("--jobs: expected a whole number >= 1, found " + std::to_string(args.jobs));
   }
+  if (!std::isfinite(args.timeout_s) || args.timeout_s < 0.0) {
+    throw InputError("--timeout: expected seconds >= 0 (0: no limit), found " +
+                     std::to_string(args.timeout_s));
+  }
   const std::vector<std::string> planners = ParsePlanners(args.planners);
   const Shard shard = args.shard.empty() ? Shard{} : ParseShard(args.shard);
   const std::vector<fs::path> files = ResolveSceneFiles(args.scenes, FBN_SCENES_DIR);
@@ -204,7 +243,8 @@ void Suite(const SuiteArgs& args) {
     jobs.push_back({{executable.string(), "run", run.scene_file.string(), "--planner", run.planner,
                      "--out", dir.string(), "--quiet"},
                     dir / "stdout.log",
-                    dir / "stderr.log"});
+                    dir / "stderr.log",
+                    args.timeout_s});
   }
 
   std::printf("fbn suite: %zu scene(s) x %zu planner(s) = %zu run(s)%s, %d at a time\n",
@@ -216,12 +256,20 @@ void Suite(const SuiteArgs& args) {
   events.on_start = [&](std::size_t) { progress.Started(); };
   events.on_tick = [&] { progress.Redraw(); };
   events.on_finish = [&](std::size_t i, const JobResult& result) {
-    runs[i].wall_time_s = result.wall_time_s;
-    CheckRun(*expectations[i], result.wait_status,
-             jobs[i].stdout_file.parent_path() / "metrics.json", jobs[i].stderr_file, runs[i]);
+    CheckRun(*expectations[i], result, jobs[i].stdout_file.parent_path() / "metrics.json",
+             jobs[i].stderr_file, runs[i]);
     progress.Finished(runs[i]);
   };
-  RunJobs(jobs, args.jobs, events, kRedrawInterval);
+  events.stop = [] { return g_stop_signal != 0; };
+  try {
+    const StopSignals stop_signals;
+    RunJobs(jobs, args.jobs, events, kRedrawInterval);
+  } catch (const JobsStopped& e) {
+    progress.Done();
+    std::fprintf(stderr, "fbn suite: %s (%s); %s is not written\n", strsignal(g_stop_signal),
+                 e.what(), args.out.c_str());
+    throw ExitStatus(kExitSignalBase + g_stop_signal);
+  }
   progress.Done();
   const double total_time_s = Seconds(start);
 
@@ -277,11 +325,14 @@ void AddSuiteCommand(CLI::App& app) {
       "DIR/comparison.md. --shard K/N runs the scenes i (0-based, sorted by path) with "
       "i % N == K - 1.\n"
       "Exit status: 0 every run met its expectations, 1 some did not (each named on stderr) or an "
-      "internal failure, 2 bad input (nothing is written). Details: docs/suite.md.");
+      "internal failure, 2 bad input (nothing is written), 128 + S stopped by signal S (nothing is "
+      "written). Details: docs/suite.md.");
   cmd->add_option("scenes", args->scenes, "Scene files or folders (default: the scenes folder)");
   cmd->add_option("--jobs,-j", args->jobs, "Runs at a time (default: the number of CPUs)");
   cmd->add_option("--shard", args->shard, "K/N: run only shard K of N (1 <= K <= N)");
   cmd->add_option("--junit", args->junit, "Also write the JUnit XML to FILE");
+  cmd->add_option("--timeout", args->timeout_s,
+                  "Seconds a run may take before it is killed and fails (default 0: no limit)");
   cmd->add_option("--planner", args->planners,
                   "df (default), potential, harmonic, astar; comma-separated or repeated")
       ->allow_extra_args(false);

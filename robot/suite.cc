@@ -293,12 +293,19 @@ std::string DescribeWaitStatus(int wait_status) {
   return "ended with wait status " + std::to_string(wait_status);
 }
 
-void CheckRun(const sim::Expectations& expect, int wait_status, const fs::path& metrics_file,
-              const fs::path& stderr_file, SuiteRun& run) {
+void CheckRun(const sim::Expectations& expect, const JobResult& result,
+              const fs::path& metrics_file, const fs::path& stderr_file, SuiteRun& run) {
+  run.wall_time_s = result.wall_time_s;
   run.metrics.reset();
   run.unmet.clear();
-  if (!WIFEXITED(wait_status) || WEXITSTATUS(wait_status) != kExitOk) {
-    std::string message = "fbn run " + DescribeWaitStatus(wait_status);
+  const int status = result.wait_status;
+  if (result.timed_out) {
+    run.unmet.push_back("fbn run exceeded the time limit (--timeout) and was killed after " +
+                        Format("%.1f", result.wall_time_s) + " s");
+    return;
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != kExitOk) {
+    std::string message = "fbn run " + DescribeWaitStatus(status);
     const std::string first = FirstLine(stderr_file);
     message += first.empty() ? " (its stderr is empty)" : ": " + first;
     run.unmet.push_back(message);
@@ -435,26 +442,44 @@ std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
     pid_t pid;
     std::size_t job;
     Clock::time_point start;
+    bool killed = false;  // for its timeout
   };
-  std::vector<JobResult> results(jobs.size());
-  std::vector<Running> running;
-  std::size_t next = 0;
-  std::string spawn_error;
-  Clock::time_point last_tick = Clock::now();
-  while (!running.empty() || (next < jobs.size() && spawn_error.empty())) {
-    while (spawn_error.empty() && next < jobs.size() &&
-           running.size() < static_cast<std::size_t>(max_parallel)) {
-      try {
-        running.push_back({Spawn(jobs[next]), next, Clock::now()});
-      } catch (const std::exception& e) {
-        spawn_error = e.what();
-        break;
+  // Leaves no child behind when an exception ends the loop.
+  struct Reaper {
+    std::vector<Running> running;
+    ~Reaper() {
+      for (const Running& r : running) kill(r.pid, SIGTERM);
+      for (const Running& r : running) {
+        int status = 0;
+        while (waitpid(r.pid, &status, 0) < 0 && errno == EINTR) {
+        }
       }
+    }
+  } reaper;
+  std::vector<Running>& running = reaper.running;
+  std::vector<JobResult> results(jobs.size());
+  std::size_t next = 0;
+  Clock::time_point last_tick = Clock::now();
+  const auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  while (!running.empty() || next < jobs.size()) {
+    if (events.stop && events.stop()) {
+      throw JobsStopped("stopped with " + std::to_string(running.size()) + " job(s) running and " +
+                        std::to_string(jobs.size() - next) + " not started");
+    }
+    while (next < jobs.size() && running.size() < static_cast<std::size_t>(max_parallel)) {
+      running.push_back({Spawn(jobs[next]), next, Clock::now()});
       if (events.on_start) events.on_start(next);
       ++next;
     }
     bool finished = false;
     for (auto it = running.begin(); it != running.end();) {
+      const double timeout_s = jobs[it->job].timeout_s;
+      if (timeout_s > 0.0 && !it->killed && seconds_since(it->start) > timeout_s) {
+        kill(it->pid, SIGKILL);
+        it->killed = true;
+      }
       int status = 0;
       const pid_t r = waitpid(it->pid, &status, WNOHANG);
       if (r == 0 || (r < 0 && errno == EINTR)) {
@@ -466,7 +491,7 @@ std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
                                  "): " + std::strerror(errno));
       }
       const std::size_t job = it->job;
-      results[job] = {status, std::chrono::duration<double>(Clock::now() - it->start).count()};
+      results[job] = {status, seconds_since(it->start), it->killed};
       it = running.erase(it);
       finished = true;
       if (events.on_finish) events.on_finish(job, results[job]);
@@ -478,7 +503,6 @@ std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
     }
     std::this_thread::sleep_for(kPollInterval);
   }
-  if (!spawn_error.empty()) throw std::runtime_error(spawn_error);
   return results;
 }
 

@@ -80,13 +80,6 @@ struct SuiteRun {
   bool ok() const { return unmet.empty(); }
 };
 
-/// Checks a finished child: a non-zero exit or a signal is an unmet expectation naming it (with
-/// the first line of `stderr_file`, if any); so is a missing or unparsable `metrics_file`; else
-/// UnmetExpectations(). Fills `run.metrics` and `run.unmet`.
-void CheckRun(const sim::Expectations& expect, int wait_status,
-              const std::filesystem::path& metrics_file, const std::filesystem::path& stderr_file,
-              SuiteRun& run);
-
 /// `text` with &, <, >, " and ' replaced by XML entities, and control characters other than tab,
 /// newline and carriage return (not allowed in XML 1.0) replaced by '?'.
 std::string XmlEscape(std::string_view text);
@@ -114,11 +107,13 @@ struct Job {
   std::vector<std::string> argv;
   std::filesystem::path stdout_file;
   std::filesystem::path stderr_file;
+  double timeout_s = 0.0;  ///< > 0: killed (SIGKILL) when it runs longer; 0: no limit
 };
 
 struct JobResult {
   int wait_status = 0;  ///< as waitpid() reports it
   double wall_time_s = 0.0;
+  bool timed_out = false;  ///< killed for running longer than Job::timeout_s
 };
 
 /// Callbacks of RunJobs(), each optional; called on the calling thread.
@@ -126,11 +121,28 @@ struct JobEvents {
   std::function<void(std::size_t job)> on_start;
   std::function<void(std::size_t job, const JobResult& result)> on_finish;
   std::function<void()> on_tick;  ///< about every `tick` while jobs run and none finished
+  /// Asked between looks at the children; true stops RunJobs (JobsStopped).
+  std::function<bool()> stop;
+};
+
+/// Checks a finished child `fbn run`: one that was killed for its timeout, exited non-zero or
+/// died of a signal has an unmet expectation naming that (with the first line of `stderr_file`,
+/// if any); so has a missing or unparsable `metrics_file`; else UnmetExpectations(). Sets
+/// `run.wall_time_s`, `run.metrics` and `run.unmet`.
+void CheckRun(const sim::Expectations& expect, const JobResult& result,
+              const std::filesystem::path& metrics_file, const std::filesystem::path& stderr_file,
+              SuiteRun& run);
+
+/// RunJobs() was stopped by JobEvents::stop.
+class JobsStopped : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// Runs the jobs, in their order, at most `max_parallel` (≥ 1) at a time, and returns their
-/// results by index. Throws std::runtime_error when a process cannot be started (no partial
-/// results: the processes already started are waited for first).
+/// results by index. Throws JobsStopped when JobEvents::stop says so, std::runtime_error when a
+/// process cannot be started or waited for, and passes on what a callback throws; in every such
+/// case the children still running are sent SIGTERM and waited for before the exception leaves.
 std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
                                const JobEvents& events,
                                std::chrono::milliseconds tick = std::chrono::milliseconds(100));

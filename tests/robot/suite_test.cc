@@ -12,6 +12,7 @@
 #include <iterator>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -254,26 +255,33 @@ TEST(SuiteCheckRun, ChildFailuresAndBadMetricsFiles) {
   std::ofstream(err) << "\n  \nfbn: bad scene: something\nsecond line\n";
   SuiteRun run;
   const int exited_2 = 2 << 8;  // the waitpid status of exit(2)
-  fbn::robot::CheckRun(Expectations{}, exited_2, metrics, err, run);
+  fbn::robot::CheckRun(Expectations{}, {exited_2, 1.5}, metrics, err, run);
+  EXPECT_EQ(run.wall_time_s, 1.5);
   ASSERT_EQ(run.unmet.size(), 1u);
   EXPECT_EQ(run.unmet[0], "fbn run exited with status 2: fbn: bad scene: something");
 
   const int killed = SIGKILL;  // the waitpid status of a SIGKILL
-  fbn::robot::CheckRun(Expectations{}, killed, metrics, err, run);
+  fbn::robot::CheckRun(Expectations{}, {killed}, metrics, err, run);
   ASSERT_EQ(run.unmet.size(), 1u);
   EXPECT_NE(run.unmet[0].find("killed by signal 9"), std::string::npos) << run.unmet[0];
 
-  fbn::robot::CheckRun(Expectations{}, 0, metrics, err, run);
+  fbn::robot::CheckRun(Expectations{}, {killed, 3.0, true}, metrics, err, run);
+  ASSERT_EQ(run.unmet.size(), 1u);
+  EXPECT_NE(run.unmet[0].find("time limit (--timeout) and was killed after 3.0 s"),
+            std::string::npos)
+      << run.unmet[0];
+
+  fbn::robot::CheckRun(Expectations{}, {}, metrics, err, run);
   ASSERT_EQ(run.unmet.size(), 1u);
   EXPECT_NE(run.unmet[0].find("metrics.json: missing"), std::string::npos) << run.unmet[0];
 
   std::ofstream(metrics) << R"({"goal_reached": tru)";
-  fbn::robot::CheckRun(Expectations{}, 0, metrics, err, run);
+  fbn::robot::CheckRun(Expectations{}, {}, metrics, err, run);
   ASSERT_EQ(run.unmet.size(), 1u);
   EXPECT_NE(run.unmet[0].find("metrics.json: not valid JSON"), std::string::npos) << run.unmet[0];
 
   std::ofstream(metrics) << kGoodMetrics;
-  fbn::robot::CheckRun(Expectations{}, 0, metrics, err, run);
+  fbn::robot::CheckRun(Expectations{}, {}, metrics, err, run);
   EXPECT_TRUE(run.ok()) << run.unmet.front();
   ASSERT_TRUE(run.metrics.has_value());
   EXPECT_EQ((*run.metrics)["cycles"], 7);
@@ -405,6 +413,39 @@ TEST(SuiteJobs, TwoAtOnceIsFasterThanOne) {
   EXPECT_LT(two, one - 2 * kMinSaving_s) << "jobs 1: " << one << " s, jobs 2: " << two << " s";
 }
 
+TEST(SuiteJobs, TimeoutKillsTheJob) {
+  const fs::path dir = FreshTempDir();
+  std::vector<Job> jobs = {Shell(dir, 0, "sleep 30"), Shell(dir, 1, "exit 0")};
+  jobs[0].timeout_s = kSleep_s;
+  jobs[1].timeout_s = kSleep_s;
+  const std::vector<JobResult> results = fbn::robot::RunJobs(jobs, 2, {});
+  EXPECT_TRUE(results[0].timed_out);
+  EXPECT_TRUE(WIFSIGNALED(results[0].wait_status) && WTERMSIG(results[0].wait_status) == SIGKILL);
+  EXPECT_GE(results[0].wall_time_s, kSleep_s);
+  EXPECT_LT(results[0].wall_time_s, 10 * kSleep_s);
+  EXPECT_FALSE(results[1].timed_out);
+  EXPECT_EQ(results[1].wait_status, 0);
+}
+
+TEST(SuiteJobs, StopTerminatesRunningJobsAndStartsNoMore) {
+  const fs::path dir = FreshTempDir();
+  std::vector<Job> jobs;
+  for (int i = 0; i < 3; ++i) {
+    jobs.push_back(
+        Shell(dir, i, "sleep " + std::to_string(kSleep_s) + "; touch " + (dir / "done").string()));
+  }
+  std::size_t started = 0;
+  JobEvents events;
+  events.on_start = [&](std::size_t) { ++started; };
+  events.stop = [&] { return started == 2; };
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_THROW(fbn::robot::RunJobs(jobs, 2, events), fbn::robot::JobsStopped);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), kSleep_s);
+  EXPECT_EQ(started, 2u);
+  std::this_thread::sleep_for(std::chrono::duration<double>(2 * kSleep_s));
+  EXPECT_FALSE(fs::exists(dir / "done")) << "a stopped job ran to its end";
+}
+
 TEST(SuiteJobs, UnstartableProgramThrows) {
   const fs::path dir = FreshTempDir();
   const std::vector<Job> jobs = {{{(dir / "no_such_program").string()}, dir / "o", dir / "e"}};
@@ -426,6 +467,7 @@ TEST(SuiteCli, BadInputExitsTwoNamingItAndWritesNothing) {
       {scene + " --planner df,", "--planner"},
       {scene + " --jobs 0", "--jobs"},
       {scene + " --jobs two", "--jobs"},
+      {scene + " --timeout -1", "--timeout"},
       {(dir / "missing.yaml").string(), "missing.yaml: no such scene file"},
       {bad_scene, "bad_bool.yaml"},
       {scene + " --junit " + (dir / "no_dir/junit.xml").string(), "no_dir"},
