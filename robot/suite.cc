@@ -411,25 +411,27 @@ std::string SummaryMarkdown(const std::vector<SuiteRun>& runs) {
 std::string ComparisonMarkdown(const std::vector<SuiteRun>& runs,
                                const std::vector<std::string>& planners) {
   std::string md =
-      "| planner | runs | expectations met | goal reached | collisions | "
-      "path / optimal (median) | time s (median) |\n"
-      "|---|---:|---:|---:|---:|---:|---:|\n";
+      "| planner | runs | success | expectations met | goal reached | collisions | "
+      "path / optimal (median) | run time s (median) |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const std::string& planner : planners) {
-    int count = 0, met = 0, reached = 0;
+    int count = 0, success = 0, met = 0, reached = 0;
     double collisions = 0.0;
     std::vector<double> ratios, times;
     for (const SuiteRun& run : runs) {
       if (run.planner != planner) continue;
       ++count;
+      success += BoolMetric(run, "success").value_or(false) ? 1 : 0;
       met += run.ok() ? 1 : 0;
       reached += BoolMetric(run, "goal_reached").value_or(false) ? 1 : 0;
       collisions += Metric(run, "collisions").value_or(0.0);
       if (const std::optional<double> ratio = PathRatio(run)) ratios.push_back(*ratio);
-      times.push_back(run.wall_time_s);
+      if (const std::optional<double> time = Metric(run, "wall_time_s")) times.push_back(*time);
     }
     md += "| " + MarkdownCell(planner) + " | " + std::to_string(count) + " | " +
-          std::to_string(met) + " | " + std::to_string(reached) + " | " + Format("%g", collisions) +
-          " | " + Cell(Median(ratios), "%.3f") + " | " + Cell(Median(times), "%.1f") + " |\n";
+          std::to_string(success) + " | " + std::to_string(met) + " | " + std::to_string(reached) +
+          " | " + Format("%g", collisions) + " | " + Cell(Median(ratios), "%.3f") + " | " +
+          Cell(Median(times), "%.1f") + " |\n";
   }
   return md;
 }

@@ -95,9 +95,10 @@ std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite
 /// expectation.
 std::string SummaryMarkdown(const std::vector<SuiteRun>& runs);
 
-/// A markdown table, one row per planner of `planners`: runs that met every expectation, runs
-/// that reached the goal, total collisions, median of path_length_m / optimal_length_m over the
-/// runs that reached the goal with a positive optimal length, median wall time.
+/// A markdown table, one row per planner of `planners`: its runs, runs whose metrics say
+/// `success`, runs that met every expectation, runs that reached the goal, total collisions,
+/// median of path_length_m / optimal_length_m over the runs that reached the goal with a positive
+/// optimal length, median of the runs' own wall_time_s (process start-up not included).
 std::string ComparisonMarkdown(const std::vector<SuiteRun>& runs,
                                const std::vector<std::string>& planners);
 

@@ -41,6 +41,9 @@ constexpr int kExitBadInput = 2;
 // save at least (scheduling on a loaded machine takes some).
 constexpr double kSleep_s = 0.4;
 constexpr double kMinSaving_s = 0.5 * kSleep_s;
+// Bounds each real `fbn run` of the command tests, so that a hanging run fails instead of
+// blocking the test (the paper's scene must take at most 5 s).
+const std::string kRunTimeout = " --timeout 120";
 
 const fs::path kSourceDir = FBN_SOURCE_DIR;
 const fs::path kScenesDir = kSourceDir / "scenes";
@@ -298,14 +301,17 @@ std::vector<SuiteRun> SampleRuns() {
   bad.planner = "potential";
   bad.wall_time_s = 4.0;
   bad.metrics = Metrics(
-      R"({"goal_reached": false, "final_distance_to_goal_m": 2.0, "collisions": 3, "cycles": 20,
-          "path_length_m": 9.0, "optimal_length_m": 5.0})");
+      R"({"success": false, "goal_reached": false, "final_distance_to_goal_m": 2.0,
+          "collisions": 3, "cycles": 20, "path_length_m": 9.0, "optimal_length_m": 5.0,
+          "wall_time_s": 3.5})");
   bad.unmet = {"goal: expected <0.25 m & \"reached\"",
                "collisions: expected at most 0, measured 3"};
   SuiteRun astar = good;
   astar.planner = "astar";
   astar.wall_time_s = 1.0;
   astar.metrics->at("path_length_m") = 5.0;
+  astar.metrics->at("wall_time_s") = 0.7;
+  astar.metrics->at("success") = false;
   return {good, bad, astar};
 }
 
@@ -351,11 +357,12 @@ TEST(SuiteReports, SummaryAndComparisonTables) {
             std::string::npos);
 
   const std::string table = ComparisonMarkdown(runs, {"df", "potential", "astar", "harmonic"});
-  // df: 5.3 / 5.0; potential never reached the goal, so it has no ratio; harmonic had no run.
-  EXPECT_NE(table.find("| df | 1 | 1 | 1 | 0 | 1.060 | 2.0 |"), std::string::npos) << table;
-  EXPECT_NE(table.find("| potential | 1 | 0 | 0 | 3 | – | 4.0 |"), std::string::npos) << table;
-  EXPECT_NE(table.find("| astar | 1 | 1 | 1 | 0 | 1.000 | 1.0 |"), std::string::npos) << table;
-  EXPECT_NE(table.find("| harmonic | 0 | 0 | 0 | 0 | – | – |"), std::string::npos) << table;
+  // df: 5.3 / 5.0; potential never reached the goal, so it has no ratio; astar's metrics say no
+  // success while its expectations hold; harmonic had no run. Times are the metrics' own.
+  EXPECT_NE(table.find("| df | 1 | 1 | 1 | 1 | 0 | 1.060 | 2.1 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| potential | 1 | 0 | 0 | 0 | 3 | – | 3.5 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| astar | 1 | 0 | 1 | 1 | 0 | 1.000 | 0.7 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| harmonic | 0 | 0 | 0 | 0 | 0 | – | – |"), std::string::npos) << table;
 }
 
 Job Shell(const fs::path& dir, int i, const std::string& script) {
@@ -499,7 +506,7 @@ TEST(SuiteCli, ShardsPartitionTheDefaultSuite) {
     const fs::path out = dir / ("shard" + std::to_string(k));
     const fbn::test::FbnRun r =
         fbn::test::RunFbn("suite --shard " + std::to_string(k) + "/" + std::to_string(kShards) +
-                          " --out " + out.string());
+                          kRunTimeout + " --out " + out.string());
     EXPECT_NE(r.exit_code, kExitBadInput) << r.output;
     const nlohmann::json suite = ReadJson(out / "suite.json");
     for (const auto& run : suite["runs"]) {
@@ -527,7 +534,7 @@ TEST(SuiteCli, FailingExpectationExitsOneNamingSceneAndExpectation) {
   SKIP_WITHOUT_FBN_RUN();
   const fs::path dir = FreshTempDir();
   const fbn::test::FbnRun r =
-      fbn::test::RunFbn("suite " + kFailingScene.string() + " --jobs 1 --junit " +
+      fbn::test::RunFbn("suite " + kFailingScene.string() + kRunTimeout + " --jobs 1 --junit " +
                         (dir / "junit.xml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, kExitUnmet) << r.output;
   EXPECT_NE(r.output.find("FAIL impossible_expectation"), std::string::npos) << r.output;
@@ -543,7 +550,7 @@ TEST(SuiteCli, JobsTwoIsFasterThanJobsOne) {
   SKIP_WITHOUT_FBN_RUN();
   const fs::path dir = FreshTempDir();
   const std::string args = "suite " + (kScenesDir / "empty_room.yaml").string() + " " +
-                           kFailingScene.string() + " --planner df,astar";
+                           kFailingScene.string() + " --planner df,astar" + kRunTimeout;
   const auto timed = [&](int jobs, fbn::test::FbnRun& r) {
     const auto t0 = std::chrono::steady_clock::now();
     r = fbn::test::RunFbn(args + " --jobs " + std::to_string(jobs) + " --out " +
