@@ -176,8 +176,10 @@ std::vector<fs::path> ResolveSceneFiles(const std::vector<std::string>& args,
       files.push_back(path.lexically_normal());
     } else if (fs::is_directory(status)) {
       const std::size_t before = files.size();
-      for (const fs::directory_entry& entry : fs::directory_iterator(path)) {
-        if (entry.is_regular_file() && entry.path().extension() == ".yaml") {
+      fs::directory_iterator it(path, ec);
+      if (ec) throw InputError(arg + ": cannot list the folder: " + ec.message());
+      for (const fs::directory_entry& entry : it) {
+        if (entry.is_regular_file(ec) && entry.path().extension() == ".yaml") {
           files.push_back(entry.path().lexically_normal());
         }
       }

@@ -461,6 +461,14 @@ TEST(SuiteJobs, UnstartableProgramThrows) {
 
 // --- fbn suite as a user runs it -------------------------------------------------------------
 
+TEST(SuiteCli, HelpNamesTheOptions) {
+  const fbn::test::FbnRun r = fbn::test::RunFbn("suite --help");
+  EXPECT_EQ(r.exit_code, kExitOk) << r.output;
+  for (const char* option : {"--jobs", "--shard", "--junit", "--planner", "--timeout", "--out"}) {
+    EXPECT_NE(r.output.find(option), std::string::npos) << option << "\n" << r.output;
+  }
+}
+
 TEST(SuiteCli, BadInputExitsTwoNamingItAndWritesNothing) {
   const fs::path dir = FreshTempDir();
   std::ofstream(dir / "a_file") << "x";
