@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   AddPlanCommand(app);
   AddB12EmulatorCommand(app);
   AddRunCommand(app);
+  AddSuiteCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -40,6 +41,8 @@ int main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::fprintf(stderr, "fbn: %s\n", e.what());
     return kExitBadInput;
+  } catch (const ExitStatus& e) {
+    return e.status();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fbn: internal error: %s\n", e.what());
     return kExitInternal;
