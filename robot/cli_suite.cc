@@ -40,6 +40,7 @@ constexpr std::chrono::milliseconds kRedrawInterval(200);
 
 struct SuiteArgs {
   std::vector<std::string> scenes;
+  bool list = false;
   int jobs = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::string shard;
   std::string junit;
@@ -216,6 +217,7 @@ void Suite(const SuiteArgs& args) {
       throw InputError("--junit " + args.junit + ": folder " + parent.string() + " does not exist");
     }
   }
+  if (args.out.empty() && !args.list) throw InputError("--out is required (unless --list)");
   if (fs::exists(args.out) && !fs::is_directory(args.out)) {
     throw InputError("--out " + args.out + ": exists and is not a folder");
   }
@@ -236,6 +238,12 @@ void Suite(const SuiteArgs& args) {
     }
   }
 
+  if (args.list) {
+    for (const SuiteRun& run : runs) {
+      std::printf("%s %s\n", run.scene_file.string().c_str(), run.planner.c_str());
+    }
+    return;
+  }
   OutputDir out(args.out);
   std::vector<Job> jobs;
   for (const SuiteRun& run : runs) {
@@ -336,7 +344,10 @@ void AddSuiteCommand(CLI::App& app) {
   cmd->add_option("--planner", args->planners,
                   "df (default), potential, harmonic, astar; comma-separated or repeated")
       ->allow_extra_args(false);
-  cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
+  cmd->add_option("--out", args->out,
+                  "Output folder (written whole or not at all); required unless --list");
+  cmd->add_flag("--list", args->list,
+                "Print the runs the other options select (scene file, planner), run nothing");
   cmd->callback([args] { Suite(*args); });
 }
 

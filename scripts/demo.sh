@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
-# The README's main command: installs what is missing, builds, then runs the default scene
-# (scenes/paper_room.yaml) headless — a short scripted drive of the simulated B12 with a rendered
-# WAT-902A frame and ground truth after every step, and a sideways stereo pair with its exact
-# optical flow — and prints where the results are.
+# The README's main command: installs what is missing, builds, then runs the paper's experiment
+# headless — the FBN cycle with the dynamic field planner driving the simulated B12 through
+# scenes/paper_room.yaml to its goal — and prints where the report is.
 #   scripts/demo.sh [OUT_DIR]     (default: out/demo)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -15,20 +14,17 @@ fbn="$root/build/robot/fbn"
 scene="$root/scenes/paper_room.yaml"
 
 "$fbn" scene check "$root"/scenes/*.yaml
-"$fbn" simulate "$scene" \
-  --script "translate 0.6; rotate -60deg; translate 0.9; rotate 60deg; translate 1.2; rotate 15deg; translate 0.5" \
-  --out "$out/drive"
-"$fbn" render "$scene" --motion "rotate -90deg; translate 0.05; rotate 90deg" --out "$out/pair"
-"$fbn" scene grid "$scene" --resolution 0.02 --out "$out/occupancy.png"
+"$fbn" run "$scene" --planner df --out "$out/run"
 
 out_abs="$(cd "$out" && pwd)"
 cat <<TXT
 
-Done. Results are in $out_abs
-  drive/contact_sheet.png   the camera's view after each step of the drive
-  drive/topdown.png         the room from above: obstacles, ground-truth (green) and odometry (red) paths
-  drive/trajectory.csv      ground-truth and odometry poses over time
-  pair/before/image.png     the left image of a 5 cm sideways baseline; pair/after/ the right one
-  pair/flow_gt.png          the exact optical flow between them (Middlebury colours; flow_gt.flo)
-  occupancy.png             the ground-truth occupancy grid (2 cm cells)
+Done. Results are in $out_abs/run
+  report.html               open this: outcome, metrics, the top-down map and every cycle's panels
+  topdown.png               the room from above: obstacles, ground-truth (green), odometry (red)
+                            and planned waypoints (orange)
+  cycles/NN/panels.png      the paper's eight panels of cycle NN (left, right, flow, depth,
+                            obstacles, RCM, dynamic field, motion path); each also as its own PNG
+  metrics.json              success, collisions, bumps, path and optimal length, per-stage times,
+                            flow EPE, depth error, obstacle precision/recall per cycle
 TXT

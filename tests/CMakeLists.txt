@@ -14,9 +14,25 @@ foreach(module nav sim robot)
       FBN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       FBN_SHARED_DATA_DIR="${FBN_SHARED_DATA_DIR}"
       FBN_BINARY_PATH="$<TARGET_FILE:fbn>")
-    gtest_discover_tests(${name} PROPERTIES LABELS "unit;${module}" DISCOVERY_TIMEOUT 60)
+    # *_scenario_test.cc run whole simulated scenes: Release only, not under the sanitizers.
+    # They run alone (RUN_SERIAL): one of them times two parallel jobs against one.
+    if(name MATCHES "_scenario_test$")
+      gtest_discover_tests(${name} PROPERTIES LABELS "scenario;${module}" RUN_SERIAL TRUE
+                           DISCOVERY_TIMEOUT 60)
+    else()
+      gtest_discover_tests(${name} PROPERTIES LABELS "unit;${module}" DISCOVERY_TIMEOUT 60)
+    endif()
   endforeach()
 endforeach()
+
+# A smoke subset of the scenario suite (docs/suite.md) that fits CI: three scenes, two at a time.
+add_test(NAME suite_smoke
+         COMMAND fbn suite ${PROJECT_SOURCE_DIR}/scenes/empty_room.yaml
+                 ${PROJECT_SOURCE_DIR}/scenes/paper_room.yaml
+                 ${PROJECT_SOURCE_DIR}/scenes/cylinders.yaml
+                 --jobs 2 --timeout 300 --out ${CMAKE_BINARY_DIR}/suite_smoke
+                 --junit ${CMAKE_BINARY_DIR}/suite_smoke.xml)
+set_tests_properties(suite_smoke PROPERTIES LABELS "scenario" RUN_SERIAL TRUE)
 
 # The dependency rule of docs/architecture.md, checked on the sources.
 add_test(NAME dependency_rule

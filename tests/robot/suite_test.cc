@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -500,80 +501,22 @@ TEST(SuiteCli, BadInputExitsTwoNamingItAndWritesNothing) {
   EXPECT_NE(r.output.find("not a folder"), std::string::npos) << r.output;
 }
 
-nlohmann::json ReadJson(const fs::path& file) {
-  std::ifstream in(file);
-  return nlohmann::json::parse(in);
-}
-
 // Runs the whole default suite, in shards; the check holds whatever each run's outcome.
 TEST(SuiteCli, ShardsPartitionTheDefaultSuite) {
-  const fs::path dir = FreshTempDir();
   constexpr int kShards = 3;
   std::multiset<fs::path> together;
   for (int k = 1; k <= kShards; ++k) {
-    const fs::path out = dir / ("shard" + std::to_string(k));
-    const fbn::test::FbnRun r =
-        fbn::test::RunFbn("suite --shard " + std::to_string(k) + "/" + std::to_string(kShards) +
-                          kRunTimeout + " --out " + out.string());
-    EXPECT_NE(r.exit_code, kExitBadInput) << r.output;
-    const nlohmann::json suite = ReadJson(out / "suite.json");
-    for (const auto& run : suite["runs"]) {
-      together.insert(fs::path(run["scene_file"].get<std::string>()));
+    const fbn::test::FbnRun r = fbn::test::RunFbn("suite --list --shard " + std::to_string(k) +
+                                                  "/" + std::to_string(kShards));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    std::istringstream lines(r.output);
+    for (std::string file, planner; lines >> file >> planner;) {
+      EXPECT_EQ(planner, "df");
+      together.insert(fs::path(file));
     }
   }
   const std::vector<fs::path> all = fbn::robot::ResolveSceneFiles({}, kScenesDir);
   EXPECT_EQ(together, std::multiset<fs::path>(all.begin(), all.end()));
-}
-
-// The tests below need `fbn run`; they skip, saying so, only while it is not part of fbn.
-// (Without it, `fbn run --help` prints fbn's own help, whose usage line has no "run".)
-bool FbnRunAvailable() {
-  const fbn::test::FbnRun r = fbn::test::RunFbn("run --help");
-  return r.exit_code == kExitOk && r.output.find(" run [OPTIONS]") != std::string::npos;
-}
-
-#define SKIP_WITHOUT_FBN_RUN()                                                              \
-  if (!FbnRunAvailable()) {                                                                 \
-    GTEST_SKIP() << "`fbn run --help` fails: the run subcommand is not built into fbn yet " \
-                    "(issue 6); this test runs once it is";                                 \
-  }
-
-TEST(SuiteCli, FailingExpectationExitsOneNamingSceneAndExpectation) {
-  SKIP_WITHOUT_FBN_RUN();
-  const fs::path dir = FreshTempDir();
-  const fbn::test::FbnRun r =
-      fbn::test::RunFbn("suite " + kFailingScene.string() + kRunTimeout + " --jobs 1 --junit " +
-                        (dir / "junit.xml").string() + " --out " + (dir / "out").string());
-  EXPECT_EQ(r.exit_code, kExitUnmet) << r.output;
-  EXPECT_NE(r.output.find("FAIL impossible_expectation"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("no path: expected"), std::string::npos) << r.output;
-  std::ifstream junit(dir / "junit.xml");
-  const std::string xml((std::istreambuf_iterator<char>(junit)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(Count(xml, "<failure "), 1u) << xml;
-  EXPECT_TRUE(fs::exists(dir / "out/impossible_expectation/df/metrics.json"));
-  EXPECT_TRUE(fs::exists(dir / "out/summary.md"));
-}
-
-TEST(SuiteCli, JobsTwoIsFasterThanJobsOne) {
-  SKIP_WITHOUT_FBN_RUN();
-  const fs::path dir = FreshTempDir();
-  const std::string args = "suite " + (kScenesDir / "empty_room.yaml").string() + " " +
-                           kFailingScene.string() + " --planner df,astar" + kRunTimeout;
-  const auto timed = [&](int jobs, fbn::test::FbnRun& r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    r = fbn::test::RunFbn(args + " --jobs " + std::to_string(jobs) + " --out " +
-                          (dir / ("jobs" + std::to_string(jobs))).string());
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  fbn::test::FbnRun one, two;
-  const double one_s = timed(1, one);
-  const double two_s = timed(2, two);
-  // The failing scene fails under both planners: the suite exits 1, and runs every job.
-  EXPECT_EQ(one.exit_code, kExitUnmet) << one.output;
-  EXPECT_EQ(two.exit_code, kExitUnmet) << two.output;
-  EXPECT_EQ(ReadJson(dir / "jobs2/suite.json")["runs"].size(), 4u);
-  EXPECT_LT(two_s, one_s) << "jobs 1: " << one_s << " s, jobs 2: " << two_s << " s";
-  EXPECT_TRUE(fs::exists(dir / "jobs2/comparison.md"));
 }
 
 }  // namespace

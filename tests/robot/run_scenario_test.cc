@@ -1,4 +1,5 @@
 // `fbn run`: the FBN cycle on scenes in the simulator, judged on the simulator's ground truth.
+// Labelled "scenario" (whole simulated runs): Release only, not under the sanitizers.
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -15,8 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr char kPanels[][20] = {"1_left_image",  "2_right_image", "3_flow",
-                                "4_depth",       "5_obstacles",   "6_RCM",
+constexpr char kPanels[][20] = {"1_left_image",    "2_right_image", "3_flow",
+                                "4_depth",         "5_obstacles",   "6_RCM",
                                 "7_dynamic_field", "8_motion_path"};
 
 fs::path FreshDir(const std::string& name) {
@@ -69,9 +70,8 @@ TEST(Run, PaperRoomReachesTheGoalWithoutCollision) {
 
 TEST(Run, OptimalLengthOfAnEmptyRoomIsTheStraightLine) {
   const sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/empty_room.yaml");
-  const double straight_m = (scene.goal_W - Eigen::Vector2d(scene.robot.start.x_m,
-                                                            scene.robot.start.y_m))
-                                .norm();
+  const double straight_m =
+      (scene.goal_W - Eigen::Vector2d(scene.robot.start.x_m, scene.robot.start.y_m)).norm();
   // On a 2 cm grid the start and goal snap to cell centres: within one cell of the line.
   constexpr double kResolution_m = 0.02;
   EXPECT_NEAR(OptimalPathLength_m(scene, kResolution_m), straight_m, kResolution_m);
@@ -88,8 +88,8 @@ TEST(Run, BadInputExitsTwoAndWritesNothing) {
                    out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("--planner"), std::string::npos) << r.output;
-  r = test::RunFbn("run " FBN_SOURCE_DIR "/tests/data/bad_scenes/" + std::string("missing_room.yaml") +
-                   " --out " + out.string());
+  r = test::RunFbn("run " FBN_SOURCE_DIR "/tests/data/bad_scenes/" +
+                   std::string("missing_room.yaml") + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists(out));
 }
