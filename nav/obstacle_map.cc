@@ -60,6 +60,15 @@ bool CheckRange(std::ostringstream& out, const char* name, double value, double 
 
 }  // namespace
 
+ObstacleMapOptions ObstacleMapOptions::ForExactDepth() {
+  ObstacleMapOptions o;
+  o.depth_median_px = 0;
+  o.derivative_step_px = 1;
+  o.height_free_m = 0.005;
+  o.height_obstacle_m = 0.01;
+  return o;
+}
+
 std::string ObstacleMapOptions::Problems() const {
   std::ostringstream out;
   if (depth_median_px < 0 || (depth_median_px > 1 && depth_median_px % 2 == 0)) {

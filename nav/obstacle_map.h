@@ -58,6 +58,12 @@ struct ObstacleMapOptions {
   /// Depths beyond this are unknown, metres.
   double max_depth_m = 20.0;
 
+  /// For exact (rendered ground-truth) depth: no median, 1 px differences, a 0.5–1 cm height
+  /// ramp, the slope ramp unchanged. The defaults above are for depth estimated from flow, whose
+  /// error (several centimetres of height at 2–3 m, docs/obstacles.md) such tight tolerances
+  /// would call obstacles everywhere.
+  static ObstacleMapOptions ForExactDepth();
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.
