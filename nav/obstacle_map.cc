@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/imgproc.hpp>
 
 namespace fbn::nav {
 namespace {
@@ -50,6 +51,45 @@ double Ramp(double value, double start, double end) {
   return std::clamp((value - start) / (end - start), 0.0, 1.0);
 }
 
+/// Sets to 1 every 8-connected NaN region at least min_fraction of whose known 8-neighbours are
+/// obstacles.
+void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
+  cv::Mat unknown(map.size(), CV_8UC1);
+  for (int l = 0; l < map.rows; ++l) {
+    for (int k = 0; k < map.cols; ++k)
+      unknown.at<unsigned char>(l, k) = std::isnan(map.at<float>(l, k));
+  }
+  cv::Mat component;
+  const int count = cv::connectedComponents(unknown, component, 8, CV_32S);
+  std::vector<long> border(count, 0), obstacle(count, 0);
+  for (int l = 0; l < map.rows; ++l) {
+    for (int k = 0; k < map.cols; ++k) {
+      const float v = map.at<float>(l, k);
+      if (std::isnan(v)) continue;
+      int last = -1;  // count a pixel once per neighbouring region (regions rarely interleave)
+      for (int dl = -1; dl <= 1; ++dl) {
+        for (int dk = -1; dk <= 1; ++dk) {
+          const int ll = l + dl, kk = k + dk;
+          if (ll < 0 || kk < 0 || ll >= map.rows || kk >= map.cols) continue;
+          const int c = component.at<int>(ll, kk);
+          if (c == 0 || c == last) continue;
+          last = c;
+          ++border[c];
+          if (v >= kDefaultObstacleThreshold) ++obstacle[c];
+        }
+      }
+    }
+  }
+  for (int l = 0; l < map.rows; ++l) {
+    for (int k = 0; k < map.cols; ++k) {
+      const int c = component.at<int>(l, k);
+      if (c != 0 && border[c] > 0 && obstacle[c] >= min_fraction * border[c]) {
+        map.at<float>(l, k) = 1.0f;
+      }
+    }
+  }
+}
+
 bool CheckRange(std::ostringstream& out, const char* name, double value, double lo) {
   if (!std::isfinite(value) || !(value >= lo)) {
     out << name << " must be finite and >= " << lo << ", is " << value << "\n";
@@ -88,6 +128,10 @@ std::string ObstacleMapOptions::Problems() const {
       !(height_obstacle_m > height_free_m)) {
     out << "height_obstacle_m must exceed height_free_m, are " << height_obstacle_m << " and "
         << height_free_m << "\n";
+  }
+  if (std::isnan(fill_unknown_min_obstacle_fraction) || fill_unknown_min_obstacle_fraction < 0.0) {
+    out << "fill_unknown_min_obstacle_fraction must be >= 0, is "
+        << fill_unknown_min_obstacle_fraction << "\n";
   }
   if (!(max_depth_m > 0.0)) out << "max_depth_m must be > 0, is " << max_depth_m << "\n";
   return out.str();
@@ -165,6 +209,9 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
           std::max(Ramp(slope_rad, options.slope_free_rad, options.slope_obstacle_rad),
                    Ramp(std::abs(height_m), options.height_free_m, options.height_obstacle_m)));
     }
+  }
+  if (options.fill_unknown_min_obstacle_fraction <= 1.0) {
+    FillEnclosedUnknown(map, options.fill_unknown_min_obstacle_fraction);
   }
   return map;
 }

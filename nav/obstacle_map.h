@@ -39,6 +39,9 @@
 
 namespace fbn::nav {
 
+/// Default threshold of ObstacleMask: the middle of obstacle-likeness.
+inline constexpr double kDefaultObstacleThreshold = 0.5;
+
 struct ObstacleMapOptions {
   /// Side of a median filter over the valid depths of each window before the points are formed,
   /// px (odd; 0 or 1: none). Invalid pixels stay invalid; a valid pixel takes the median of the
@@ -49,19 +52,25 @@ struct ObstacleMapOptions {
   int derivative_step_px = 3;
   /// Surface tilt θ from the floor at which obstacle-likeness starts to rise above 0, and where
   /// it reaches 1, radians.
-  double slope_free_rad = 0.6;
-  double slope_obstacle_rad = 1.0;
+  double slope_free_rad = 0.8;
+  double slope_obstacle_rad = 1.2;
   /// |height| above (or below) the floor at which obstacle-likeness starts to rise, and where it
   /// reaches 1, metres.
   double height_free_m = 0.03;
   double height_obstacle_m = 0.05;
+  /// Unknown regions (8-connected) at least this fraction of whose known 8-neighbours are
+  /// obstacles (≥ kDefaultObstacleThreshold) become obstacles (1); > 1: never. Flow gives no
+  /// depth on textureless surfaces — a uniform box face, a painted wall — but their outline,
+  /// where they meet the floor, is seen; the region it encloses is taken to be the same obstacle.
+  /// An unknown patch in the floor keeps its floor neighbours and stays unknown.
+  double fill_unknown_min_obstacle_fraction = 0.5;
   /// Depths beyond this are unknown, metres.
   double max_depth_m = 20.0;
 
   /// For exact (rendered ground-truth) depth: no median, 1 px differences, a 0.5–1 cm height
-  /// ramp, the slope ramp unchanged. The defaults above are for depth estimated from flow, whose
-  /// error (several centimetres of height at 2–3 m, docs/obstacles.md) such tight tolerances
-  /// would call obstacles everywhere.
+  /// ramp, the slope ramp and the filling unchanged. The defaults above are for depth estimated
+  /// from flow, whose error (several centimetres of height at 2–3 m, docs/obstacles.md) such tight
+  /// tolerances would call obstacles everywhere.
   static ObstacleMapOptions ForExactDepth();
 
   /// Every invalid field with its value, one per line; empty when usable.
@@ -76,9 +85,6 @@ struct ObstacleMapOptions {
 /// camera's, or bad options.
 cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
                          const FloorPlane& floor, const ObstacleMapOptions& options = {});
-
-/// Default threshold of ObstacleMask: the middle of obstacle-likeness.
-inline constexpr double kDefaultObstacleThreshold = 0.5;
 
 /// CV_8UC1, 255 where map (CV_32FC1) ≥ threshold, 0 elsewhere and where it is NaN (unknown).
 /// Throws std::invalid_argument on an empty or mistyped map.

@@ -147,6 +147,41 @@ TEST_F(ObstacleMapTest, InvalidDepthIsUnknownAndItsNeighboursAreNot) {
   EXPECT_EQ(cv::countNonZero(ObstacleMask(map)(hole)), 0);
 }
 
+TEST_F(ObstacleMapTest, UnknownInsideAnObstacleOutlineIsFilled) {
+  // A textureless box: flow gives no depth inside its faces, only along its outline.
+  const std::vector<AlignedBox> boxes = {{{1.2, -0.3, 0.0}, {1.5, 0.3, 0.30}}};
+  test::SyntheticView view = test::RayCast(camera_, X_WC_, boxes, kMaxDepth_m);
+  constexpr int kOutline_px = 6;
+  int hidden_px = 0;
+  for (int l = 0; l < view.depth_m.rows; ++l) {
+    for (int k = 0; k < view.depth_m.cols; ++k) {
+      if (view.hit[l][k] != Hit::kBox) continue;
+      bool interior = true;
+      for (int j = l - kOutline_px; j <= l + kOutline_px && interior; ++j) {
+        for (int i = k - kOutline_px; i <= k + kOutline_px && interior; ++i) {
+          interior = j >= 0 && i >= 0 && j < view.depth_m.rows && i < view.depth_m.cols &&
+                     view.hit[j][i] == Hit::kBox;
+        }
+      }
+      if (!interior) continue;
+      view.depth_m.at<float>(l, k) = kInvalidDepth_m;
+      ++hidden_px;
+    }
+  }
+  ASSERT_GT(hidden_px, 500);
+  const cv::Mat filled = BasicObstacleMap(view.depth_m, camera_, floor_);
+  ObstacleMapOptions no_fill;
+  no_fill.fill_unknown_min_obstacle_fraction = 2.0;
+  const cv::Mat unfilled = BasicObstacleMap(view.depth_m, camera_, floor_, no_fill);
+  for (int l = 0; l < view.depth_m.rows; ++l) {
+    for (int k = 0; k < view.depth_m.cols; ++k) {
+      if (view.hit[l][k] != Hit::kBox || view.depth_m.at<float>(l, k) != kInvalidDepth_m) continue;
+      EXPECT_GE(filled.at<float>(l, k), kMinObstacleLikeness) << k << "," << l;
+      EXPECT_TRUE(std::isnan(unfilled.at<float>(l, k))) << k << "," << l;
+    }
+  }
+}
+
 TEST_F(ObstacleMapTest, AStepDownIsAnObstacle) {
   // The floor beyond x = 1.5 m lies 10 cm lower: |h| counts, a drop blocks like a step.
   test::SyntheticView view = test::RayCast(camera_, X_WC_, {}, kMaxDepth_m);
@@ -192,10 +227,11 @@ TEST(ObstacleMapOptionsTest, ProblemsNameEveryBadField) {
   o.derivative_step_px = 0;
   o.slope_obstacle_rad = o.slope_free_rad;
   o.height_free_m = -1.0;
+  o.fill_unknown_min_obstacle_fraction = -1.0;
   o.max_depth_m = 0.0;
   const std::string problems = o.Problems();
   for (const char* name : {"depth_median_px", "derivative_step_px", "slope_obstacle_rad",
-                           "height_free_m", "max_depth_m"}) {
+                           "height_free_m", "fill_unknown_min_obstacle_fraction", "max_depth_m"}) {
     EXPECT_NE(problems.find(name), std::string::npos) << name << " in:\n" << problems;
   }
   EXPECT_THROW(o.Validate(), std::invalid_argument);

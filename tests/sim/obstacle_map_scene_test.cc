@@ -36,8 +36,12 @@ constexpr double kMinPrecision = 0.95;
 constexpr double kMinRecall = 0.95;
 /// A scene must put at least this many obstacle pixels into the score to count.
 constexpr long kMinScoredObstaclePixels = 200;
-/// "Found": at least this many detected pixels on the marker's label (it has 28 at 320×240).
+/// "Found": at least this many detected pixels within kMarkerNearPx of the marker's label (which
+/// has 28 at 320×240), at least one on the label, and fewer than this many in the control window.
 constexpr int kMinMarkerPixels = 10;
+/// Flow-based depth spreads the 2 px tall marker by a few pixels: its neighbourhood.
+constexpr int kMarkerNearPx = 3;
+constexpr int kMarkerControlShiftPx = 40;
 /// The marker's label must not be smaller than this, or the scene is not what the test expects.
 constexpr int kMinMarkerLabelPixels = 20;
 
@@ -150,35 +154,47 @@ TEST_P(ObstacleMapOnScene, GroundTruthDepthWithTheDefaultsMeetsPrecisionAndRecal
   EXPECT_GE(s.recall(), kMinRecall);
 }
 
-// Estimated depth falls short of the 0.95 (docs/obstacles.md has the figures and the
-// reasons); the figures are printed and recorded, the bound is not asserted, and no weaker one
-// is put in its place.
-TEST_P(ObstacleMapOnScene, EstimatedDepthFigures) {
+// From estimated depth the recall meets the 0.95 and is asserted; the precision falls
+// short (0.72–0.85, docs/obstacles.md has the figures and why), so it is printed and recorded,
+// not asserted, and no weaker bound is put in its place.
+TEST_P(ObstacleMapOnScene, EstimatedDepthMeetsRecall) {
   const ObstaclePair& pair = Pair(GetParam());
   const cv::Mat map = nav::BasicObstacleMap(pair.estimated.depth_m, pair.camera, pair.floor());
   const Score s = ScoreAndReport(map, pair, GetParam(), "estimated_depth");
   ASSERT_GE(s.obstacle_pixels(), kMinScoredObstaclePixels);
   RecordProperty("precision", std::to_string(s.precision()));
   RecordProperty("recall", std::to_string(s.recall()));
+  EXPECT_GE(s.recall(), kMinRecall);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ObstacleMapOnScene,
                          ::testing::Values("paper_room", "single_box", "clutter"));
 
-/// Detected pixels on the marker's label, and detected pixels within 10 px around it.
+/// Detected pixels on the marker's label, within kMarkerNearPx of it, and in the same
+/// neighbourhood shifted sideways by kMarkerControlShiftPx (floor at the same range: a control
+/// for false alarms there).
 struct MarkerHits {
-  int label_px = 0, on_marker_px = 0, around_px = 0;
+  int label_px = 0, on_marker_px = 0, near_px = 0, control_px = 0;
 };
 
 MarkerHits FindMarker(const cv::Mat& map, const ObstaclePair& pair) {
   const ObstacleSpec& marker = pair.scene.obstacles.at(0);
   const cv::Mat label = pair.before.labels == ObstacleLabel(marker.id);
-  cv::Mat around;
-  cv::dilate(label, around, cv::Mat::ones(21, 21, CV_8U));
-  around &= ~label;
+  cv::Mat near;
+  cv::dilate(label, near, cv::Mat::ones(2 * kMarkerNearPx + 1, 2 * kMarkerNearPx + 1, CV_8U));
+  cv::Mat control = cv::Mat::zeros(near.size(), CV_8U);
+  const cv::Rect r = cv::boundingRect(near);
+  near(r).copyTo(control(r + cv::Point(kMarkerControlShiftPx, 0)));
   const cv::Mat detected = nav::ObstacleMask(map);
   return {cv::countNonZero(label), cv::countNonZero(detected & label),
-          cv::countNonZero(detected & around)};
+          cv::countNonZero(detected & near), cv::countNonZero(detected & control)};
+}
+
+void ExpectFound(const MarkerHits& hits) {
+  ASSERT_GE(hits.label_px, kMinMarkerLabelPixels);
+  EXPECT_GE(hits.near_px, kMinMarkerPixels);
+  EXPECT_GE(hits.on_marker_px, 1);
+  EXPECT_LT(hits.control_px, kMinMarkerPixels);
 }
 
 class MarkerScene : public ::testing::Test {
@@ -195,20 +211,22 @@ TEST_F(MarkerScene, TheTwoCentimetreMarkerIsFoundFromGroundTruthDepth) {
                                             nav::ObstacleMapOptions::ForExactDepth());
   test::MaybeWriteMapPng(map, "marker_gt_depth");
   const MarkerHits hits = FindMarker(map, pair_);
-  std::printf("marker, GT depth: %d of %d label px detected, %d detected px around it\n",
-              hits.on_marker_px, hits.label_px, hits.around_px);
-  ASSERT_GE(hits.label_px, kMinMarkerLabelPixels);
-  EXPECT_GE(hits.on_marker_px, kMinMarkerPixels);
+  std::printf(
+      "marker, GT depth: %d of %d label px detected, %d within %d px (control window: %d)\n",
+      hits.on_marker_px, hits.label_px, hits.near_px, kMarkerNearPx, hits.control_px);
+  ExpectFound(hits);
 }
 
-TEST_F(MarkerScene, EstimatedDepthFigures) {
+TEST_F(MarkerScene, TheTwoCentimetreMarkerIsFoundFromEstimatedDepth) {
   const cv::Mat map = nav::BasicObstacleMap(pair_.estimated.depth_m, pair_.camera, pair_.floor());
   test::MaybeWriteMapPng(map, "marker_estimated_depth");
   const MarkerHits hits = FindMarker(map, pair_);
-  std::printf("marker, estimated depth: %d of %d label px detected, %d detected px around it\n",
-              hits.on_marker_px, hits.label_px, hits.around_px);
-  ASSERT_GE(hits.label_px, kMinMarkerLabelPixels);
-  RecordProperty("marker_pixels_detected", hits.on_marker_px);
+  std::printf(
+      "marker, estimated depth: %d of %d label px detected, %d within %d px (control window: "
+      "%d)\n",
+      hits.on_marker_px, hits.label_px, hits.near_px, kMarkerNearPx, hits.control_px);
+  RecordProperty("marker_label_pixels_detected", hits.on_marker_px);
+  ExpectFound(hits);
 }
 
 }  // namespace
