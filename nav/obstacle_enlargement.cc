@@ -95,14 +95,19 @@ cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camer
         const double length_px = std::hypot(u[k][0], u[k][1]);
         if (!std::isfinite(length_px)) continue;
         const int samples = static_cast<int>(std::ceil(length_px / options.sweep_step_px));
+        if (samples == 0) continue;
+        // Nearest pixel of (k, l) + λ·U, λ = i/samples: the +½ makes the truncation a rounding.
+        const double dk = u[k][0] / samples, dl = u[k][1] / samples;
+        double kk = k + 0.5, ll = l + 0.5;
+        float best = out[k];
         for (int i = 1; i <= samples; ++i) {
-          const double lambda = static_cast<double>(i) / samples;
-          const int kk = static_cast<int>(std::lround(k + lambda * u[k][0]));
-          const int ll = static_cast<int>(std::lround(l + lambda * u[k][1]));
-          if (kk < 0 || ll < 0 || kk >= w || ll >= h) break;
-          const float v = obstacle_map.ptr<float>(ll)[kk];
-          if (v > out[k]) out[k] = v;  // false for NaN
+          kk += dk;
+          ll += dl;
+          if (kk < 0.0 || ll < 0.0 || kk >= w || ll >= h) break;  // the segment left the image
+          const float v = obstacle_map.ptr<float>(static_cast<int>(ll))[static_cast<int>(kk)];
+          if (v > best) best = v;  // false for NaN
         }
+        out[k] = best;
       }
     }
   }

@@ -106,6 +106,7 @@ ObstacleMapOptions ObstacleMapOptions::ForExactDepth() {
   o.derivative_step_px = 1;
   o.height_free_m = 0.005;
   o.height_obstacle_m = 0.01;
+  o.unknown_bottom_rows = 0;
   return o;
 }
 
@@ -134,6 +135,9 @@ std::string ObstacleMapOptions::Problems() const {
         << fill_unknown_min_obstacle_fraction << "\n";
   }
   if (!(max_depth_m > 0.0)) out << "max_depth_m must be > 0, is " << max_depth_m << "\n";
+  if (unknown_bottom_rows < 0) {
+    out << "unknown_bottom_rows must be >= 0, is " << unknown_bottom_rows << "\n";
+  }
   return out.str();
 }
 
@@ -191,7 +195,7 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
   };
   const Eigen::Vector3d& N = floor.normal_C();
   cv::Mat map(h, w, CV_32FC1, cv::Scalar(kNan));
-  for (int l = 0; l < h; ++l) {
+  for (int l = 0; l < h - options.unknown_bottom_rows; ++l) {
     float* out = map.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
       const Eigen::Vector3d& x0 = at(k, l);

@@ -66,11 +66,16 @@ struct ObstacleMapOptions {
   double fill_unknown_min_obstacle_fraction = 0.5;
   /// Depths beyond this are unknown, metres.
   double max_depth_m = 20.0;
+  /// The last rows of the image are unknown. Flow is biased at the bottom border (at 320×240 the
+  /// depth of the last eight rows errs by 1–3.5 %, growing towards the border, which tilts the
+  /// floor's normal past the slope ramp); those rows are left to the RCM's unknown rule rather
+  /// than reported as a wall across the robot's feet, where the planner's source sits.
+  int unknown_bottom_rows = 8;
 
   /// For exact (rendered ground-truth) depth: no median, 1 px differences, a 0.5–1 cm height
-  /// ramp, the slope ramp and the filling unchanged. The defaults above are for depth estimated
-  /// from flow, whose error (several centimetres of height at 2–3 m, docs/obstacles.md) such tight
-  /// tolerances would call obstacles everywhere.
+  /// ramp, no unknown bottom rows; the slope ramp and the filling unchanged. The defaults above are
+  /// for depth estimated from flow, whose error (several centimetres of height at 2–3 m,
+  /// docs/obstacles.md) such tight tolerances would call obstacles everywhere.
   static ObstacleMapOptions ForExactDepth();
 
   /// Every invalid field with its value, one per line; empty when usable.

@@ -23,6 +23,8 @@ constexpr double kMaxDepth_m = 6.0;
 /// Pixels this close (Chebyshev) to another surface or face see it through the derivative
 /// stencil (ObstacleMapOptions::derivative_step_px).
 constexpr int kEdgeBand_px = ObstacleMapOptions{}.derivative_step_px;
+/// The rows ObstacleMapOptions leaves unknown at the bottom.
+constexpr int kBottomRows = ObstacleMapOptions{}.unknown_bottom_rows;
 /// On exact depth, the floor and the obstacles must come out clean, not just past ½.
 constexpr double kMaxFloorLikeness = 0.01;
 constexpr double kMinObstacleLikeness = 0.99;
@@ -30,6 +32,7 @@ constexpr double kMinObstacleLikeness = 0.99;
 /// True when a pixel within kEdgeBand_px sees another surface (with_faces: or another face of
 /// the same box).
 bool NearOtherSurface(const test::SyntheticView& view, int k, int l, bool with_faces = true) {
+  if (l >= view.depth_m.rows - kBottomRows) return true;
   for (int j = l - kEdgeBand_px; j <= l + kEdgeBand_px; ++j) {
     for (int i = k - kEdgeBand_px; i <= k + kEdgeBand_px; ++i) {
       if (j < 0 || i < 0 || j >= view.depth_m.rows || i >= view.depth_m.cols) continue;
@@ -55,7 +58,9 @@ TEST_F(ObstacleMapTest, BareFloorIsFreeAndBeyondTheHorizonUnknown) {
   for (int l = 0; l < map.rows; ++l) {
     for (int k = 0; k < map.cols; ++k) {
       const float v = map.at<float>(l, k);
-      if (view.hit[l][k] == Hit::kNone) {
+      if (l >= map.rows - kBottomRows) {
+        EXPECT_TRUE(std::isnan(v)) << "the bottom rows are unknown: " << k << "," << l;
+      } else if (view.hit[l][k] == Hit::kNone) {
         ++none_px;
         EXPECT_TRUE(std::isnan(v)) << k << "," << l;
       } else {
@@ -228,10 +233,12 @@ TEST(ObstacleMapOptionsTest, ProblemsNameEveryBadField) {
   o.slope_obstacle_rad = o.slope_free_rad;
   o.height_free_m = -1.0;
   o.fill_unknown_min_obstacle_fraction = -1.0;
+  o.unknown_bottom_rows = -1;
   o.max_depth_m = 0.0;
   const std::string problems = o.Problems();
-  for (const char* name : {"depth_median_px", "derivative_step_px", "slope_obstacle_rad",
-                           "height_free_m", "fill_unknown_min_obstacle_fraction", "max_depth_m"}) {
+  for (const char* name :
+       {"depth_median_px", "derivative_step_px", "slope_obstacle_rad", "height_free_m",
+        "fill_unknown_min_obstacle_fraction", "unknown_bottom_rows", "max_depth_m"}) {
     EXPECT_NE(problems.find(name), std::string::npos) << name << " in:\n" << problems;
   }
   EXPECT_THROW(o.Validate(), std::invalid_argument);
