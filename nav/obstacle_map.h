@@ -28,7 +28,9 @@
 /// backward difference the one with the smaller ‖ΔX‖ is taken, so a pixel beside a depth
 /// discontinuity takes its normal from its own surface, not from the jump (a floor pixel next to
 /// a box stays floor). A pixel is unknown (NaN in the map) when its depth is invalid or beyond
-/// max_depth_m, or when neither difference exists along either axis.
+/// max_depth_m, when neither difference exists along either axis, or when it lies in the last
+/// unknown_bottom_rows rows. Afterwards, unknown regions enclosed mostly by obstacles become
+/// obstacles (fill_unknown_min_obstacle_fraction).
 
 #include <string>
 
