@@ -54,11 +54,7 @@ double Ramp(double value, double start, double end) {
 /// Sets to 1 every 8-connected NaN region at least min_fraction of whose known 8-neighbours are
 /// obstacles.
 void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
-  cv::Mat unknown(map.size(), CV_8UC1);
-  for (int l = 0; l < map.rows; ++l) {
-    for (int k = 0; k < map.cols; ++k)
-      unknown.at<unsigned char>(l, k) = std::isnan(map.at<float>(l, k));
-  }
+  const cv::Mat unknown = UnknownMask(map);
   cv::Mat component;
   const int count = cv::connectedComponents(unknown, component, 8, CV_32S);
   std::vector<long> border(count, 0), obstacle(count, 0);
@@ -66,14 +62,16 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
     for (int k = 0; k < map.cols; ++k) {
       const float v = map.at<float>(l, k);
       if (std::isnan(v)) continue;
-      int last = -1;  // count a pixel once per neighbouring region (regions rarely interleave)
+      // Each unknown region next to this pixel counts it once.
+      int seen[8] = {};
+      int seen_count = 0;
       for (int dl = -1; dl <= 1; ++dl) {
         for (int dk = -1; dk <= 1; ++dk) {
           const int ll = l + dl, kk = k + dk;
           if (ll < 0 || kk < 0 || ll >= map.rows || kk >= map.cols) continue;
           const int c = component.at<int>(ll, kk);
-          if (c == 0 || c == last) continue;
-          last = c;
+          if (c == 0 || std::find(seen, seen + seen_count, c) != seen + seen_count) continue;
+          seen[seen_count++] = c;
           ++border[c];
           if (v >= kDefaultObstacleThreshold) ++obstacle[c];
         }
@@ -88,6 +86,21 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
       }
     }
   }
+}
+
+/// CV_8UC1, 255 where test(map value) holds, else 0; map must be non-empty CV_32FC1.
+template <typename Test>
+cv::Mat MaskWhere(const cv::Mat& map, const char* function, Test test) {
+  if (map.empty() || map.type() != CV_32FC1) {
+    throw std::invalid_argument(std::string(function) + ": map must be a non-empty CV_32FC1 image");
+  }
+  cv::Mat mask(map.size(), CV_8UC1);
+  for (int l = 0; l < map.rows; ++l) {
+    const float* in = map.ptr<float>(l);
+    unsigned char* out = mask.ptr<unsigned char>(l);
+    for (int k = 0; k < map.cols; ++k) out[k] = test(in[k]) ? 255 : 0;
+  }
+  return mask;
 }
 
 bool CheckRange(std::ostringstream& out, const char* name, double value, double lo) {
@@ -221,29 +234,11 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
 }
 
 cv::Mat ObstacleMask(const cv::Mat& map, double threshold) {
-  if (map.empty() || map.type() != CV_32FC1) {
-    throw std::invalid_argument("ObstacleMask: map must be a non-empty CV_32FC1 image");
-  }
-  cv::Mat mask(map.size(), CV_8UC1);
-  for (int l = 0; l < map.rows; ++l) {
-    const float* in = map.ptr<float>(l);
-    unsigned char* out = mask.ptr<unsigned char>(l);
-    for (int k = 0; k < map.cols; ++k) out[k] = in[k] >= threshold ? 255 : 0;
-  }
-  return mask;
+  return MaskWhere(map, "ObstacleMask", [threshold](float v) { return v >= threshold; });
 }
 
 cv::Mat UnknownMask(const cv::Mat& map) {
-  if (map.empty() || map.type() != CV_32FC1) {
-    throw std::invalid_argument("UnknownMask: map must be a non-empty CV_32FC1 image");
-  }
-  cv::Mat mask(map.size(), CV_8UC1);
-  for (int l = 0; l < map.rows; ++l) {
-    const float* in = map.ptr<float>(l);
-    unsigned char* out = mask.ptr<unsigned char>(l);
-    for (int k = 0; k < map.cols; ++k) out[k] = std::isnan(in[k]) ? 255 : 0;
-  }
-  return mask;
+  return MaskWhere(map, "UnknownMask", [](float v) { return std::isnan(v); });
 }
 
 }  // namespace fbn::nav
