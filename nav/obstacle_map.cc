@@ -147,6 +147,7 @@ std::string ObstacleMapOptions::Problems() const {
     out << "fill_unknown_min_obstacle_fraction must be >= 0, is "
         << fill_unknown_min_obstacle_fraction << "\n";
   }
+  CheckRange(out, "height_tolerance_per_m", height_tolerance_per_m, 0.0);
   if (!(max_depth_m > 0.0)) out << "max_depth_m must be > 0, is " << max_depth_m << "\n";
   if (unknown_bottom_rows < 0) {
     out << "unknown_bottom_rows must be >= 0, is " << unknown_bottom_rows << "\n";
@@ -222,9 +223,11 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
       if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
       const double slope_rad = std::acos(std::clamp(n.dot(N), -1.0, 1.0));
       const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
+      const double tolerance_m = options.height_tolerance_per_m * x0.z();
       out[k] = static_cast<float>(
           std::max(Ramp(slope_rad, options.slope_free_rad, options.slope_obstacle_rad),
-                   Ramp(std::abs(height_m), options.height_free_m, options.height_obstacle_m)));
+                   Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
+                        options.height_obstacle_m + tolerance_m)));
     }
   }
   if (options.fill_unknown_min_obstacle_fraction <= 1.0) {

@@ -60,6 +60,9 @@ struct ObstacleMapOptions {
   /// reaches 1, metres.
   double height_free_m = 0.03;
   double height_obstacle_m = 0.05;
+  /// Both ends of the height ramp grow by this per metre of depth Z (metres per metre): depth
+  /// from flow errs in proportion to Z², its height in proportion to Z.
+  double height_tolerance_per_m = 0.0;
   /// Unknown regions (8-connected) at least this fraction of whose known 8-neighbours are
   /// obstacles (≥ kDefaultObstacleThreshold) become obstacles (1); > 1: never. Flow gives no
   /// depth on textureless surfaces — a uniform box face, a painted wall — but their outline,

@@ -234,11 +234,12 @@ TEST(ObstacleMapOptionsTest, ProblemsNameEveryBadField) {
   o.height_free_m = -1.0;
   o.fill_unknown_min_obstacle_fraction = -1.0;
   o.unknown_bottom_rows = -1;
+  o.height_tolerance_per_m = std::nan("");
   o.max_depth_m = 0.0;
   const std::string problems = o.Problems();
-  for (const char* name :
-       {"depth_median_px", "derivative_step_px", "slope_obstacle_rad", "height_free_m",
-        "fill_unknown_min_obstacle_fraction", "unknown_bottom_rows", "max_depth_m"}) {
+  for (const char* name : {"depth_median_px", "derivative_step_px", "slope_obstacle_rad",
+                           "height_free_m", "fill_unknown_min_obstacle_fraction",
+                           "unknown_bottom_rows", "height_tolerance_per_m", "max_depth_m"}) {
     EXPECT_NE(problems.find(name), std::string::npos) << name << " in:\n" << problems;
   }
   EXPECT_THROW(o.Validate(), std::invalid_argument);
