@@ -42,6 +42,51 @@ std::vector<Eigen::Vector3d> MoveDirections_C(const FloorPlane& floor,
   return directions;
 }
 
+/// Rows whose floor flow moves less than this vertically keep every sample of the sweep in the row.
+constexpr double kMaxInRowDrift_px = 0.49;
+
+/// Whether every finite flow vector of a row stays within its row (|v| < kMaxInRowDrift_px): the
+/// lateral moves of a camera without roll.
+bool StaysInRow(const cv::Vec2f* u, int width) {
+  for (int k = 0; k < width; ++k) {
+    if (std::isfinite(u[k][0]) && std::isfinite(u[k][1]) &&
+        !(std::abs(u[k][1]) < kMaxInRowDrift_px)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/// The sweep of a row whose flow stays in it, by a sparse table of maxima (NaN as −∞): the
+/// samples of the 1 px sweep from k to k + u are every pixel between k and ⌊k + ½ + u⌋, so each
+/// pixel's maximum is one O(1) range query instead of |u| samples.
+void SweepAlongRow(const float* row, const cv::Vec2f* u, int width,
+                   std::vector<std::vector<float>>& table, float* out) {
+  constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
+  table.resize(1);
+  table[0].assign(row, row + width);
+  for (float& v : table[0]) {
+    if (std::isnan(v)) v = kMinusInf;
+  }
+  for (int span = 1; 2 * span <= width; span *= 2) {
+    const std::vector<float>& previous = table.back();
+    std::vector<float> next(width - 2 * span + 1);
+    for (std::size_t k = 0; k < next.size(); ++k) {
+      next[k] = std::max(previous[k], previous[k + span]);
+    }
+    table.push_back(std::move(next));
+  }
+  for (int k = 0; k < width; ++k) {
+    if (!std::isfinite(u[k][0]) || !std::isfinite(u[k][1]) || u[k][0] == 0.0f) continue;
+    const int end = static_cast<int>(std::floor(k + 0.5 + u[k][0]));
+    const int a = std::max(0, std::min(k, end)), b = std::min(width - 1, std::max(k, end));
+    int level = 0;
+    while ((2 << level) <= b - a + 1) ++level;
+    const float best = std::max(table[level][a], table[level][b - (1 << level) + 1]);
+    out[k] = std::max(out[k], best);
+  }
+}
+
 }  // namespace
 
 std::string EnlargementOptions::Problems() const {
@@ -84,6 +129,7 @@ cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camer
   const int w = obstacle_map.cols, h = obstacle_map.rows;
   // The largest known value each pixel sees along any swept move (NaN samples skipped).
   cv::Mat swept(h, w, CV_32FC1, cv::Scalar(-std::numeric_limits<float>::infinity()));
+  std::vector<std::vector<float>> table;
   for (const Eigen::Vector3d& d_C : MoveDirections_C(floor, options)) {
     // The map shifted by r·d on the floor is the warp with the floor flow of s = −r·d.
     const Eigen::Isometry3d X_C2C1(Eigen::Translation3d(-robot_radius_m * d_C));
@@ -91,6 +137,10 @@ cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camer
     for (int l = 0; l < h; ++l) {
       const cv::Vec2f* u = U.ptr<cv::Vec2f>(l);
       float* out = swept.ptr<float>(l);
+      if (options.sweep_step_px <= 1.0 && StaysInRow(u, w)) {
+        SweepAlongRow(obstacle_map.ptr<float>(l), u, w, table, out);
+        continue;
+      }
       for (int k = 0; k < w; ++k) {
         const double length_px = std::hypot(u[k][0], u[k][1]);
         if (!std::isfinite(length_px)) continue;

@@ -25,7 +25,9 @@
 /// Sweeps. A single warp of one radius copies a thin obstacle (a 2 cm marker) r away and leaves
 /// the floor between copy and original free. Each move is therefore swept from 0 to r: on the
 /// floor the image is a homography, so the floor points P(x) + λ·s, λ ∈ [0, 1], lie on the image
-/// segment from x to x + U(x), which is sampled every sweep_step_px (nearest pixel).
+/// segment from x to x + U(x), which is sampled every sweep_step_px (nearest pixel). Rows whose
+/// flow stays within the row (the lateral moves of a camera without roll) get the same samples
+/// from a sparse table of the row's maxima, one O(1) query per pixel.
 ///
 /// Unknown (NaN) pixels do not grow. A NaN pixel stays NaN unless an enlarged obstacle of at
 /// least obstacle_threshold covers it; NaN samples are skipped in the maximum. Pixels whose ray

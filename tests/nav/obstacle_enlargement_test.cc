@@ -156,6 +156,17 @@ TEST_F(EnlargementTest, NearObstaclesGrowMorePixelsTheSameMetres) {
   EXPECT_GT(near.beside_px, 2 * far.beside_px);
 }
 
+TEST_F(EnlargementTest, ARolledCameraGrowsTheSame) {
+  // With roll the lateral moves' flow leaves the image rows: the general sweep, not the per-row
+  // range maximum, does them.
+  constexpr double kRoll_rad = 0.1;
+  X_WC_.linear() = X_WC_.linear() * Eigen::AngleAxisd(kRoll_rad, Eigen::Vector3d::UnitZ()).matrix();
+  floor_ = FloorPlane::FromCameraPose(X_WC_);
+  const std::vector<Footprint> box = {{1.4, 1.7, -0.15, 0.15}};
+  ExpectGrowsByTheRadius(
+      Measure(EnlargeObstacles(PaintedMap(box), camera_, floor_, kRobotRadius_m), box, 0));
+}
+
 TEST_F(EnlargementTest, AThinObstacleGrowsWithoutGaps) {
   // 2 cm deep, like the whiteboard marker: a single warp by the radius would leave a gap.
   const std::vector<Footprint> marker = {{1.50, 1.52, -0.06, 0.06}};
