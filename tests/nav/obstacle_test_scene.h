@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <utility>
 #include <vector>
 
@@ -20,7 +21,7 @@
 namespace fbn::nav::test {
 
 inline constexpr double kCameraHeight_m = 0.5;
-inline constexpr double kCameraTilt_rad = 30.0 * 3.14159265358979323846 / 180.0;
+inline constexpr double kCameraTilt_rad = 30.0 * std::numbers::pi / 180.0;
 
 /// An axis-aligned box of W: [min, max] per axis, resting on the floor when min.z() = 0.
 struct AlignedBox {
