@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/imgproc.hpp>
 
 namespace fbn::nav {
 namespace {
@@ -50,6 +51,58 @@ double Ramp(double value, double start, double end) {
   return std::clamp((value - start) / (end - start), 0.0, 1.0);
 }
 
+/// Sets to 1 every 8-connected NaN region at least min_fraction of whose known 8-neighbours are
+/// obstacles.
+void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
+  const cv::Mat unknown = UnknownMask(map);
+  cv::Mat component;
+  const int count = cv::connectedComponents(unknown, component, 8, CV_32S);
+  std::vector<long> border(count, 0), obstacle(count, 0);
+  for (int l = 0; l < map.rows; ++l) {
+    for (int k = 0; k < map.cols; ++k) {
+      const float v = map.at<float>(l, k);
+      if (std::isnan(v)) continue;
+      // Each unknown region next to this pixel counts it once.
+      int seen[8] = {};
+      int seen_count = 0;
+      for (int dl = -1; dl <= 1; ++dl) {
+        for (int dk = -1; dk <= 1; ++dk) {
+          const int ll = l + dl, kk = k + dk;
+          if (ll < 0 || kk < 0 || ll >= map.rows || kk >= map.cols) continue;
+          const int c = component.at<int>(ll, kk);
+          if (c == 0 || std::find(seen, seen + seen_count, c) != seen + seen_count) continue;
+          seen[seen_count++] = c;
+          ++border[c];
+          if (v >= kDefaultObstacleThreshold) ++obstacle[c];
+        }
+      }
+    }
+  }
+  for (int l = 0; l < map.rows; ++l) {
+    for (int k = 0; k < map.cols; ++k) {
+      const int c = component.at<int>(l, k);
+      if (c != 0 && border[c] > 0 && obstacle[c] >= min_fraction * border[c]) {
+        map.at<float>(l, k) = 1.0f;
+      }
+    }
+  }
+}
+
+/// CV_8UC1, 255 where test(map value) holds, else 0; map must be non-empty CV_32FC1.
+template <typename Test>
+cv::Mat MaskWhere(const cv::Mat& map, const char* function, Test test) {
+  if (map.empty() || map.type() != CV_32FC1) {
+    throw std::invalid_argument(std::string(function) + ": map must be a non-empty CV_32FC1 image");
+  }
+  cv::Mat mask(map.size(), CV_8UC1);
+  for (int l = 0; l < map.rows; ++l) {
+    const float* in = map.ptr<float>(l);
+    unsigned char* out = mask.ptr<unsigned char>(l);
+    for (int k = 0; k < map.cols; ++k) out[k] = test(in[k]) ? 255 : 0;
+  }
+  return mask;
+}
+
 bool CheckRange(std::ostringstream& out, const char* name, double value, double lo) {
   if (!std::isfinite(value) || !(value >= lo)) {
     out << name << " must be finite and >= " << lo << ", is " << value << "\n";
@@ -59,6 +112,16 @@ bool CheckRange(std::ostringstream& out, const char* name, double value, double 
 }
 
 }  // namespace
+
+ObstacleMapOptions ObstacleMapOptions::ForExactDepth() {
+  ObstacleMapOptions o;
+  o.depth_median_px = 0;
+  o.derivative_step_px = 1;
+  o.height_free_m = 0.005;
+  o.height_obstacle_m = 0.01;
+  o.unknown_bottom_rows = 0;
+  return o;
+}
 
 std::string ObstacleMapOptions::Problems() const {
   std::ostringstream out;
@@ -80,7 +143,15 @@ std::string ObstacleMapOptions::Problems() const {
     out << "height_obstacle_m must exceed height_free_m, are " << height_obstacle_m << " and "
         << height_free_m << "\n";
   }
+  if (std::isnan(fill_unknown_min_obstacle_fraction) || fill_unknown_min_obstacle_fraction < 0.0) {
+    out << "fill_unknown_min_obstacle_fraction must be >= 0, is "
+        << fill_unknown_min_obstacle_fraction << "\n";
+  }
+  CheckRange(out, "height_tolerance_per_m", height_tolerance_per_m, 0.0);
   if (!(max_depth_m > 0.0)) out << "max_depth_m must be > 0, is " << max_depth_m << "\n";
+  if (unknown_bottom_rows < 0) {
+    out << "unknown_bottom_rows must be >= 0, is " << unknown_bottom_rows << "\n";
+  }
   return out.str();
 }
 
@@ -138,7 +209,7 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
   };
   const Eigen::Vector3d& N = floor.normal_C();
   cv::Mat map(h, w, CV_32FC1, cv::Scalar(kNan));
-  for (int l = 0; l < h; ++l) {
+  for (int l = 0; l < h - options.unknown_bottom_rows; ++l) {
     float* out = map.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
       const Eigen::Vector3d& x0 = at(k, l);
@@ -152,38 +223,25 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
       if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
       const double slope_rad = std::acos(std::clamp(n.dot(N), -1.0, 1.0));
       const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
+      const double tolerance_m = options.height_tolerance_per_m * x0.z();
       out[k] = static_cast<float>(
           std::max(Ramp(slope_rad, options.slope_free_rad, options.slope_obstacle_rad),
-                   Ramp(std::abs(height_m), options.height_free_m, options.height_obstacle_m)));
+                   Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
+                        options.height_obstacle_m + tolerance_m)));
     }
+  }
+  if (options.fill_unknown_min_obstacle_fraction <= 1.0) {
+    FillEnclosedUnknown(map, options.fill_unknown_min_obstacle_fraction);
   }
   return map;
 }
 
 cv::Mat ObstacleMask(const cv::Mat& map, double threshold) {
-  if (map.empty() || map.type() != CV_32FC1) {
-    throw std::invalid_argument("ObstacleMask: map must be a non-empty CV_32FC1 image");
-  }
-  cv::Mat mask(map.size(), CV_8UC1);
-  for (int l = 0; l < map.rows; ++l) {
-    const float* in = map.ptr<float>(l);
-    unsigned char* out = mask.ptr<unsigned char>(l);
-    for (int k = 0; k < map.cols; ++k) out[k] = in[k] >= threshold ? 255 : 0;
-  }
-  return mask;
+  return MaskWhere(map, "ObstacleMask", [threshold](float v) { return v >= threshold; });
 }
 
 cv::Mat UnknownMask(const cv::Mat& map) {
-  if (map.empty() || map.type() != CV_32FC1) {
-    throw std::invalid_argument("UnknownMask: map must be a non-empty CV_32FC1 image");
-  }
-  cv::Mat mask(map.size(), CV_8UC1);
-  for (int l = 0; l < map.rows; ++l) {
-    const float* in = map.ptr<float>(l);
-    unsigned char* out = mask.ptr<unsigned char>(l);
-    for (int k = 0; k < map.cols; ++k) out[k] = std::isnan(in[k]) ? 255 : 0;
-  }
-  return mask;
+  return MaskWhere(map, "UnknownMask", [](float v) { return std::isnan(v); });
 }
 
 }  // namespace fbn::nav

@@ -28,7 +28,9 @@
 /// backward difference the one with the smaller ‖ΔX‖ is taken, so a pixel beside a depth
 /// discontinuity takes its normal from its own surface, not from the jump (a floor pixel next to
 /// a box stays floor). A pixel is unknown (NaN in the map) when its depth is invalid or beyond
-/// max_depth_m, or when neither difference exists along either axis.
+/// max_depth_m, when neither difference exists along either axis, or when it lies in the last
+/// unknown_bottom_rows rows. Afterwards, unknown regions enclosed mostly by obstacles become
+/// obstacles (fill_unknown_min_obstacle_fraction).
 
 #include <string>
 
@@ -38,6 +40,9 @@
 #include "nav/floor_plane.h"
 
 namespace fbn::nav {
+
+/// Default threshold of ObstacleMask: the middle of obstacle-likeness.
+inline constexpr double kDefaultObstacleThreshold = 0.5;
 
 struct ObstacleMapOptions {
   /// Side of a median filter over the valid depths of each window before the points are formed,
@@ -49,14 +54,34 @@ struct ObstacleMapOptions {
   int derivative_step_px = 3;
   /// Surface tilt θ from the floor at which obstacle-likeness starts to rise above 0, and where
   /// it reaches 1, radians.
-  double slope_free_rad = 0.6;
-  double slope_obstacle_rad = 1.0;
+  double slope_free_rad = 0.8;
+  double slope_obstacle_rad = 1.2;
   /// |height| above (or below) the floor at which obstacle-likeness starts to rise, and where it
   /// reaches 1, metres.
   double height_free_m = 0.03;
   double height_obstacle_m = 0.05;
+  /// Both ends of the height ramp grow by this per metre of depth Z (metres per metre): depth
+  /// from flow errs in proportion to Z², its height in proportion to Z.
+  double height_tolerance_per_m = 0.0;
+  /// Unknown regions (8-connected) at least this fraction of whose known 8-neighbours are
+  /// obstacles (≥ kDefaultObstacleThreshold) become obstacles (1); > 1: never. Flow gives no
+  /// depth on textureless surfaces — a uniform box face, a painted wall — but their outline,
+  /// where they meet the floor, is seen; the region it encloses is taken to be the same obstacle.
+  /// An unknown patch in the floor keeps its floor neighbours and stays unknown.
+  double fill_unknown_min_obstacle_fraction = 0.5;
   /// Depths beyond this are unknown, metres.
   double max_depth_m = 20.0;
+  /// The last rows of the image are unknown. Flow is biased at the bottom border (at 320×240 the
+  /// depth of the last eight rows errs by 1–3.5 %, growing towards the border, which tilts the
+  /// floor's normal past the slope ramp); those rows are left to the RCM's unknown rule rather
+  /// than reported as a wall across the robot's feet, where the planner's source sits.
+  int unknown_bottom_rows = 8;
+
+  /// For exact (rendered ground-truth) depth: no median, 1 px differences, a 0.5–1 cm height
+  /// ramp, no unknown bottom rows; the slope ramp and the filling unchanged. The defaults above are
+  /// for depth estimated from flow, whose error (several centimetres of height at 2–3 m,
+  /// docs/obstacles.md) such tight tolerances would call obstacles everywhere.
+  static ObstacleMapOptions ForExactDepth();
 
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
@@ -70,9 +95,6 @@ struct ObstacleMapOptions {
 /// camera's, or bad options.
 cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
                          const FloorPlane& floor, const ObstacleMapOptions& options = {});
-
-/// Default threshold of ObstacleMask: the middle of obstacle-likeness.
-inline constexpr double kDefaultObstacleThreshold = 0.5;
 
 /// CV_8UC1, 255 where map (CV_32FC1) ≥ threshold, 0 elsewhere and where it is NaN (unknown).
 /// Throws std::invalid_argument on an empty or mistyped map.
