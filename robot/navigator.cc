@@ -28,6 +28,10 @@ constexpr int kMemoryMinRun_px = 8;
 /// Squared distance a leg may come nearer a contact already within reach before it counts as
 /// approaching it, m².
 constexpr double kLegApproachTol_m2 = 1e-6;
+/// Bump switches sit every 60° counter-clockwise from the front (docs/simulator.md).
+constexpr double kBumpSwitchSpacing_rad = M_PI / 3.0;
+/// A bump's contact is remembered this far outside the robot's edge, metres.
+constexpr double kBumpContactOffset_m = 0.01;
 /// A swept disc clears remembered contacts this far inside its edge, metres.
 constexpr double kSweptMargin_m = 0.02;
 /// Rows at the image's bottom edge not searched (the derivatives' border).
@@ -314,6 +318,8 @@ struct Navigator::Impl {
   /// Floor contacts of the obstacles seen so far, odometry W (one per kMemoryCell_m cell).
   std::vector<Eigen::Vector2d> memory_W;
   std::unordered_set<std::int64_t> memory_cells;
+  /// Where bump switches closed, odometry W.
+  std::vector<Eigen::Vector2d> bumps_W;
   HalStatus record_status;  ///< the fault of the last failed motion
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
@@ -361,6 +367,7 @@ struct Navigator::Impl {
     if (result.outcome == MotionOutcome::kBumped) {
       ++bumps;
       record.bump = result.bump;
+      if (result.bump) RememberBump(*result.bump);
       if (command.kind == nav::MotionCommand::Kind::kTranslate && options.retreat_m > 0.0) {
         const double back = command.value > 0.0 ? -options.retreat_m : options.retreat_m;
         if (robot.TranslateRelative(back).ok()) robot.WaitUntilIdle(options.motion_timeout_s);
@@ -399,13 +406,51 @@ struct Navigator::Impl {
         const Eigen::Vector3d p = model.Normalized(k, contact_l);
         const double z = floor_C.Depth(p);
         if (z != nav::kInvalidDepth_m && z <= options.plan_range_m) {
-          const Eigen::Vector3d X_W = X_WC * (z * p);
-          const std::int64_t key =
-              (static_cast<std::int64_t>(std::lround(X_W.x() / kMemoryCell_m)) << 32) ^
-              (std::lround(X_W.y() / kMemoryCell_m) & 0xffffffff);
-          if (memory_cells.insert(key).second) memory_W.emplace_back(X_W.x(), X_W.y());
+          AddContact((X_WC * (z * p)).head<2>());
         }
         break;
+      }
+    }
+  }
+
+  // A closed bump switch is an obstacle touching the robot's edge in that switch's direction.
+  void RememberBump(const BumpReport& bump) {
+    const nav::Pose2 at = robot.odometry_pose();
+    const double angle = at.yaw_rad + bump.switch_index * kBumpSwitchSpacing_rad;
+    const double reach = setup.robot_radius_m + kBumpContactOffset_m;
+    const Eigen::Vector2d contact(at.x_m + reach * std::cos(angle),
+                                  at.y_m + reach * std::sin(angle));
+    AddContact(contact);
+    bumps_W.push_back(contact);
+  }
+
+  void AddContact(const Eigen::Vector2d& p_W) {
+    const std::int64_t key =
+        (static_cast<std::int64_t>(std::lround(p_W.x() / kMemoryCell_m)) << 32) ^
+        (std::lround(p_W.y() / kMemoryCell_m) & 0xffffffff);
+    if (memory_cells.insert(key).second) memory_W.push_back(p_W);
+  }
+
+  // Blocks the planning-grid cells whose floor point lies within the robot's radius plus
+  // leg_clearance_m of where a bump switch closed: an obstacle the views missed (a low one,
+  // seen too small to grow) must not be driven into again.
+  void BlockBumps(cv::Mat& grid, const nav::Pose2& pose1) const {
+    if (bumps_W.empty()) return;
+    const double r = setup.robot_radius_m + options.leg_clearance_m;
+    const Eigen::Isometry3d X_WB = RobotInWorld(pose1);
+    for (int y = 0; y < grid.rows; ++y) {
+      double* row = grid.ptr<double>(y);
+      for (int x = 0; x < grid.cols; ++x) {
+        if (row[x] < nav::kBlockedConductivity) continue;
+        const std::optional<Eigen::Vector2d> p_B = CellToFloor_B({x, y});
+        if (!p_B) continue;
+        const Eigen::Vector2d p_W = (X_WB * Eigen::Vector3d(p_B->x(), p_B->y(), 0.0)).head<2>();
+        for (const Eigen::Vector2d& q : bumps_W) {
+          if ((q - p_W).squaredNorm() < r * r) {
+            row[x] = 0.0;
+            break;
+          }
+        }
       }
     }
   }
@@ -571,6 +616,7 @@ struct Navigator::Impl {
       t = Clock::now();
       const cv::Size grid = record.plan_grid.size();
       if (record.motion.refined) Remember(record, pose1);
+      BlockBumps(record.plan_grid, pose1);
       const nav::Pose2 here = robot.odometry_pose();
       const std::optional<nav::GridCell> source = SourceCell(
           record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {

@@ -77,7 +77,7 @@ struct NavigatorOptions {
   /// The first leg of a plan, from the robot to the source's floor point, crosses floor below
   /// the image; it is taken only where it keeps the robot's radius plus this from every obstacle
   /// contact remembered from earlier and this cycle's views, metres.
-  double leg_clearance_m = 0.0;
+  double leg_clearance_m = 0.02;
   /// When the cycle's goal is a stand-in (the reachable cell nearest to where the robot wants
   /// to go, on an obstacle's enlarged edge), the drive stops this short of it, metres.
   double stand_in_backoff_m = 0.2;
