@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <deque>
+#include <functional>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
@@ -31,9 +34,39 @@ constexpr auto kPumpSlice = std::chrono::milliseconds(20);
 /// After a timeout or bump the driver waits this long for the axes to come to rest.
 constexpr double kHaltSettle_s = 5.0;
 constexpr std::string_view kWatchdogMessage = "WDT";
+/// Line lengths (without the prompt): report items "TAG HHHH", CLK "CLK HHHHHHHH" [S2]; the
+/// encoder replies "TW HHHHHHHH" (emulator convention, docs/b12.md "not verified").
+constexpr std::size_t kReportItemLength = 8;
+constexpr std::size_t kClockItemLength = 12;
+constexpr std::size_t kEncoderReplyLength = 11;
+/// Longest the halt after a detected fault may wait for the line to take it.
+constexpr auto kFaultHaltWrite = std::chrono::milliseconds(100);
+/// How much of a damaged line a fault message quotes.
+constexpr std::size_t kQuotedLineLength = 24;
 
 Clock::duration Seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+/// A report the driver can act on: it carries every motion item it asked for.
+bool Complete(const b12::StatusReport& r) {
+  return r.bumps && r.translate_velocity && r.translate_status && r.rotate_velocity &&
+         r.rotate_status;
+}
+
+/// The line as a person can read it: control and non-ASCII bytes as '?'.
+std::string Printable(std::string_view text) {
+  std::string out(text.substr(0, kQuotedLineLength));
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7E) c = '?';
+  }
+  return out;
+}
+
+std::string Fixed(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.2f", value);
+  return buffer;
 }
 
 int LowestClosedSwitch(std::uint8_t closed) {
@@ -46,10 +79,19 @@ int LowestClosedSwitch(std::uint8_t closed) {
 }  // namespace
 
 struct B12Robot::Impl {
-  Impl(std::string path, const B12RobotOptions& opts)
-      : device(std::move(path)), options(opts), pose(opts.start_W) {
+  Impl(std::string path, const B12RobotOptions& opts, const B12LineChecks& line_checks)
+      : device(std::move(path)), options(opts), checks(line_checks), pose(opts.start_W) {
     const std::string problems = ValidateB12Config(opts.config);
     if (!problems.empty()) throw std::invalid_argument("B12 config: " + problems);
+    const B12LineChecks& c = line_checks;
+    if (!(std::isfinite(c.report_timeout_s) && c.report_timeout_s > 0.0) || c.max_bad_lines < 1 ||
+        c.bad_line_window < c.max_bad_lines) {
+      throw std::invalid_argument(
+          "B12 line checks: report_timeout_s " + std::to_string(c.report_timeout_s) +
+          ", bad_line_window " + std::to_string(c.bad_line_window) + ", max_bad_lines " +
+          std::to_string(c.max_bad_lines) +
+          ": need a positive timeout and 1 <= max_bad_lines <= bad_line_window");
+    }
     backoff_s = opts.config.reconnect_backoff_initial_s;
     translate_velocity_mps = opts.config.max_translate_velocity_mps;
     rotate_velocity_radps = opts.config.max_rotate_velocity_radps;
@@ -65,10 +107,15 @@ struct B12Robot::Impl {
   // ---- the line ----
   HalStatus Fail(HalStatus status) {
     // Attempt a halt, then drop the line; later calls reconnect.
+    B12FaultEvent event;
+    event.detected_at = Clock::now();
+    event.status = status;
     if (port.is_open()) {
-      (void)port.WriteAll(b12::FormatCommand("TH") + b12::FormatCommand("RH"),
-                          std::chrono::milliseconds(100));
+      event.halt_sent =
+          port.WriteAll(b12::FormatCommand("TH") + b12::FormatCommand("RH"), kFaultHaltWrite).ok();
+      event.halt_sent_at = Clock::now();
     }
+    if (connected && !connecting) faults.push_back(event);
     port.Close();
     connected = false;
     last_error = status;
@@ -104,38 +151,89 @@ struct B12Robot::Impl {
     return Command("WD", Ticks(options.config.watchdog_period_s));
   }
 
-  /// Reads what the line has (waiting up to timeout) and digests every complete line.
+  /// Reads what the line has (waiting up to timeout), digests every complete line and checks
+  /// the line's health (B12LineChecks); a sick line is a fault (Fail).
   HalStatus Pump(Clock::duration timeout) {
     if (!port.is_open()) return {HalError::kDisconnected, "serial line not open"};
     const SerialRead read = port.Read(timeout);
     if (!read.status.ok() && read.status.error != HalError::kTimeout) return Fail(read.status);
     splitter.Feed(read.bytes);
     while (std::optional<b12::LineSplitter::Line> line = splitter.Next()) {
-      // Prompts pile up when commands go back to back ("***TW 0"): ParseLine drops one.
-      const std::string_view text = line->text;
-      const std::size_t extra = std::min(text.find_first_not_of('*'), text.size());
-      const b12::Reply reply = b12::ParseLine(text.substr(extra > 0 ? extra - 1 : 0));
-      if (const auto* message = std::get_if<b12::BaseMessage>(&reply)) {
-        if (message->text.starts_with(kWatchdogMessage)) ++watchdog_messages;
-      } else if (const auto* item = std::get_if<b12::TaggedValue>(&reply)) {
-        Digest(*item);
+      const bool good = !line->overflowed && DigestLine(line->text);
+      recent_bad.push_back(!good);
+      bad_in_window += good ? 0 : 1;
+      if (!good) last_bad_line = line->text;
+      while (static_cast<int>(recent_bad.size()) > checks.bad_line_window) {
+        bad_in_window -= recent_bad.front() ? 1 : 0;
+        recent_bad.pop_front();
       }
+    }
+    return CheckLine();
+  }
+
+  HalStatus CheckLine() {
+    if (bad_in_window >= checks.max_bad_lines) {
+      const std::string what =
+          std::to_string(bad_in_window) + " of the last " + std::to_string(recent_bad.size()) +
+          " lines from the base were garbled (last: '" + Printable(last_bad_line) + "')";
+      ClearLineWindow();
+      return Fail({HalError::kProtocol, what});
+    }
+    if (connecting) return {};  // connecting has its own reply timeout
+    const auto now = Clock::now();
+    if (now - last_report_at > Seconds(checks.report_timeout_s)) {
+      return Fail({HalError::kTimeout,
+                   "no complete status report for " + Fixed(checks.report_timeout_s) + " s"});
+    }
+    if (!fence_passed && now - fence_sent_at > Seconds(options.config.reply_timeout_s)) {
+      return Fail({HalError::kTimeout,
+                   FenceMissing() + " within " + Fixed(options.config.reply_timeout_s) + " s"});
     }
     return {};
   }
 
-  void Digest(const b12::TaggedValue& item) {
+  void ClearLineWindow() {
+    recent_bad.clear();
+    bad_in_window = 0;
+  }
+
+  /// Digests one line; false if it is damaged.
+  bool DigestLine(std::string_view text) {
+    // Prompts pile up when commands go back to back ("***TW 0"): ParseLine drops one.
+    const std::size_t stars = std::min(text.find_first_not_of('*'), text.size());
+    const b12::Reply reply = b12::ParseLine(text.substr(stars > 0 ? stars - 1 : 0));
+    if (std::holds_alternative<b12::Prompt>(reply)) return true;
+    if (const auto* message = std::get_if<b12::BaseMessage>(&reply)) {
+      if (message->text.starts_with(kWatchdogMessage)) ++watchdog_messages;
+      return true;
+    }
+    if (const auto* item = std::get_if<b12::TaggedValue>(&reply)) {
+      return Digest(*item, text.size() - stars);
+    }
+    return false;
+  }
+
+  /// Digests a "TAG HEX" line of `length` characters; false for an unknown tag or a wrong width
+  /// (a dropped or inserted digit must not become a wrong value).
+  bool Digest(const b12::TaggedValue& item, std::size_t length) {
     if (b12::IsReportTag(item.tag)) {
+      if (length != (item.tag == "CLK" ? kClockItemLength : kReportItemLength)) return false;
       if (std::optional<b12::StatusReport> report = assembler.Add(item)) OnReport(*report);
-    } else if (item.tag == "TW") {
-      pending_tw = item.value;
-    } else if (item.tag == "RW") {
-      OnEncoders(pending_tw.value_or(last_tw.value_or(0)), item.value);
-      pending_tw.reset();
-      ++encoder_replies;
+    } else if (item.tag == "TW" || item.tag == "RW") {
+      if (length != kEncoderReplyLength) return false;
+      if (item.tag == "TW") {
+        pending_tw = item.value;
+      } else {
+        OnEncoders(pending_tw.value_or(last_tw.value_or(0)), item.value);
+        pending_tw.reset();
+        ++encoder_replies;
+      }
     } else if (item.tag == "UM") {
       if (static_cast<int>(item.value) == fence) fence_passed = true;
+    } else {
+      return false;
     }
+    return true;
   }
 
   void OnEncoders(std::uint32_t tw, std::uint32_t rw) {
@@ -158,7 +256,12 @@ struct B12Robot::Impl {
   }
 
   void OnReport(const b12::StatusReport& report) {
+    if (!Complete(report)) {
+      ++incomplete_reports;
+      return;
+    }
     ++reports;
+    last_report_at = Clock::now();
     const std::uint16_t bbs = report.bumps.value_or(kNoBumps);
     closed_switches = static_cast<std::uint8_t>(~bbs & kBumpBits);
     if (closed_switches != 0) pending_bumps |= closed_switches;
@@ -176,6 +279,7 @@ struct B12Robot::Impl {
     fence = fence % kMaxFence + 1;
     fence_passed = false;
     at_rest = false;
+    fence_sent_at = Clock::now();
     return Command("UM", static_cast<std::uint32_t>(fence));
   }
 
@@ -184,12 +288,22 @@ struct B12Robot::Impl {
     const int before = encoder_replies;
     HalStatus status = Send(b12::FormatCommand("TW") + b12::FormatCommand("RW"));
     if (!status.ok()) return status;
+    return Await([&] { return encoder_replies != before; }, "no TW/RW reply");
+  }
+
+  /// Waits for the echo of the last fence (reply_timeout_s).
+  HalStatus AwaitFence() {
+    return Await([&] { return fence_passed; }, FenceMissing());
+  }
+  std::string FenceMissing() const { return "UM " + std::to_string(fence) + " not echoed"; }
+
+  /// Pumps the line until done() or reply_timeout_s (then a kTimeout fault "what within T s").
+  HalStatus Await(const std::function<bool()>& done, const std::string& what) {
     const auto deadline = Clock::now() + Seconds(options.config.reply_timeout_s);
-    while (encoder_replies == before) {
+    while (!done()) {
       if (Clock::now() >= deadline) {
         return Fail(
-            {HalError::kTimeout,
-             "no TW/RW reply within " + std::to_string(options.config.reply_timeout_s) + " s"});
+            {HalError::kTimeout, what + " within " + Fixed(options.config.reply_timeout_s) + " s"});
       }
       if (HalStatus s = KeepAlive(); !s.ok()) return s;
       if (HalStatus s = Pump(kPumpSlice); !s.ok()) return s;
@@ -197,10 +311,21 @@ struct B12Robot::Impl {
     return {};
   }
 
+  /// The start-up sequence, logged as a B12ConnectAttempt.
   HalStatus ConnectNow() {
+    connecting = true;
+    const auto at = Clock::now();
+    HalStatus status = StartUp();
+    connecting = false;
+    attempts.push_back({at, status});
+    return status;
+  }
+
+  HalStatus StartUp() {
     HalStatus status = port.Open(device, options.config.baud);
     if (!status.ok()) return Fail(status);
     splitter.Clear();
+    ClearLineWindow();
     assembler = b12::ReportAssembler();
     // The encoder baselines survive a reconnection: the base's counters run on, so motion during
     // the outage (coasting to the watchdog's halt) still reaches the odometry.
@@ -222,11 +347,14 @@ struct B12Robot::Impl {
     add("WD", Ticks(c.watchdog_period_s));
     last_watchdog = Clock::now();
     if (HalStatus s = Send(setup); !s.ok()) return s;
-    // A fence of its own: one sent before a lost line will never be echoed.
+    // A fence of its own: one sent before a lost line will never be echoed. Its echo also tells
+    // this session's answers from bytes still on the line from before (a reply held back).
     if (HalStatus s = Fence(); !s.ok()) return s;
+    if (HalStatus s = AwaitFence(); !s.ok()) return s;
     if (HalStatus s = ReadEncoders(); !s.ok()) return s;
     backoff_s = c.reconnect_backoff_initial_s;
     last_error = {};
+    last_report_at = Clock::now();
     return {};
   }
 
@@ -324,10 +452,20 @@ struct B12Robot::Impl {
 
   std::string device;
   B12RobotOptions options;
+  B12LineChecks checks;
   SerialPort port;
   b12::LineSplitter splitter;
   b12::ReportAssembler assembler;
   bool connected = false;
+  bool connecting = false;  ///< inside ConnectNow: failures are failed attempts, not faults
+  std::vector<B12FaultEvent> faults;
+  std::vector<B12ConnectAttempt> attempts;
+  std::deque<bool> recent_bad;  ///< the last lines from the base, true = damaged
+  int bad_in_window = 0;
+  std::string last_bad_line;
+  Clock::time_point last_report_at{};
+  Clock::time_point fence_sent_at{};
+  int incomplete_reports = 0;
   HalStatus last_error{HalError::kDisconnected, "not connected yet"};
   Clock::time_point next_attempt{};
   Clock::time_point last_watchdog{};
@@ -353,8 +491,9 @@ struct B12Robot::Impl {
   int watchdog_messages_seen = 0;  ///< the ones already reported as a fault
 };
 
-B12Robot::B12Robot(std::string device_path, const B12RobotOptions& options)
-    : impl_(std::make_unique<Impl>(std::move(device_path), options)) {
+B12Robot::B12Robot(std::string device_path, const B12RobotOptions& options,
+                   const B12LineChecks& checks)
+    : impl_(std::make_unique<Impl>(std::move(device_path), options, checks)) {
   (void)impl_->ConnectNow();
 }
 
@@ -416,7 +555,11 @@ RobotHealth B12Robot::health() const {
 }
 
 int B12Robot::reports_received() const { return impl_->reports; }
-int B12Robot::reports_rejected() const { return impl_->assembler.rejected(); }
+int B12Robot::reports_rejected() const {
+  return impl_->assembler.rejected() + impl_->incomplete_reports;
+}
 int B12Robot::watchdog_messages() const { return impl_->watchdog_messages; }
+const std::vector<B12FaultEvent>& B12Robot::fault_events() const { return impl_->faults; }
+const std::vector<B12ConnectAttempt>& B12Robot::connect_attempts() const { return impl_->attempts; }
 
 }  // namespace fbn::robot

@@ -21,9 +21,13 @@
 /// next WaitUntilIdle or Wait then returns kFault (kDevice, "%WDT") once. BumpReport::time_s is
 /// seconds since the driver was built.
 ///
-/// Failure: a read/write error or a reply timeout attempts a halt, closes the line and comes back
-/// as HalStatus / MotionOutcome::kFault; each later call tries to reopen the line, with a
-/// doubling backoff (config reconnect_backoff_*), and resumes when it returns.
+/// Failure: the line is checked inside every call (B12LineChecks). A read/write error
+/// (kDisconnected), a reply, fence echo or status report overdue (kTimeout), or a line that is
+/// mostly garbage (kProtocol) is a fault: the driver sends TH RH at once (if the line still takes
+/// bytes), closes the line, logs a B12FaultEvent and returns the fault as HalStatus /
+/// MotionOutcome::kFault. Each later call tries to reopen the line, with a doubling backoff
+/// (config reconnect_backoff_*), and resumes when the base answers again. Where the line itself
+/// is gone the base's watchdog (WD, watchdog_period_s) is what stops it.
 ///
 /// Not thread-safe: one caller at a time.
 
@@ -31,6 +35,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "nav/pose2.h"
 #include "robot/b12_config.h"
@@ -38,16 +43,42 @@
 
 namespace fbn::robot {
 
+/// How the driver tells a sick line from a healthy one (docs/b12.md, "Faults").
+struct B12LineChecks {
+  /// No complete status report for this long while connected: a kTimeout fault.
+  double report_timeout_s = 0.5;
+  /// Of the last bad_line_window lines from the base, max_bad_lines damaged ones (unparsed, cut
+  /// at the length limit, an unknown tag, a value of the wrong width) are a kProtocol fault.
+  int bad_line_window = 16;
+  int max_bad_lines = 8;
+};
+
 struct B12RobotOptions {
   B12Config config;
   nav::Pose2 start_W;  ///< odometry starts here
 };
 
+/// A fault the driver detected on a connected line, and its halt attempt.
+struct B12FaultEvent {
+  std::chrono::steady_clock::time_point detected_at;
+  HalStatus status;
+  bool halt_sent = false;  ///< TH RH reached the line (false when the line was already gone)
+  std::chrono::steady_clock::time_point halt_sent_at;  ///< valid iff halt_sent
+};
+
+/// One attempt to (re)open the line and run the start-up sequence.
+struct B12ConnectAttempt {
+  std::chrono::steady_clock::time_point at;
+  HalStatus status;  ///< ok when the base answered
+};
+
 class B12Robot final : public Robot {
  public:
   /// Connects at once; a line that is not there is not an exception: health() says so and every
-  /// call retries. Throws std::invalid_argument for a config ValidateB12Config rejects.
-  B12Robot(std::string device_path, const B12RobotOptions& options);
+  /// call retries. Throws std::invalid_argument for a config ValidateB12Config rejects or bad
+  /// line checks (a timeout that is not positive, a window smaller than max_bad_lines < 1).
+  B12Robot(std::string device_path, const B12RobotOptions& options,
+           const B12LineChecks& checks = {});
   ~B12Robot() override;  ///< halts the base (best effort) and closes the line
 
   /// (Re)connects now: the start-up sequence above. kTimeout if the base does not answer.
@@ -70,6 +101,10 @@ class B12Robot final : public Robot {
   int reports_rejected() const;
   /// "%WDT motors stopped" messages seen.
   int watchdog_messages() const;
+  /// Faults detected on a connected line, in order (failed reconnections are not faults).
+  const std::vector<B12FaultEvent>& fault_events() const;
+  /// Every attempt to open the line, the one in the constructor included.
+  const std::vector<B12ConnectAttempt>& connect_attempts() const;
 
  private:
   struct Impl;

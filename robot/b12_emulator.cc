@@ -19,6 +19,8 @@
 #include <mutex>
 #include <numbers>
 #include <optional>
+#include <random>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -72,7 +74,40 @@ std::uint16_t Clamp16(double value) {
   return static_cast<std::uint16_t>(std::clamp(std::llround(std::abs(value)), 0LL, 0xFFFFLL));
 }
 
+/// A garbage byte: anything but CR, LF, the prompt '*' and the message mark '%'.
+char GarbageByte(std::mt19937_64& rng) {
+  std::uniform_int_distribution<int> byte(0, 255);
+  while (true) {
+    const char c = static_cast<char>(byte(rng));
+    if (c != '\r' && c != '\n' && c != '*' && c != '%') return c;
+  }
+}
+
 }  // namespace
+
+std::string ValidateB12FaultOptions(const B12FaultOptions& f) {
+  std::ostringstream out;
+  auto probability = [&](const char* key, double p) {
+    if (!(p >= 0.0 && p <= 1.0)) out << key << ": " << p << ": must be in [0, 1]\n";
+  };
+  if (!(std::isfinite(f.reply_delay_s) && f.reply_delay_s >= 0.0)) {
+    out << "reply_delay_s: " << f.reply_delay_s << ": must be a finite number >= 0\n";
+  }
+  if (f.corrupt_every_nth_report < 0) {
+    out << "corrupt_every_nth_report: " << f.corrupt_every_nth_report << ": must be >= 0\n";
+  }
+  if (f.truncate_every_nth_report < 0) {
+    out << "truncate_every_nth_report: " << f.truncate_every_nth_report << ": must be >= 0\n";
+  }
+  probability("drop_probability", f.drop_probability);
+  probability("garbage_probability", f.garbage_probability);
+  if (std::isnan(f.close_line_at_s) || std::isnan(f.line_down_s)) {
+    out << "close_line_at_s, line_down_s: must be numbers\n";
+  }
+  std::string text = out.str();
+  if (!text.empty()) text.pop_back();
+  return text;
+}
 
 struct B12Emulator::Impl {
   Impl(const sim::Scene& scene, const B12EmulatorOptions& opts)
@@ -80,6 +115,7 @@ struct B12Emulator::Impl {
     if (!ValidateB12Config(opts.config).empty()) {
       throw std::invalid_argument("b12 emulator: " + ValidateB12Config(opts.config));
     }
+    SetFaults(opts.faults);
     OpenPty();
   }
   ~Impl() {
@@ -128,6 +164,60 @@ struct B12Emulator::Impl {
     master_fd = slave_fd = -1;
   }
 
+  void SetFaults(const B12FaultOptions& faults) {
+    const std::string problems = ValidateB12FaultOptions(faults);
+    if (!problems.empty()) throw std::invalid_argument("b12 emulator faults: " + problems);
+    options.faults = faults;
+    rng.seed(faults.seed);
+    line_down_since_s.reset();
+  }
+
+  /// The bytes as the faulty line delivers them: some dropped, garbage after some LFs.
+  std::string Mangle(const std::string& bytes) {
+    const B12FaultOptions& f = options.faults;
+    if (f.drop_probability <= 0.0 && f.garbage_probability <= 0.0) return bytes;
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    std::uniform_int_distribution<int> garbage_length(1, kMaxGarbageBytes);
+    std::string out;
+    for (char c : bytes) {
+      if (f.drop_probability > 0.0 && unit(rng) < f.drop_probability) continue;
+      out.push_back(c);
+      if (c == '\n' && f.garbage_probability > 0.0 && unit(rng) < f.garbage_probability) {
+        for (int n = garbage_length(rng); n > 0; --n) out.push_back(GarbageByte(rng));
+      }
+    }
+    return out;
+  }
+
+  void CutLine() {
+    ClosePty();
+    command.clear();
+    if (!options.link_path.empty()) {
+      std::error_code ignored;
+      std::filesystem::remove(options.link_path, ignored);
+    }
+    line_cuts.push_back(Now_s());
+  }
+
+  /// close_line_at_s and line_down_s, checked every turn.
+  void ScheduledLineFaults(double now_s) {
+    const B12FaultOptions& f = options.faults;
+    if (f.close_line_at_s < 0.0) return;
+    if (!line_down_since_s && master_fd >= 0 && now_s >= f.close_line_at_s) {
+      CutLine();
+      line_down_since_s = now_s;
+    } else if (line_down_since_s && f.line_down_s >= 0.0 &&
+               now_s >= *line_down_since_s + f.line_down_s && master_fd < 0) {
+      try {
+        OpenPty();
+        options.faults.close_line_at_s = -1.0;  // done: one cut per SetFaults
+        line_down_since_s.reset();
+      } catch (const std::runtime_error&) {
+        // No pty to be had just now: the next turn tries again.
+      }
+    }
+  }
+
   double Now_s() const { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
   // ---- host-bound output ----
@@ -142,7 +232,7 @@ struct B12Emulator::Impl {
     }
     const double now = Now_s();
     while (!outbox.empty() && outbox.front().due_s <= now) {
-      const std::string& bytes = outbox.front().bytes;
+      const std::string bytes = Mangle(outbox.front().bytes);
       std::size_t done = 0;
       while (done < bytes.size()) {
         const ssize_t n = ::write(master_fd, bytes.data() + done, bytes.size() - done);
@@ -243,13 +333,16 @@ struct B12Emulator::Impl {
       world.RunRotate(-world.rotate_velocity_limit_radps());
     else if (m == "R-")
       world.RunRotate(world.rotate_velocity_limit_radps());
-    else if (m == "TH")
+    else if (m == "TH") {
       world.HaltTranslate();
-    else if (m == "RH")
+      halts.push_back({Now_s(), m});
+    } else if (m == "RH") {
       world.HaltRotate();
-    else if (m == "KI")
+      halts.push_back({Now_s(), m});
+    } else if (m == "KI") {
       world.Halt();
-    else if (m == "TW")
+      halts.push_back({Now_s(), m});
+    } else if (m == "TW")
       SendLine(Hex("TW", TranslateCounts(), 8));
     else if (m == "RW")
       SendLine(Hex("RW", RotateCounts(), 8));
@@ -347,6 +440,7 @@ struct B12Emulator::Impl {
     {
       std::lock_guard lock(mutex);
       const double now_s = Now_s();
+      ScheduledLineFaults(now_s);
       for (int i = 0; i < kMaxStepsPerTurn && world.time_s() + world.step_s() <= now_s; ++i) {
         if (const std::optional<sim::BumpEvent> bump = world.Step()) {
           latched_bumps = static_cast<std::uint8_t>(latched_bumps | (1u << bump->switch_index));
@@ -356,6 +450,7 @@ struct B12Emulator::Impl {
         world.Halt();
         watchdog_armed = false;
         watchdog_firings.push_back(now_s);
+        halts.push_back({now_s, "WD"});
         SendLine("%WDT motors stopped");
       }
       if (report_period_s > 0.0 && report_mask != 0 && now_s >= next_report_s) {
@@ -412,6 +507,10 @@ struct B12Emulator::Impl {
   double watchdog_period_s = 0.0;
   double last_watchdog_s = -1.0;
   std::vector<double> watchdog_firings;
+  std::vector<B12HaltEvent> halts;
+  std::vector<double> line_cuts;
+  std::mt19937_64 rng;
+  std::optional<double> line_down_since_s;  ///< set while a scheduled cut holds the line down
   std::uint8_t latched_bumps = 0;
   long reports_sent = 0;
 
@@ -444,19 +543,31 @@ std::string B12Emulator::slave_path() const {
 
 double B12Emulator::CloseLine() {
   std::lock_guard lock(impl_->mutex);
-  impl_->ClosePty();
-  impl_->command.clear();
-  if (!impl_->options.link_path.empty()) {
-    std::error_code ignored;
-    std::filesystem::remove(impl_->options.link_path, ignored);
-  }
-  return impl_->Now_s();
+  impl_->CutLine();
+  return impl_->line_cuts.back();
 }
 
 void B12Emulator::ReopenLine() {
   std::lock_guard lock(impl_->mutex);
   if (impl_->master_fd < 0) impl_->OpenPty();
 }
+
+void B12Emulator::SetFaults(const B12FaultOptions& faults) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->SetFaults(faults);
+}
+
+std::vector<B12HaltEvent> B12Emulator::halts() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->halts;
+}
+
+std::vector<double> B12Emulator::line_cuts_s() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->line_cuts;
+}
+
+std::chrono::steady_clock::time_point B12Emulator::start_time() const { return impl_->start; }
 
 std::vector<B12LogEntry> B12Emulator::log() const {
   std::lock_guard lock(impl_->mutex);

@@ -35,7 +35,8 @@
 
 namespace fbn::robot {
 
-/// Faults the emulator can inject on the line (all off by default).
+/// Faults the emulator can inject on the line (all off by default). Random faults draw from a
+/// local std::mt19937_64 seeded with `seed` (reseeded by SetFaults), never from global state.
 struct B12FaultOptions {
   double reply_delay_s = 0.0;  ///< hold every byte to the host back this long
   /// If > 0, every n-th status report has one item corrupted (a hex digit of TPH turned into
@@ -43,12 +44,34 @@ struct B12FaultOptions {
   int corrupt_every_nth_report = 0;
   /// If > 0, every n-th status report loses its last item (RSF), as if bytes were dropped.
   int truncate_every_nth_report = 0;
+  /// Each byte to the host is lost with this probability (0 … 1).
+  double drop_probability = 0.0;
+  /// After each LF to the host, with this probability (0 … 1), 1 … kMaxGarbageBytes random bytes
+  /// are inserted; they are never CR, LF, '*' or '%', so they always damage the line they start
+  /// instead of forming a prompt, a message or a line of their own.
+  double garbage_probability = 0.0;
+  std::uint64_t seed = 1;  ///< of the drop and garbage draws
+  /// If >= 0: at this emulator time (since start) the line is closed as CloseLine() does, ...
+  double close_line_at_s = -1.0;
+  /// ... and after this long it is reopened as ReopenLine() does (negative: it stays closed).
+  double line_down_s = 1.0;
 };
+
+inline constexpr int kMaxGarbageBytes = 8;
+
+/// One message per bad field ("drop_probability: 2: must be in [0, 1]"), empty when valid.
+std::string ValidateB12FaultOptions(const B12FaultOptions& faults);
 
 struct B12EmulatorOptions {
   B12Config config;       ///< calibration used to turn counts into SI units
   std::string link_path;  ///< if not empty, a symlink to the pty slave (replaced if present)
   B12FaultOptions faults;
+};
+
+/// The base told to stop an axis: by the host (TH, RH, KI) or by its own watchdog (WD).
+struct B12HaltEvent {
+  double time_s = 0.0;  ///< since the emulator started (start_time())
+  std::string cause;    ///< "TH", "RH", "KI" or "WD"
 };
 
 /// One chunk of bytes on the line.
@@ -61,7 +84,8 @@ struct B12LogEntry {
 class B12Emulator {
  public:
   /// Builds the world and opens the pty (the slave raw 8N1). Throws std::runtime_error if the pty
-  /// or the link cannot be made, std::invalid_argument for a scene the world rejects.
+  /// or the link cannot be made, std::invalid_argument for a scene the world rejects or fault
+  /// options ValidateB12FaultOptions refuses.
   B12Emulator(const sim::Scene& scene, const B12EmulatorOptions& options);
   ~B12Emulator();  ///< stops the thread, closes the pty, removes the link
   B12Emulator(const B12Emulator&) = delete;
@@ -84,6 +108,9 @@ class B12Emulator {
   double CloseLine();
   /// Opens a new pty and links the same path to it: the line is back.
   void ReopenLine();
+  /// Replaces the fault options from now on (reseeding the random draws); bytes already held
+  /// back by a reply delay keep their time. Throws std::invalid_argument like the constructor.
+  void SetFaults(const B12FaultOptions& faults);
   /// @}
 
   /// @name Observation (thread-safe)
@@ -95,6 +122,12 @@ class B12Emulator {
   int rejected_commands() const;
   /// Times (since start) at which the watchdog fired.
   std::vector<double> watchdog_firings_s() const;
+  /// Every TH, RH and KI the base obeyed and every watchdog firing, in order.
+  std::vector<B12HaltEvent> halts() const;
+  /// Times (since start) at which the line was closed (CloseLine or close_line_at_s).
+  std::vector<double> line_cuts_s() const;
+  /// The steady_clock instant all the emulator's times count from.
+  std::chrono::steady_clock::time_point start_time() const;
   /// Time (since start) of the last WD command; negative if none yet.
   double last_watchdog_refresh_s() const;
   /// Runs fn on the world under the emulator's lock (ground truth for tests; do not keep refs).

@@ -17,7 +17,7 @@ struct EmulatorArgs {
   std::string link;
   std::string scene;
   std::string config;
-  double reply_delay_s = 0.0;
+  B12FaultOptions faults;
 };
 
 std::atomic<bool> g_stop{false};
@@ -26,7 +26,9 @@ extern "C" void StopOnSignal(int) { g_stop = true; }
 
 void RunEmulator(const EmulatorArgs& args) {
   if (args.link.empty()) throw InputError("--link must name a path for the pty symlink");
-  if (!(args.reply_delay_s >= 0.0)) throw InputError("--reply-delay must be >= 0 seconds");
+  if (const std::string problems = ValidateB12FaultOptions(args.faults); !problems.empty()) {
+    throw InputError("b12-emulator fault options: " + problems);
+  }
   sim::Scene scene;
   if (!args.scene.empty()) {
     scene = sim::LoadScene(args.scene);
@@ -44,7 +46,7 @@ void RunEmulator(const EmulatorArgs& args) {
     }
   }
   options.link_path = args.link;
-  options.faults.reply_delay_s = args.reply_delay_s;
+  options.faults = args.faults;
   B12Emulator emulator(scene, options);
   std::signal(SIGINT, StopOnSignal);
   std::signal(SIGTERM, StopOnSignal);
@@ -71,8 +73,22 @@ void AddB12EmulatorCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--scene", args->scene, "Scene file (default: an empty 8 m x 8 m floor)");
   cmd->add_option("--config", args->config, "B12 calibration file (default: built-in values)");
-  cmd->add_option("--reply-delay", args->reply_delay_s,
+  B12FaultOptions& f = args->faults;
+  cmd->add_option("--reply-delay", f.reply_delay_s,
                   "Fault injection: hold every byte to the host back this many seconds");
+  cmd->add_option("--drop-probability", f.drop_probability,
+                  "Fault injection: lose each byte to the host with this probability (0..1)");
+  cmd->add_option("--garbage-probability", f.garbage_probability,
+                  "Fault injection: after each line to the host, insert 1..8 random bytes with "
+                  "this probability (0..1)");
+  cmd->add_option("--fault-seed", f.seed, "Seed of the drop and garbage draws")
+      ->capture_default_str();
+  cmd->add_option("--close-line-at", f.close_line_at_s,
+                  "Fault injection: close the line this many seconds after start");
+  cmd->add_option("--line-down-for", f.line_down_s,
+                  "With --close-line-at: reopen the line (same --link) after this many seconds; "
+                  "negative keeps it closed")
+      ->capture_default_str();
   cmd->callback([args] { RunEmulator(*args); });
 }
 

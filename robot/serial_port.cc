@@ -90,6 +90,9 @@ HalStatus SerialPort::Open(const std::string& path, int baud) {
     ::close(fd);
     return status;
   }
+  // Bytes left on the line from before (a previous session, a reply held back) would be taken
+  // for answers to this one.
+  ::tcflush(fd, TCIFLUSH);
   fd_ = fd;
   return {};
 }

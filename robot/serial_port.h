@@ -24,8 +24,8 @@ class SerialPort {
   SerialPort(const SerialPort&) = delete;
   SerialPort& operator=(const SerialPort&) = delete;
 
-  /// Opens path non-blocking, raw 8N1 at baud (a termios rate 300 … 38400), no modem control.
-  /// Closes a line already open first.
+  /// Opens path non-blocking, raw 8N1 at baud (a termios rate 300 … 38400), no modem control,
+  /// and discards input already waiting on the line. Closes a line already open first.
   HalStatus Open(const std::string& path, int baud);
   /// Waits up to timeout (zero: only what is already there) for bytes and returns what is there.
   SerialRead Read(std::chrono::steady_clock::duration timeout);

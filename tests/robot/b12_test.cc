@@ -22,6 +22,7 @@
 #include "robot/drive.h"
 #include "robot/sim_backend.h"
 #include "sim/motion_script.h"
+#include "tests/robot/b12_test_support.h"
 
 namespace fbn::robot {
 namespace {
@@ -34,31 +35,12 @@ constexpr double kSameYaw_rad = 0.1 * std::numbers::pi / 180.0;  // and 0.1°
 constexpr double kWatchdogSlack_s = 0.15;
 constexpr double kStepTimeout_s = 30.0;
 constexpr double kBumpTolerance_m = 5e-3;
-/// The bound: after the line is lost mid-motion the robot is halted within 200 ms.
-constexpr double kLineLossHalt_s = 0.2;
-/// The emulator's loop notices an expired watchdog within a few ms (2 ms poll); keep a margin.
-constexpr double kWatchdogLoopLatency_s = 0.05;
-constexpr double kMotionBeforeCut_s = 0.5;
 constexpr double kSlowReply_s = 2.0;  // the fault: replies 2 s late
 
-sim::Scene OpenFloor() {
-  sim::Scene scene;
-  scene.name = "b12_open_floor";
-  scene.room.size_x_m = 8.0;
-  scene.room.size_y_m = 8.0;
-  scene.robot.start = {-1.0, 0.5, 0.3};
-  scene.goal_W = {3.0, 0.0};
-  scene.noise.odometry = {};
-  return scene;
-}
+using test::AngleDiff;
+using test::TruthOf;
 
-double AngleDiff(double a, double b) { return std::remainder(a - b, 2.0 * std::numbers::pi); }
-
-sim::Pose2 TruthOf(B12Emulator& emulator) {
-  sim::Pose2 pose;
-  emulator.WithWorld([&](sim::World& w) { pose = w.ground_truth_pose(); });
-  return pose;
-}
+sim::Scene OpenFloor() { return test::B12OpenFloor(); }
 
 /// Every host line is a known mnemonic, optionally a space and upper-case hex that fits its
 /// width, and ends in CR.
@@ -225,59 +207,6 @@ TEST(B12, BumpInTheSimulatorReachesTheDriverThroughTheStatusReport) {
   EXPECT_NEAR(TruthOf(emulator).x_m, 0.85 - scene.robot.radius_m, kBumpTolerance_m);
 }
 
-TEST(B12, LineClosedMidMotionIsAFaultTheBaseHaltsAndTheDriverReconnects) {
-  sim::Scene scene = OpenFloor();
-  scene.robot.start = {-3.0, 0.0, 0.0};
-  B12Config config;
-  config.watchdog_period_s = kLineLossHalt_s - kWatchdogLoopLatency_s;
-  B12EmulatorOptions options;
-  options.config = config;
-  options.link_path =
-      (std::filesystem::temp_directory_path() / ("b12_link_" + std::to_string(::getpid())))
-          .string();
-  B12Emulator emulator(scene, options);
-  emulator.Start();
-  B12Robot robot(options.link_path, {config, scene.robot.start});
-  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
-  ASSERT_TRUE(robot.TranslateRelative(2.0).ok());
-  ASSERT_EQ(robot.Wait(kMotionBeforeCut_s).outcome, MotionOutcome::kDone);
-
-  const double cut_s = emulator.CloseLine();
-  const auto cut = Clock::now();
-  const MotionResult lost = robot.WaitUntilIdle(kStepTimeout_s);
-  const double detect_s = std::chrono::duration<double>(Clock::now() - cut).count();
-  EXPECT_EQ(lost.outcome, MotionOutcome::kFault);
-  EXPECT_EQ(lost.status.error, HalError::kDisconnected) << lost.status.message;
-  EXPECT_FALSE(robot.health().connected);
-  const auto deadline = Clock::now() + std::chrono::seconds(5);
-  while (emulator.watchdog_firings_s().empty() && Clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ASSERT_EQ(emulator.watchdog_firings_s().size(), 1u) << "the base must halt by itself";
-  const double halt_s = emulator.watchdog_firings_s()[0] - cut_s;
-  std::printf("line cut: fault seen after %.3f s, base halted %.3f s after the cut\n", detect_s,
-              halt_s);
-  EXPECT_LE(halt_s, kLineLossHalt_s);
-
-  emulator.ReopenLine();
-  HalStatus back{HalError::kDisconnected, "not tried"};
-  const auto retry_until = Clock::now() + std::chrono::seconds(10);
-  while (!back.ok() && Clock::now() < retry_until) {
-    back = robot.Halt();
-    if (!back.ok()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ASSERT_TRUE(back.ok()) << back.message;
-  EXPECT_TRUE(robot.health().connected);
-  EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
-  // The encoder baselines survived: odometry still matches the truth, coasting included.
-  const nav::Pose2 truth = TruthOf(emulator);
-  const nav::Pose2 odo = robot.odometry_pose();
-  EXPECT_LE(std::hypot(odo.x_m - truth.x_m, odo.y_m - truth.y_m), kSamePose_m);
-  EXPECT_GT(truth.x_m, scene.robot.start.x_m) << "it did move before the cut";
-  ASSERT_TRUE(robot.TranslateRelative(0.1).ok());
-  EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
-}
-
 TEST(B12, GarbageAndDroppedReportItemsCostReportsNotTheMotion) {
   const sim::Scene scene = OpenFloor();
   B12EmulatorOptions options;
@@ -312,7 +241,9 @@ TEST(B12, RepliesDelayedTwoSecondsAreATimeout) {
   B12Robot robot(emulator.slave_path(), {config, scene.robot.start});
   const double waited_s = std::chrono::duration<double>(Clock::now() - begin).count();
   EXPECT_FALSE(robot.health().connected);
-  EXPECT_NE(robot.health().detail.find("no TW/RW reply"), std::string::npos)
+  ASSERT_EQ(robot.connect_attempts().size(), 1u);
+  EXPECT_EQ(robot.connect_attempts()[0].status.error, HalError::kTimeout);
+  EXPECT_NE(robot.health().detail.find("UM 1 not echoed"), std::string::npos)
       << robot.health().detail;
   EXPECT_GE(waited_s, config.reply_timeout_s);
   EXPECT_LT(waited_s, kSlowReply_s);
