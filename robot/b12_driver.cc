@@ -84,13 +84,13 @@ struct B12Robot::Impl {
     const std::string problems = ValidateB12Config(opts.config);
     if (!problems.empty()) throw std::invalid_argument("B12 config: " + problems);
     const B12LineChecks& c = line_checks;
-    if (!(std::isfinite(c.report_timeout_s) && c.report_timeout_s > 0.0) || c.max_bad_lines < 1 ||
-        c.bad_line_window < c.max_bad_lines) {
+    if (!(std::isfinite(c.report_timeout_s) && c.report_timeout_s > opts.config.report_period_s) ||
+        c.max_bad_lines < 1 || c.bad_line_window < c.max_bad_lines) {
       throw std::invalid_argument(
           "B12 line checks: report_timeout_s " + std::to_string(c.report_timeout_s) +
           ", bad_line_window " + std::to_string(c.bad_line_window) + ", max_bad_lines " +
           std::to_string(c.max_bad_lines) +
-          ": need a positive timeout and 1 <= max_bad_lines <= bad_line_window");
+          ": need report_timeout_s > report_period_s and 1 <= max_bad_lines <= bad_line_window");
     }
     backoff_s = opts.config.reconnect_backoff_initial_s;
     translate_velocity_mps = opts.config.max_translate_velocity_mps;

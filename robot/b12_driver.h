@@ -76,7 +76,8 @@ class B12Robot final : public Robot {
  public:
   /// Connects at once; a line that is not there is not an exception: health() says so and every
   /// call retries. Throws std::invalid_argument for a config ValidateB12Config rejects or bad
-  /// line checks (a timeout that is not positive, a window smaller than max_bad_lines < 1).
+  /// line checks (report_timeout_s not above report_period_s; not 1 ≤ max_bad_lines ≤
+  /// bad_line_window).
   B12Robot(std::string device_path, const B12RobotOptions& options,
            const B12LineChecks& checks = {});
   ~B12Robot() override;  ///< halts the base (best effort) and closes the line

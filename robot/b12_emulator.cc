@@ -169,7 +169,11 @@ struct B12Emulator::Impl {
     if (!problems.empty()) throw std::invalid_argument("b12 emulator faults: " + problems);
     options.faults = faults;
     rng.seed(faults.seed);
-    line_down_since_s.reset();
+    if (line_down_since_s && faults.close_line_at_s < 0.0) {
+      // The cut a previous schedule made ends with it: the line comes back now.
+      line_down_since_s.reset();
+      if (master_fd < 0) OpenPty();
+    }
   }
 
   /// The bytes as the faulty line delivers them: some dropped, garbage after some LFs.

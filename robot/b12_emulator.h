@@ -109,7 +109,9 @@ class B12Emulator {
   /// Opens a new pty and links the same path to it: the line is back.
   void ReopenLine();
   /// Replaces the fault options from now on (reseeding the random draws); bytes already held
-  /// back by a reply delay keep their time. Throws std::invalid_argument like the constructor.
+  /// back by a reply delay keep their time; a line down from a scheduled cut comes back unless
+  /// the new options schedule one too. Throws std::invalid_argument like the constructor (and
+  /// std::runtime_error if the line cannot be reopened).
   void SetFaults(const B12FaultOptions& faults);
   /// @}
 

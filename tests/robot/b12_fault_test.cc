@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "robot/b12_driver.h"
 #include "robot/b12_emulator.h"
 #include "tests/robot/b12_test_support.h"
+#include "tests/robot/run_fbn.h"
 
 namespace fbn::robot {
 namespace {
@@ -246,6 +248,24 @@ TEST(B12FaultOptions, BadValuesAreRefusedWithTheirNames) {
   EXPECT_NE(problems.find("garbage_probability: -0.1"), std::string::npos) << problems;
   EXPECT_NE(problems.find("reply_delay_s: -1"), std::string::npos) << problems;
   EXPECT_TRUE(ValidateB12FaultOptions({}).empty());
+}
+
+TEST(B12LineChecks, ChecksThatCannotHoldAreRefusedAtConstruction) {
+  B12LineChecks too_quick;
+  too_quick.report_timeout_s = B12Config{}.report_period_s / 2.0;
+  EXPECT_THROW(B12Robot("/nonexistent/b12-tty", {}, too_quick), std::invalid_argument);
+  B12LineChecks empty_window;
+  empty_window.bad_line_window = empty_window.max_bad_lines - 1;
+  EXPECT_THROW(B12Robot("/nonexistent/b12-tty", {}, empty_window), std::invalid_argument);
+}
+
+TEST(B12FaultOptions, TheEmulatorCommandRefusesABadProbabilityAsBadInput) {
+  const test::FbnRun run =
+      test::RunFbn("b12-emulator --link /tmp/fbn_never_made --drop-probability 1.5");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("drop_probability: 1.5: must be in [0, 1]"), std::string::npos)
+      << run.output;
+  EXPECT_FALSE(std::filesystem::exists("/tmp/fbn_never_made"));
 }
 
 }  // namespace
