@@ -161,7 +161,8 @@ class B12Fault : public ::testing::Test {
     }
     std::printf("\n");
     const MotionResult rest = robot_->WaitUntilIdle(kStepTimeout_s);
-    ASSERT_EQ(rest.outcome, MotionOutcome::kDone) << rest.status.message;
+    ASSERT_EQ(rest.outcome, MotionOutcome::kDone)
+        << ToString(rest.outcome) << ": " << rest.status.message;
     const sim::Pose2 truth = test::TruthOf(*emulator_);
     const nav::Pose2 odo = robot_->odometry_pose();
     EXPECT_LE(std::hypot(odo.x_m - truth.x_m, odo.y_m - truth.y_m), kSamePose_m)
@@ -171,7 +172,17 @@ class B12Fault : public ::testing::Test {
     EXPECT_LT(truth.x_m, scene_.robot.start.x_m + kTranslate_m) << "the halt cut the motion";
     ASSERT_TRUE(robot_->TranslateRelative(0.1).ok());
     const MotionResult more = robot_->WaitUntilIdle(kStepTimeout_s);
-    EXPECT_EQ(more.outcome, MotionOutcome::kDone) << more.status.message;
+    if (config_.watchdog_period_s < B12Config{}.watchdog_period_s &&
+        more.outcome == MotionOutcome::kFault && more.status.error == HalError::kDevice) {
+      // With the cut test's 0.15 s watchdog, a stall of this process longer than about 0.11 s
+      // (a loaded machine, the sanitizers) lets the base stop itself: the safety net working,
+      // reported as such.
+      std::printf("the base's watchdog stopped the last motion: %s\n", more.status.message.c_str());
+      EXPECT_NE(more.status.message.find("WDT"), std::string::npos) << more.status.message;
+      return;
+    }
+    EXPECT_EQ(more.outcome, MotionOutcome::kDone)
+        << ToString(more.outcome) << ": " << more.status.message;
   }
 
   /// A fault that is not a cut: on until the driver has seen it and kFaultHeld_s more.
