@@ -218,27 +218,16 @@ void Deinterleave(const std::vector<float>& x, int w, int h, cv::Mat& a, cv::Mat
   }
 }
 
-/// A std::vector<float> as an Eigen vector (vectorised, reassociating reductions).
-Eigen::Map<Eigen::VectorXf> Vec(std::vector<float>& a) {
-  return Eigen::Map<Eigen::VectorXf>(a.data(), static_cast<Eigen::Index>(a.size()));
-}
-
 double Dot(const std::vector<float>& a, const std::vector<float>& b) {
   double s = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) s += static_cast<double>(a[i]) * b[i];
   return s;
 }
 
-/// Resizes a flow field (two CV_32FC1) to size, scaling the components with the size ratio.
-cv::Mat Merge(const cv::Mat& u, const cv::Mat& v) {
-  cv::Mat flow;
-  cv::merge(std::vector<cv::Mat>{u, v}, flow);
-  return flow;
-}
-
 /// The smallest step fraction the safeguard tries before rejecting a warp's increment.
 constexpr double kMinStep = 0.5;
 
+/// Resizes a flow field (two CV_32FC1) to size, scaling the components with the size ratio.
 void ResizeFlow(cv::Mat& u, cv::Mat& v, cv::Size size) {
   const double sx = static_cast<double>(size.width) / u.cols;
   const double sy = static_cast<double>(size.height) / u.rows;
@@ -277,11 +266,23 @@ void WeightedRow(const float* __restrict pu, const float* __restrict pv, const f
   }
 }
 
+/// z = M⁻¹·r for n pixels of the block-Jacobi preconditioner (inverse blocks i11, i12, i22).
+void BlockInverse(const float* __restrict i11, const float* __restrict i12,
+                  const float* __restrict i22, const float* __restrict ru,
+                  const float* __restrict rv, std::ptrdiff_t n, float* __restrict zu,
+                  float* __restrict zv) {
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    zu[i] = i11[i] * ru[i] + i12[i] * rv[i];
+    zv[i] = i12[i] * ru[i] + i22[i] * rv[i];
+  }
+}
+
 }  // namespace
 
 std::string LkHsFlowOptions::Problems() const {
   std::ostringstream out;
   if (pyramid_levels < 1) out << "pyramid_levels must be >= 1, is " << pyramid_levels << "\n";
+  if (finest_level < 0) out << "finest_level must be >= 0, is " << finest_level << "\n";
   if (!(scale_factor > 0.0 && scale_factor < 1.0)) {
     out << "scale_factor must be in (0, 1), is " << scale_factor << "\n";
   }
@@ -364,85 +365,154 @@ void ClgRightHandSide(const ClgSystem& system, cv::Mat& rhs_u, cv::Mat& rhs_v) {
 }
 
 CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
-                           cv::Mat& du, cv::Mat& dv, bool record_model_energy) {
+                           cv::Mat& du, cv::Mat& dv, bool record_model_energy,
+                           ClgWorkspace* workspace, ClgPreconditioner preconditioner) {
   // The solver's own layout: a u plane then a v plane, each the grid padded by one ghost pixel
   // all round, in one vector. Ghosts hold 0 in every vector and coefficient, so the neighbour
   // sum of the Laplacian needs no branches (and vectorises), and the Neumann boundary comes from
   // the per-pixel degree folded into the diagonal. (ApplyClgOperator is the plain reference.)
+  ClgWorkspace local;
+  ClgWorkspace& ws = workspace != nullptr ? *workspace : local;
   const int w = system.u.cols, h = system.u.rows;
   const std::ptrdiff_t pw = w + 2;
   const std::size_t plane = static_cast<std::size_t>(pw) * (h + 2);
   const std::size_t n = 2 * plane;
-  const auto at = [pw](int l, int k) { return static_cast<std::size_t>((l + 1) * pw + k + 1); };
+  const auto at = [pw](int l) { return static_cast<std::size_t>((l + 1) * pw + 1); };
   const float alpha = static_cast<float>(system.alpha);
-  // Per padded pixel: a11, a22 (the diagonal), a12, and the inverse block (i11, i12, i22).
-  std::vector<float> a11(plane, 0.0f), a22(plane, 0.0f), a12(plane, 0.0f), i11(plane, 0.0f),
-      i12(plane, 0.0f), i22(plane, 0.0f), b(n, 0.0f);
-  // Edge weights to the right and below, per padded pixel (0 across the image border).
-  std::vector<float> er(plane, 0.0f), ed(plane, 0.0f);
-  const float* right = EdgeWeightsOrNull(system.edge_right);
-  const float* down = EdgeWeightsOrNull(system.edge_down);
-  const bool weighted = right != nullptr || down != nullptr;
+  // Per padded pixel: a11, a22 (the diagonal), a12, the inverse block (i11, i12, i22), and the
+  // edge weights to the right and below (0 across the image border).
+  for (std::vector<float>* v :
+       {&ws.a11, &ws.a22, &ws.a12, &ws.i11, &ws.i12, &ws.i22, &ws.er, &ws.ed})
+    v->assign(plane, 0.0f);
+  for (std::vector<float>* v : {&ws.b, &ws.x, &ws.r, &ws.z, &ws.p, &ws.q}) v->assign(n, 0.0f);
+  float* __restrict er = ws.er.data();
+  float* __restrict ed = ws.ed.data();
+  const bool weighted = !system.edge_right.empty() || !system.edge_down.empty();
   for (int l = 0; l < h; ++l) {
-    for (int k = 0; k < w; ++k) {
-      const int c = l * w + k;
-      er[at(l, k)] = k + 1 < w ? (right != nullptr ? right[c] : 1.0f) : 0.0f;
-      ed[at(l, k)] = l + 1 < h ? (down != nullptr ? down[c] : 1.0f) : 0.0f;
+    float* er_row = er + at(l);
+    float* ed_row = ed + at(l);
+    const float* right = system.edge_right.empty() ? nullptr : system.edge_right.ptr<float>(l);
+    const float* down = system.edge_down.empty() ? nullptr : system.edge_down.ptr<float>(l);
+    for (int k = 0; k + 1 < w; ++k) er_row[k] = right != nullptr ? right[k] : 1.0f;
+    if (l + 1 < h) {
+      for (int k = 0; k < w; ++k) ed_row[k] = down != nullptr ? down[k] : 1.0f;
     }
   }
-  cv::Mat bu, bv;
-  ClgRightHandSide(system, bu, bv);
+  // The current flow w in the padded layout (in x, zeroed again below), for b = −b_ρ − α L w.
+  float* __restrict x = ws.x.data();
   for (int l = 0; l < h; ++l) {
+    std::copy_n(system.u.ptr<float>(l), w, x + at(l));
+    std::copy_n(system.v.ptr<float>(l), w, x + plane + at(l));
+  }
+  for (int l = 0; l < h; ++l) {
+    const std::size_t i0 = at(l);
     const float* j11 = system.j11.ptr<float>(l);
     const float* j12 = system.j12.ptr<float>(l);
     const float* j22 = system.j22.ptr<float>(l);
+    const float* j13 = system.j13.ptr<float>(l);
+    const float* j23 = system.j23.ptr<float>(l);
+    const float* __restrict xu = x + i0;
+    const float* __restrict xv = x + plane + i0;
+    const float* __restrict wr = er + i0;
+    const float* __restrict wd = ed + i0;
+    float* __restrict a11 = ws.a11.data() + i0;
+    float* __restrict a12 = ws.a12.data() + i0;
+    float* __restrict a22 = ws.a22.data() + i0;
+    float* __restrict i11 = ws.i11.data() + i0;
+    float* __restrict i12 = ws.i12.data() + i0;
+    float* __restrict i22 = ws.i22.data() + i0;
+    float* __restrict bu = ws.b.data() + i0;
+    float* __restrict bv = ws.b.data() + plane + i0;
     for (int k = 0; k < w; ++k) {
-      const std::size_t i = at(l, k);
-      const std::size_t c = at(l, k);
-      const float d = alpha * (er[c - 1] + er[c] + ed[c - static_cast<std::size_t>(pw)] + ed[c]);
-      a11[i] = j11[k] + d;
-      a12[i] = j12[k];
-      a22[i] = j22[k] + d;
-      const double det =
-          static_cast<double>(a11[i]) * a22[i] - static_cast<double>(a12[i]) * a12[i];
-      i11[i] = static_cast<float>(a22[i] / det);
-      i12[i] = static_cast<float>(-a12[i] / det);
-      i22[i] = static_cast<float>(a11[i] / det);
-      b[i] = bu.at<float>(l, k);
-      b[plane + i] = bv.at<float>(l, k);
+      const float deg = wr[k - 1] + wr[k] + wd[k - pw] + wd[k];
+      const float lu = deg * xu[k] - (wr[k - 1] * xu[k - 1] + wr[k] * xu[k + 1] +
+                                      wd[k - pw] * xu[k - pw] + wd[k] * xu[k + pw]);
+      const float lv = deg * xv[k] - (wr[k - 1] * xv[k - 1] + wr[k] * xv[k + 1] +
+                                      wd[k - pw] * xv[k - pw] + wd[k] * xv[k + pw]);
+      bu[k] = -j13[k] - alpha * lu;
+      bv[k] = -j23[k] - alpha * lv;
+      a11[k] = j11[k] + alpha * deg;
+      a12[k] = j12[k];
+      a22[k] = j22[k] + alpha * deg;
+      const float inv_det = 1.0f / (a11[k] * a22[k] - a12[k] * a12[k]);
+      i11[k] = a22[k] * inv_det;
+      i12[k] = -a12[k] * inv_det;
+      i22[k] = a11[k] * inv_det;
     }
   }
-  std::vector<float> x(n, 0.0f), r = b, z(n, 0.0f), p(n, 0.0f), q(n, 0.0f);
-  // q = A·p over the interior; returns p·q.
-  const auto apply = [&]() {
+  std::fill(ws.x.begin(), ws.x.end(), 0.0f);
+  const bool multigrid = preconditioner == ClgPreconditioner::kMultigrid;
+  if (multigrid) {
+    ws.multigrid.Build(w, h, ws.a11.data(), ws.a12.data(), ws.a22.data(), er, ed, alpha);
+  }
+  const std::vector<float>& b = ws.b;
+  ws.r = b;
+  float* __restrict r = ws.r.data();
+  float* __restrict z = ws.z.data();
+  float* __restrict p = ws.p.data();
+  float* __restrict q = ws.q.data();
+  const float* __restrict i11 = ws.i11.data();
+  const float* __restrict i12 = ws.i12.data();
+  const float* __restrict i22 = ws.i22.data();
+  using ConstRow = Eigen::Map<const Eigen::VectorXf>;
+  using Row = Eigen::Map<Eigen::VectorXf>;
+  // p ← z + β·p on padded row l of both planes (β = 0: p ← z).
+  const auto update_p = [&](int l, float beta) {
+    const std::size_t i0 = at(l);
+    for (const std::size_t o : {i0, plane + i0}) {
+      Row(p + o, w) = ConstRow(z + o, w) + beta * ConstRow(p + o, w);
+    }
+  };
+  // p ← z + β·p and q = A·p, row by row, p one row ahead of q; returns p·q.
+  const auto update_p_and_apply = [&](float beta) {
+    double pq = 0.0;
+    update_p(0, beta);
     for (int l = 0; l < h; ++l) {
-      const std::size_t i0 = at(l, 0);
-      const float* __restrict pu = p.data() + i0;
-      const float* __restrict pv = p.data() + plane + i0;
-      float* __restrict qu = q.data() + i0;
-      float* __restrict qv = q.data() + plane + i0;
-      const float* __restrict d1 = a11.data() + i0;
-      const float* __restrict d2 = a22.data() + i0;
-      const float* __restrict o = a12.data() + i0;
+      if (l + 1 < h) update_p(l + 1, beta);
+      const std::size_t i0 = at(l);
+      const float* pu = p + i0;
+      const float* pv = p + plane + i0;
+      float* qu = q + i0;
+      float* qv = q + plane + i0;
+      const float* d1 = ws.a11.data() + i0;
+      const float* d2 = ws.a22.data() + i0;
+      const float* o = ws.a12.data() + i0;
       if (weighted) {
-        WeightedRow(pu, pv, d1, d2, o, er.data() + i0, ed.data() + i0, alpha, pw, w, qu, qv);
+        WeightedRow(pu, pv, d1, d2, o, er + i0, ed + i0, alpha, pw, w, qu, qv);
       } else {
         UnitRow(pu, pv, d1, d2, o, alpha, pw, w, qu, qv);
       }
+      pq += static_cast<double>(ConstRow(pu, w).dot(ConstRow(qu, w)) +
+                                ConstRow(pv, w).dot(ConstRow(qv, w)));
     }
-    return static_cast<double>(Vec(p).dot(Vec(q)));
+    return pq;
   };
-  // z = M⁻¹·r; returns r·z.
-  const auto precondition = [&]() {
-    const float* __restrict ru = r.data();
-    const float* __restrict rv = r.data() + plane;
-    float* __restrict zu = z.data();
-    float* __restrict zv = z.data() + plane;
-    for (std::size_t i = 0; i < plane; ++i) {
-      zu[i] = i11[i] * ru[i] + i12[i] * rv[i];
-      zv[i] = i12[i] * ru[i] + i22[i] * rv[i];
+  // x ← x + s·p, r ← r − s·q, z = M⁻¹·r, in blocks that stay in cache; returns (r·r, r·z).
+  const auto update_x_r_z = [&](float step) {
+    double rr = 0.0, rz = 0.0;
+    constexpr std::size_t kBlock = 512;
+    for (std::size_t i0 = 0; i0 < plane; i0 += kBlock) {
+      const Eigen::Index len = static_cast<Eigen::Index>(std::min(kBlock, plane - i0));
+      for (const std::size_t o : {i0, plane + i0}) {
+        Row(x + o, len) += step * ConstRow(p + o, len);
+        Row(r + o, len) -= step * ConstRow(q + o, len);
+      }
+      const float* ru = r + i0;
+      const float* rv = r + plane + i0;
+      rr += static_cast<double>(ConstRow(ru, len).squaredNorm() + ConstRow(rv, len).squaredNorm());
+      if (multigrid) continue;
+      float* zu = z + i0;
+      float* zv = z + plane + i0;
+      BlockInverse(i11 + i0, i12 + i0, i22 + i0, ru, rv, len, zu, zv);
+      rz += static_cast<double>(ConstRow(ru, len).dot(ConstRow(zu, len)) +
+                                ConstRow(rv, len).dot(ConstRow(zv, len)));
     }
-    return static_cast<double>(Vec(r).dot(Vec(z)));
+    if (multigrid) {
+      ws.multigrid.Apply(r, z);
+      rz = static_cast<double>(
+          ConstRow(r, static_cast<Eigen::Index>(n)).dot(ConstRow(z, static_cast<Eigen::Index>(n))));
+    }
+    return std::make_pair(rr, rz);
   };
   CgResult result;
   const double b_norm = std::sqrt(Dot(b, b));
@@ -450,15 +520,13 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   int it = 0;
   double r_norm = b_norm;
   if (b_norm > 0.0) {
-    double rz = precondition();
-    p = z;
+    double rz = update_x_r_z(0.0f).second;
+    float beta = 0.0f;
     while (it < max_iterations && r_norm > tolerance * b_norm) {
-      const double pq = apply();
+      const double pq = update_p_and_apply(beta);
       if (!(pq > 0.0)) break;
-      const float step = static_cast<float>(rz / pq);
-      Vec(x) += step * Vec(p);
-      Vec(r) -= step * Vec(q);
-      r_norm = std::sqrt(static_cast<double>(Vec(r).squaredNorm()));
+      const auto [rr, rz_new] = update_x_r_z(static_cast<float>(rz / pq));
+      r_norm = std::sqrt(rr);
       ++it;
       if (record_model_energy) {
         // ½xᵀAx − bᵀx = −½ xᵀ(b + r) with r = b − Ax.
@@ -466,10 +534,8 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
         for (std::size_t i = 0; i < n; ++i) e += static_cast<double>(x[i]) * (b[i] + r[i]);
         result.model_energy.push_back(-0.5 * e);
       }
-      const double rz_new = precondition();
-      const float beta = static_cast<float>(rz_new / rz);
+      beta = static_cast<float>(rz_new / rz);
       rz = rz_new;
-      Vec(p) = Vec(z) + beta * Vec(p);
     }
   }
   result.iterations = it;
@@ -477,15 +543,27 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   du.create(h, w, CV_32FC1);
   dv.create(h, w, CV_32FC1);
   for (int l = 0; l < h; ++l) {
-    float* u_row = du.ptr<float>(l);
-    float* v_row = dv.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      u_row[k] = x[at(l, k)];
-      v_row[k] = x[plane + at(l, k)];
-    }
+    std::copy_n(x + at(l), w, du.ptr<float>(l));
+    std::copy_n(x + plane + at(l), w, dv.ptr<float>(l));
   }
   return result;
 }
+
+namespace {
+
+/// FlowEnergy of the flow (u, v) given image 2 already warped by it (Warp).
+double WarpedFlowEnergy(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
+                        const cv::Mat& u, const cv::Mat& v, double alpha,
+                        double smoothness_epsilon) {
+  cv::Mat diff = image2_warped - image1;
+  diff.setTo(0.0f, valid == 0);
+  if (smoothness_epsilon > 0.0) {
+    return diff.dot(diff) + alpha * RobustEdgeSum(u, v, smoothness_epsilon);
+  }
+  return diff.dot(diff) + alpha * (EdgeSquares(u) + EdgeSquares(v));
+}
+
+}  // namespace
 
 double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha,
                   double smoothness_epsilon) {
@@ -493,12 +571,7 @@ double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& f
   cv::split(flow, uv);
   cv::Mat warped, valid;
   Warp(image2, uv[0], uv[1], warped, valid);
-  cv::Mat diff = warped - image1;
-  diff.setTo(0.0f, valid == 0);
-  if (smoothness_epsilon > 0.0) {
-    return diff.dot(diff) + alpha * RobustEdgeSum(uv[0], uv[1], smoothness_epsilon);
-  }
-  return diff.dot(diff) + alpha * (EdgeSquares(uv[0]) + EdgeSquares(uv[1]));
+  return WarpedFlowEnergy(image1, warped, valid, uv[0], uv[1], alpha, smoothness_epsilon);
 }
 
 LkHsFlow::LkHsFlow(const LkHsFlowOptions& options) : options_(options) { options_.Validate(); }
@@ -538,11 +611,15 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
     u = cv::Mat::zeros(pyr1.back().size(), CV_32FC1);
     v = cv::Mat::zeros(pyr1.back().size(), CV_32FC1);
   }
-  for (int level = levels - 1; level >= 0; --level) {
+  const int finest = std::min(options_.finest_level, levels - 1);
+  for (int level = levels - 1; level >= finest; --level) {
     const cv::Mat& i1 = pyr1[static_cast<std::size_t>(level)];
     const cv::Mat& i2 = pyr2[static_cast<std::size_t>(level)];
     if (u.size() != i1.size()) ResizeFlow(u, v, i1.size());
-    double energy = FlowEnergy(i1, i2, Merge(u, v), o.smoothness, o.smoothness_epsilon);
+    // Image 2 warped by the current flow: the next linearisation's and the energy's.
+    cv::Mat warped, valid;
+    Warp(i2, u, v, warped, valid);
+    double energy = WarpedFlowEnergy(i1, warped, valid, u, v, o.smoothness, o.smoothness_epsilon);
     for (int warp = 0; warp < o.warps_per_level; ++warp) {
       WarpReport rep;
       rep.level = level;
@@ -550,12 +627,11 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       rep.width_px = i1.cols;
       rep.height_px = i1.rows;
       rep.energy_before = energy;
-      cv::Mat warped, valid;
-      Warp(i2, u, v, warped, valid);
       const ClgSystem system = BuildClgSystem(i1, warped, valid, u, v, o.window_sigma_px,
                                               o.smoothness, o.smoothness_epsilon);
       cv::Mat du, dv;
-      const CgResult cg = SolveClgIncrement(system, o.cg_tolerance, o.cg_max_iterations, du, dv);
+      const CgResult cg = SolveClgIncrement(system, o.cg_tolerance, o.cg_max_iterations, du, dv,
+                                            false, &workspace_, o.cg_preconditioner);
       rep.cg_iterations = cg.iterations;
       rep.cg_relative_residual = cg.relative_residual;
       // Safeguard: take the full step, else half of it, else none, whichever first does not
@@ -567,10 +643,15 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
           cv::medianBlur(cu, cu, o.median_filter_px);
           cv::medianBlur(cv, cv, o.median_filter_px);
         }
-        const double e = FlowEnergy(i1, i2, Merge(cu, cv), o.smoothness, o.smoothness_epsilon);
+        cv::Mat c_warped, c_valid;
+        Warp(i2, cu, cv, c_warped, c_valid);
+        const double e =
+            WarpedFlowEnergy(i1, c_warped, c_valid, cu, cv, o.smoothness, o.smoothness_epsilon);
         if (e <= energy) {
           u = cu;
           v = cv;
+          warped = c_warped;
+          valid = c_valid;
           energy = e;
           rep.step = step;
           break;
@@ -580,6 +661,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       report_.warps.push_back(rep);
     }
   }
+  if (u.size() != pyr1[0].size()) ResizeFlow(u, v, pyr1[0].size());
   cv::Mat flow;
   cv::merge(std::vector<cv::Mat>{u, v}, flow);
   return flow;

@@ -26,14 +26,24 @@
 
 #include <opencv2/core.hpp>
 
+#include "nav/clg_multigrid.h"
 #include "nav/flow.h"
 
 namespace fbn::nav {
+
+/// The preconditioner of the CG (docs/flow.md, "Solver").
+enum class ClgPreconditioner {
+  kBlockJacobi,  ///< the inverse of each pixel's 2×2 diagonal block
+  kMultigrid,    ///< one V-cycle of ClgMultigrid
+};
 
 struct LkHsFlowOptions {
   /// Most pyramid levels (1: no pyramid). Levels whose shorter side would fall below
   /// kMinPyramidSide_px are not built.
   int pyramid_levels = 5;
+  /// The finest level solved (0: full resolution); the flow of that level is upsampled to the
+  /// image size (bilinear), as DIS does with its finest scale.
+  int finest_level = 0;
   /// Size ratio between successive levels, in (0, 1).
   double scale_factor = 0.5;
   /// ρ: σ of the Gaussian window K_ρ of eq. 2.2 (the structure tensor's integration scale), px.
@@ -49,7 +59,9 @@ struct LkHsFlowOptions {
   int warps_per_level = 1;
   /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
   double cg_tolerance = 1e-3;
-  int cg_max_iterations = 40;
+  int cg_max_iterations = 5;
+  /// The CG's preconditioner.
+  ClgPreconditioner cg_preconditioner = ClgPreconditioner::kMultigrid;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
   double presmoothing_sigma_px = 0.5;
   /// Side of a median filter applied to the flow after each level's last warp (Sun, Roth and
@@ -85,6 +97,13 @@ struct LkHsFlowReport {
   std::vector<WarpReport> warps;  ///< coarsest level first, in the order solved
 };
 
+/// The buffers of SolveClgIncrement, kept between calls so that they are not allocated (and
+/// faulted in) per warp; contents are scratch.
+struct ClgWorkspace {
+  std::vector<float> a11, a22, a12, i11, i12, i22, er, ed, b, x, r, z, p, q;
+  ClgMultigrid multigrid;
+};
+
 class LkHsFlow final : public FlowEstimator {
  public:
   /// Throws std::invalid_argument if the options are invalid.
@@ -99,6 +118,7 @@ class LkHsFlow final : public FlowEstimator {
                     const cv::Mat* initial_flow) override;
   LkHsFlowOptions options_;
   LkHsFlowReport report_;
+  ClgWorkspace workspace_;
 };
 
 /// @name The building blocks of one warp, public for testing.
@@ -138,9 +158,12 @@ struct CgResult {
   std::vector<double> model_energy;
 };
 
-/// Solves A·dw = rhs by block-Jacobi preconditioned CG from dw = 0; writes du, dv (CV_32FC1).
+/// Solves A·dw = rhs by preconditioned CG from dw = 0; writes du, dv (CV_32FC1).
+/// workspace: reused buffers (nullptr: local ones).
 CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
-                           cv::Mat& du, cv::Mat& dv, bool record_model_energy = false);
+                           cv::Mat& du, cv::Mat& dv, bool record_model_energy = false,
+                           ClgWorkspace* workspace = nullptr,
+                           ClgPreconditioner preconditioner = ClgPreconditioner::kBlockJacobi);
 
 /// The nonlinear energy of flow (CV_32FC2) on images on a 0…1 scale: Σ (I₂(x + w) − I₁)² over
 /// pixels whose x + w lies inside image 2, plus α Σ_edges ‖w_i − w_j‖².

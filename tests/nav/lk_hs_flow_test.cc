@@ -3,6 +3,7 @@
 #include "nav/lk_hs_flow.h"
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -24,6 +25,8 @@ constexpr double kCgTolerance = 1e-4;
 constexpr double kResidualSlack = 3.0;
 /// Relative slack on energy comparisons (float sums).
 constexpr double kEnergyRelTol = 1e-6;
+/// The multigrid preconditioner must cut CG's iterations at least this much (the reason for it).
+constexpr int kMinMultigridIterationRatio = 3;
 
 /// A smooth texture, a seeded sum of sinusoids sampled at (k − dx, l − dy): image 2 of a pure
 /// translation by (dx, dy) is exactly Texture(dx, dy) when image 1 is Texture(0, 0).
@@ -84,10 +87,14 @@ ClgSystem SystemAtZeroFlow(double dx, double dy, double alpha) {
   return BuildClgSystem(i1, i2, valid, zero, zero, 1.0, alpha);
 }
 
-TEST(ClgCg, ReachesStatedResidual) {
+/// Both preconditioners must meet the same contract.
+class ClgCg : public ::testing::TestWithParam<ClgPreconditioner> {};
+
+TEST_P(ClgCg, ReachesStatedResidual) {
   const ClgSystem system = SystemAtZeroFlow(0.6, 0.3, LkHsFlowOptions{}.smoothness);
   cv::Mat du, dv;
-  const CgResult cg = SolveClgIncrement(system, kCgTolerance, 5000, du, dv);
+  const CgResult cg =
+      SolveClgIncrement(system, kCgTolerance, 5000, du, dv, false, nullptr, GetParam());
   EXPECT_LE(cg.relative_residual, kCgTolerance);
   EXPECT_GT(cg.iterations, 0);
   // The true residual, recomputed independently of CG's recursion.
@@ -99,10 +106,11 @@ TEST(ClgCg, ReachesStatedResidual) {
   EXPECT_LE(r / b, kResidualSlack * kCgTolerance);
 }
 
-TEST(ClgCg, ModelEnergyDecreasesEveryIteration) {
+TEST_P(ClgCg, ModelEnergyDecreasesEveryIteration) {
   const ClgSystem system = SystemAtZeroFlow(0.6, 0.3, LkHsFlowOptions{}.smoothness);
   cv::Mat du, dv;
-  const CgResult cg = SolveClgIncrement(system, kCgTolerance, 5000, du, dv, true);
+  const CgResult cg =
+      SolveClgIncrement(system, kCgTolerance, 5000, du, dv, true, nullptr, GetParam());
   ASSERT_EQ(cg.model_energy.size(), static_cast<std::size_t>(cg.iterations) + 1);
   for (std::size_t i = 1; i < cg.model_energy.size(); ++i) {
     EXPECT_LE(cg.model_energy[i],
@@ -144,7 +152,7 @@ TEST(LkHsFlow, RobustSmoothnessRecoversTranslationWithoutRaisingEnergy) {
   }
 }
 
-TEST(ClgCg, WeightedSmoothnessReachesStatedResidual) {
+TEST_P(ClgCg, WeightedSmoothnessReachesStatedResidual) {
   const cv::Mat i1 = Texture(0, 0) / 255.0, i2 = Texture(0.6, 0.3) / 255.0;
   // A flow with a step, so the robust edge weights vary.
   cv::Mat u = cv::Mat::zeros(i1.size(), CV_32FC1), v = cv::Mat::zeros(i1.size(), CV_32FC1);
@@ -154,7 +162,8 @@ TEST(ClgCg, WeightedSmoothnessReachesStatedResidual) {
       BuildClgSystem(i1, i2, valid, u, v, 1.0, LkHsFlowOptions{}.smoothness, 0.05);
   ASSERT_FALSE(system.edge_right.empty());
   cv::Mat du, dv;
-  const CgResult cg = SolveClgIncrement(system, kCgTolerance, 5000, du, dv);
+  const CgResult cg =
+      SolveClgIncrement(system, kCgTolerance, 5000, du, dv, false, nullptr, GetParam());
   EXPECT_LE(cg.relative_residual, kCgTolerance);
   cv::Mat au, av, bu, bv;
   ApplyClgOperator(system, du, dv, au, av);
@@ -164,6 +173,22 @@ TEST(ClgCg, WeightedSmoothnessReachesStatedResidual) {
   EXPECT_LE(r / b, kResidualSlack * kCgTolerance);
 }
 
+INSTANTIATE_TEST_SUITE_P(Preconditioners, ClgCg,
+                         ::testing::Values(ClgPreconditioner::kBlockJacobi,
+                                           ClgPreconditioner::kMultigrid));
+
+TEST(ClgCgMultigrid, NeedsFarFewerIterationsThanBlockJacobi) {
+  const ClgSystem system = SystemAtZeroFlow(0.6, 0.3, LkHsFlowOptions{}.smoothness);
+  cv::Mat du, dv;
+  const CgResult jacobi = SolveClgIncrement(system, kCgTolerance, 5000, du, dv, false, nullptr,
+                                            ClgPreconditioner::kBlockJacobi);
+  const CgResult multigrid = SolveClgIncrement(system, kCgTolerance, 5000, du, dv, false, nullptr,
+                                               ClgPreconditioner::kMultigrid);
+  std::printf("CG iterations to %.0e: block Jacobi %d, multigrid %d\n", kCgTolerance,
+              jacobi.iterations, multigrid.iterations);
+  EXPECT_LE(multigrid.iterations * kMinMultigridIterationRatio, jacobi.iterations);
+}
+
 TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
   LkHsFlowOptions o;
   EXPECT_TRUE(o.Problems().empty());
@@ -171,11 +196,13 @@ TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
   o.scale_factor = 1.5;
   o.median_filter_px = 4;
   o.smoothness_epsilon = -0.1;
+  o.finest_level = -1;
   const std::string problems = o.Problems();
   EXPECT_NE(problems.find("smoothness"), std::string::npos);
   EXPECT_NE(problems.find("scale_factor"), std::string::npos);
   EXPECT_NE(problems.find("median_filter_px"), std::string::npos);
   EXPECT_NE(problems.find("smoothness_epsilon"), std::string::npos);
+  EXPECT_NE(problems.find("finest_level"), std::string::npos);
   EXPECT_THROW(LkHsFlow{o}, std::invalid_argument);
 }
 

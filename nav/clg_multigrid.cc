@@ -1,0 +1,187 @@
+#include "nav/clg_multigrid.h"
+
+#include <algorithm>
+
+namespace fbn::nav {
+namespace {
+
+/// Damping ω of the block-Jacobi smoother (D⁻¹A has its spectrum in (0, 2); ω < 1 keeps the
+/// smoother convergent and the cycle positive definite).
+constexpr float kSmootherDamping = 0.7f;
+/// Grids whose shorter side is at most this are not coarsened further, px.
+constexpr int kCoarsestSide_px = 4;
+/// Damped block-Jacobi sweeps on the coarsest grid.
+constexpr int kCoarsestSweeps = 8;
+
+/// One row of t = r − A·e (edge weights wr to the right, wd below, α included).
+void ResidualRow(const float* __restrict eu, const float* __restrict ev,
+                 const float* __restrict d11, const float* __restrict d12,
+                 const float* __restrict d22, const float* __restrict wr,
+                 const float* __restrict wd, const float* __restrict ru, const float* __restrict rv,
+                 std::ptrdiff_t pw, int w, float* __restrict tu, float* __restrict tv) {
+  for (int k = 0; k < w; ++k) {
+    const float nu =
+        wr[k - 1] * eu[k - 1] + wr[k] * eu[k + 1] + wd[k - pw] * eu[k - pw] + wd[k] * eu[k + pw];
+    const float nv =
+        wr[k - 1] * ev[k - 1] + wr[k] * ev[k + 1] + wd[k - pw] * ev[k - pw] + wd[k] * ev[k + pw];
+    tu[k] = ru[k] - (d11[k] * eu[k] + d12[k] * ev[k] - nu);
+    tv[k] = rv[k] - (d12[k] * eu[k] + d22[k] * ev[k] - nv);
+  }
+}
+
+/// e += S·t over n entries (S the 2×2 smoother blocks s11, s12, s22).
+void SmoothAdd(const float* __restrict s11, const float* __restrict s12,
+               const float* __restrict s22, const float* __restrict tu, const float* __restrict tv,
+               std::size_t n, float* __restrict eu, float* __restrict ev) {
+  for (std::size_t i = 0; i < n; ++i) {
+    eu[i] += s11[i] * tu[i] + s12[i] * tv[i];
+    ev[i] += s12[i] * tu[i] + s22[i] * tv[i];
+  }
+}
+
+/// e = S·r over n entries.
+void SmoothSet(const float* __restrict s11, const float* __restrict s12,
+               const float* __restrict s22, const float* __restrict ru, const float* __restrict rv,
+               std::size_t n, float* __restrict eu, float* __restrict ev) {
+  for (std::size_t i = 0; i < n; ++i) {
+    eu[i] = s11[i] * ru[i] + s12[i] * rv[i];
+    ev[i] = s12[i] * ru[i] + s22[i] * rv[i];
+  }
+}
+
+std::size_t At(std::ptrdiff_t pw, int l, int k) {
+  return static_cast<std::size_t>((l + 1) * pw + k + 1);
+}
+
+}  // namespace
+
+void ClgMultigrid::Build(int w, int h, const float* d11, const float* d12, const float* d22,
+                         const float* er, const float* ed, float alpha) {
+  std::size_t count = 1;
+  for (int cw = w, ch = h; std::min(cw, ch) > kCoarsestSide_px;
+       cw = (cw + 1) / 2, ch = (ch + 1) / 2)
+    ++count;
+  levels_.resize(count);
+  Level& fine = levels_[0];
+  fine.w = w;
+  fine.h = h;
+  fine.pw = w + 2;
+  fine.plane = static_cast<std::size_t>(fine.pw) * (h + 2);
+  fine.d11.assign(d11, d11 + fine.plane);
+  fine.d12.assign(d12, d12 + fine.plane);
+  fine.d22.assign(d22, d22 + fine.plane);
+  fine.er.resize(fine.plane);
+  fine.ed.resize(fine.plane);
+  for (std::size_t i = 0; i < fine.plane; ++i) {
+    fine.er[i] = alpha * er[i];
+    fine.ed[i] = alpha * ed[i];
+  }
+  for (std::size_t k = 1; k < count; ++k) Coarsen(levels_[k - 1], levels_[k]);
+  for (Level& lv : levels_) {
+    lv.s11.assign(lv.plane, 0.0f);
+    lv.s12.assign(lv.plane, 0.0f);
+    lv.s22.assign(lv.plane, 0.0f);
+    for (std::size_t i = 0; i < lv.plane; ++i) {
+      const float det = lv.d11[i] * lv.d22[i] - lv.d12[i] * lv.d12[i];
+      if (!(det > 0.0f)) continue;  // ghosts (and only they: A is SPD)
+      const float f = kSmootherDamping / det;
+      lv.s11[i] = f * lv.d22[i];
+      lv.s12[i] = -f * lv.d12[i];
+      lv.s22[i] = f * lv.d11[i];
+    }
+    for (std::vector<float>* v : {&lv.r, &lv.e, &lv.t}) v->assign(2 * lv.plane, 0.0f);
+  }
+}
+
+void ClgMultigrid::Coarsen(const Level& f, Level& c) {
+  c.w = (f.w + 1) / 2;
+  c.h = (f.h + 1) / 2;
+  c.pw = c.w + 2;
+  c.plane = static_cast<std::size_t>(c.pw) * (c.h + 2);
+  for (std::vector<float>* v : {&c.d11, &c.d12, &c.d22, &c.er, &c.ed}) v->assign(c.plane, 0.0f);
+  for (int l = 0; l < f.h; ++l) {
+    for (int k = 0; k < f.w; ++k) {
+      const std::size_t i = At(f.pw, l, k);
+      const std::size_t I = At(c.pw, l / 2, k / 2);
+      // Inner edges of the aggregate leave its diagonal (−2g for the ordered pairs); edges
+      // between aggregates add to the coarse edge weight.
+      float inner = 0.0f;
+      if (k + 1 < f.w) {
+        if ((k + 1) / 2 == k / 2) {
+          inner += f.er[i];
+        } else {
+          c.er[I] += f.er[i];
+        }
+      }
+      if (l + 1 < f.h) {
+        if ((l + 1) / 2 == l / 2) {
+          inner += f.ed[i];
+        } else {
+          c.ed[I] += f.ed[i];
+        }
+      }
+      c.d11[I] += f.d11[i] - 2.0f * inner;
+      c.d22[I] += f.d22[i] - 2.0f * inner;
+      c.d12[I] += f.d12[i];
+    }
+  }
+}
+
+void ClgMultigrid::Apply(const float* r, float* z) { Cycle(0, r, z); }
+
+void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
+  Level& lv = levels_[k];
+  const std::size_t n = lv.plane;
+  const float* ru = r;
+  const float* rv = r + n;
+  float* eu = e;
+  float* ev = e + n;
+  float* tu = lv.t.data();
+  float* tv = lv.t.data() + n;
+  // t = r − A·e over the interior (the ghosts of t stay 0).
+  const auto residual = [&]() {
+    for (int l = 0; l < lv.h; ++l) {
+      const std::size_t i0 = At(lv.pw, l, 0);
+      ResidualRow(eu + i0, ev + i0, lv.d11.data() + i0, lv.d12.data() + i0, lv.d22.data() + i0,
+                  lv.er.data() + i0, lv.ed.data() + i0, ru + i0, rv + i0, lv.pw, lv.w, tu + i0,
+                  tv + i0);
+    }
+  };
+  SmoothSet(lv.s11.data(), lv.s12.data(), lv.s22.data(), ru, rv, n, eu, ev);
+  if (k + 1 == levels_.size()) {
+    for (int sweep = 1; sweep < kCoarsestSweeps; ++sweep) {
+      residual();
+      SmoothAdd(lv.s11.data(), lv.s12.data(), lv.s22.data(), tu, tv, n, eu, ev);
+    }
+    return;
+  }
+  residual();
+  Level& c = levels_[k + 1];
+  // Restriction Pᵀ: each coarse pixel sums its aggregate (1 to 4 fine pixels).
+  for (int L = 0; L < c.h; ++L) {
+    const int l0 = 2 * L, l1 = std::min(2 * L + 1, lv.h - 1);
+    for (std::size_t o : {std::size_t{0}, n}) {
+      const float* t0 = lv.t.data() + o + At(lv.pw, l0, 0);
+      const float* t1 = lv.t.data() + o + At(lv.pw, l1, 0);
+      const float row_factor = l1 == l0 ? 0.0f : 1.0f;
+      float* rc = c.r.data() + (o == 0 ? 0 : c.plane) + At(c.pw, L, 0);
+      for (int K = 0; K < c.w; ++K) {
+        // t of the ghost column right of the grid is 0, so an odd width needs no branch.
+        rc[K] = t0[2 * K] + t0[2 * K + 1] + row_factor * (t1[2 * K] + t1[2 * K + 1]);
+      }
+    }
+  }
+  Cycle(k + 1, c.r.data(), c.e.data());
+  // Prolongation P: each fine pixel adds its aggregate's correction.
+  for (int l = 0; l < lv.h; ++l) {
+    for (std::size_t o : {std::size_t{0}, n}) {
+      float* ef = e + o + At(lv.pw, l, 0);
+      const float* ec = c.e.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l / 2, 0);
+      for (int kk = 0; kk < lv.w; ++kk) ef[kk] += ec[kk / 2];
+    }
+  }
+  residual();
+  SmoothAdd(lv.s11.data(), lv.s12.data(), lv.s22.data(), tu, tv, n, eu, ev);
+}
+
+}  // namespace fbn::nav
