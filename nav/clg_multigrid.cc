@@ -13,19 +13,34 @@ constexpr int kCoarsestSide_px = 4;
 /// Damped block-Jacobi sweeps on the coarsest grid.
 constexpr int kCoarsestSweeps = 8;
 
-/// One row of t = r − A·e (edge weights wr to the right, wd below, α included).
+/// One row of t = r − A·e, the edge weights wr (to the right) and wd (below) times scale.
 void ResidualRow(const float* __restrict eu, const float* __restrict ev,
                  const float* __restrict d11, const float* __restrict d12,
                  const float* __restrict d22, const float* __restrict wr,
-                 const float* __restrict wd, const float* __restrict ru, const float* __restrict rv,
-                 std::ptrdiff_t pw, int w, float* __restrict tu, float* __restrict tv) {
+                 const float* __restrict wd, float scale, const float* __restrict ru,
+                 const float* __restrict rv, std::ptrdiff_t pw, int w, float* __restrict tu,
+                 float* __restrict tv) {
   for (int k = 0; k < w; ++k) {
     const float nu =
         wr[k - 1] * eu[k - 1] + wr[k] * eu[k + 1] + wd[k - pw] * eu[k - pw] + wd[k] * eu[k + pw];
     const float nv =
         wr[k - 1] * ev[k - 1] + wr[k] * ev[k + 1] + wd[k - pw] * ev[k - pw] + wd[k] * ev[k + pw];
-    tu[k] = ru[k] - (d11[k] * eu[k] + d12[k] * ev[k] - nu);
-    tv[k] = rv[k] - (d12[k] * eu[k] + d22[k] * ev[k] - nv);
+    tu[k] = ru[k] - (d11[k] * eu[k] + d12[k] * ev[k] - scale * nu);
+    tv[k] = rv[k] - (d12[k] * eu[k] + d22[k] * ev[k] - scale * nv);
+  }
+}
+
+/// ResidualRow with every edge weight 1 (the zero ghosts of e drop missing neighbours).
+void UnitResidualRow(const float* __restrict eu, const float* __restrict ev,
+                     const float* __restrict d11, const float* __restrict d12,
+                     const float* __restrict d22, float scale, const float* __restrict ru,
+                     const float* __restrict rv, std::ptrdiff_t pw, int w, float* __restrict tu,
+                     float* __restrict tv) {
+  for (int k = 0; k < w; ++k) {
+    const float nu = eu[k - 1] + eu[k + 1] + eu[k - pw] + eu[k + pw];
+    const float nv = ev[k - 1] + ev[k + 1] + ev[k - pw] + ev[k + pw];
+    tu[k] = ru[k] - (d11[k] * eu[k] + d12[k] * ev[k] - scale * nu);
+    tv[k] = rv[k] - (d12[k] * eu[k] + d22[k] * ev[k] - scale * nv);
   }
 }
 
@@ -53,52 +68,72 @@ std::size_t At(std::ptrdiff_t pw, int l, int k) {
   return static_cast<std::size_t>((l + 1) * pw + k + 1);
 }
 
+/// v holds size zeros the first time; later calls of the same size keep its contents (whose
+/// ghosts are still 0: no pass writes them).
+void FitZeros(std::vector<float>& v, std::size_t size) {
+  if (v.size() != size) v.assign(size, 0.0f);
+}
+
 }  // namespace
 
+void ClgMultigrid::Level::SetGrid(int width, int height) {
+  w = width;
+  h = height;
+  pw = w + 2;
+  plane = static_cast<std::size_t>(pw) * (h + 2);
+}
+
 void ClgMultigrid::Build(int w, int h, const float* d11, const float* d12, const float* d22,
-                         const float* er, const float* ed, float alpha) {
+                         const float* er, const float* ed, float alpha, bool unit_weights) {
   std::size_t count = 1;
   for (int cw = w, ch = h; std::min(cw, ch) > kCoarsestSide_px;
        cw = (cw + 1) / 2, ch = (ch + 1) / 2)
     ++count;
   levels_.resize(count);
   Level& fine = levels_[0];
-  fine.w = w;
-  fine.h = h;
-  fine.pw = w + 2;
-  fine.plane = static_cast<std::size_t>(fine.pw) * (h + 2);
-  fine.d11.assign(d11, d11 + fine.plane);
-  fine.d12.assign(d12, d12 + fine.plane);
-  fine.d22.assign(d22, d22 + fine.plane);
-  fine.er.resize(fine.plane);
-  fine.ed.resize(fine.plane);
-  for (std::size_t i = 0; i < fine.plane; ++i) {
-    fine.er[i] = alpha * er[i];
-    fine.ed[i] = alpha * ed[i];
-  }
+  fine.SetGrid(w, h);
+  fine.op = {d11, d12, d22, er, ed, alpha, unit_weights};
   for (std::size_t k = 1; k < count; ++k) Coarsen(levels_[k - 1], levels_[k]);
   for (Level& lv : levels_) {
-    lv.s11.assign(lv.plane, 0.0f);
-    lv.s12.assign(lv.plane, 0.0f);
-    lv.s22.assign(lv.plane, 0.0f);
-    for (std::size_t i = 0; i < lv.plane; ++i) {
-      const float det = lv.d11[i] * lv.d22[i] - lv.d12[i] * lv.d12[i];
-      if (!(det > 0.0f)) continue;  // ghosts (and only they: A is SPD)
-      const float f = kSmootherDamping / det;
-      lv.s11[i] = f * lv.d22[i];
-      lv.s12[i] = -f * lv.d12[i];
-      lv.s22[i] = f * lv.d11[i];
+    FitZeros(lv.s11, lv.plane);
+    FitZeros(lv.s12, lv.plane);
+    FitZeros(lv.s22, lv.plane);
+    // Ghost blocks are 0 (det 0) and keep a zero smoother; A is SPD, so no other det is.
+    for (int l = 0; l < lv.h; ++l) {
+      const std::size_t i0 = At(lv.pw, l, 0);
+      const float* __restrict a = lv.op.d11 + i0;
+      const float* __restrict b = lv.op.d12 + i0;
+      const float* __restrict c = lv.op.d22 + i0;
+      float* __restrict s11 = lv.s11.data() + i0;
+      float* __restrict s12 = lv.s12.data() + i0;
+      float* __restrict s22 = lv.s22.data() + i0;
+      for (int k = 0; k < lv.w; ++k) {
+        const float f = kSmootherDamping / (a[k] * c[k] - b[k] * b[k]);
+        s11[k] = f * c[k];
+        s12[k] = -f * b[k];
+        s22[k] = f * a[k];
+      }
     }
-    for (std::vector<float>* v : {&lv.r, &lv.e, &lv.t}) v->assign(2 * lv.plane, 0.0f);
+    FitZeros(lv.t, 2 * lv.plane);
+    if (&lv != &fine) {
+      FitZeros(lv.r, 2 * lv.plane);
+      FitZeros(lv.e, 2 * lv.plane);
+    }
   }
 }
 
 void ClgMultigrid::Coarsen(const Level& f, Level& c) {
-  c.w = (f.w + 1) / 2;
-  c.h = (f.h + 1) / 2;
-  c.pw = c.w + 2;
-  c.plane = static_cast<std::size_t>(c.pw) * (c.h + 2);
-  for (std::vector<float>* v : {&c.d11, &c.d12, &c.d22, &c.er, &c.ed}) v->assign(c.plane, 0.0f);
+  c.SetGrid((f.w + 1) / 2, (f.h + 1) / 2);
+  for (std::vector<float>* v : {&c.own_d11, &c.own_d12, &c.own_d22, &c.own_er, &c.own_ed})
+    v->assign(c.plane, 0.0f);
+  c.op = {c.own_d11.data(),
+          c.own_d12.data(),
+          c.own_d22.data(),
+          c.own_er.data(),
+          c.own_ed.data(),
+          1.0f,
+          false};
+  const float g = f.op.weight_scale;
   for (int l = 0; l < f.h; ++l) {
     for (int k = 0; k < f.w; ++k) {
       const std::size_t i = At(f.pw, l, k);
@@ -107,22 +142,24 @@ void ClgMultigrid::Coarsen(const Level& f, Level& c) {
       // between aggregates add to the coarse edge weight.
       float inner = 0.0f;
       if (k + 1 < f.w) {
+        const float e = g * (f.op.unit_weights ? 1.0f : f.op.er[i]);
         if ((k + 1) / 2 == k / 2) {
-          inner += f.er[i];
+          inner += e;
         } else {
-          c.er[I] += f.er[i];
+          c.own_er[I] += e;
         }
       }
       if (l + 1 < f.h) {
+        const float e = g * (f.op.unit_weights ? 1.0f : f.op.ed[i]);
         if ((l + 1) / 2 == l / 2) {
-          inner += f.ed[i];
+          inner += e;
         } else {
-          c.ed[I] += f.ed[i];
+          c.own_ed[I] += e;
         }
       }
-      c.d11[I] += f.d11[i] - 2.0f * inner;
-      c.d22[I] += f.d22[i] - 2.0f * inner;
-      c.d12[I] += f.d12[i];
+      c.own_d11[I] += f.op.d11[i] - 2.0f * inner;
+      c.own_d22[I] += f.op.d22[i] - 2.0f * inner;
+      c.own_d12[I] += f.op.d12[i];
     }
   }
 }
@@ -142,9 +179,14 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
   const auto residual = [&]() {
     for (int l = 0; l < lv.h; ++l) {
       const std::size_t i0 = At(lv.pw, l, 0);
-      ResidualRow(eu + i0, ev + i0, lv.d11.data() + i0, lv.d12.data() + i0, lv.d22.data() + i0,
-                  lv.er.data() + i0, lv.ed.data() + i0, ru + i0, rv + i0, lv.pw, lv.w, tu + i0,
-                  tv + i0);
+      if (lv.op.unit_weights) {
+        UnitResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
+                        lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0, tv + i0);
+      } else {
+        ResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0, lv.op.er + i0,
+                    lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0,
+                    tv + i0);
+      }
     }
   };
   SmoothSet(lv.s11.data(), lv.s12.data(), lv.s22.data(), ru, rv, n, eu, ev);
@@ -160,10 +202,10 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
   // Restriction Pᵀ: each coarse pixel sums its aggregate (1 to 4 fine pixels).
   for (int L = 0; L < c.h; ++L) {
     const int l0 = 2 * L, l1 = std::min(2 * L + 1, lv.h - 1);
+    const float row_factor = l1 == l0 ? 0.0f : 1.0f;
     for (std::size_t o : {std::size_t{0}, n}) {
       const float* t0 = lv.t.data() + o + At(lv.pw, l0, 0);
       const float* t1 = lv.t.data() + o + At(lv.pw, l1, 0);
-      const float row_factor = l1 == l0 ? 0.0f : 1.0f;
       float* rc = c.r.data() + (o == 0 ? 0 : c.plane) + At(c.pw, L, 0);
       for (int K = 0; K < c.w; ++K) {
         // t of the ghost column right of the grid is 0, so an odd width needs no branch.

@@ -25,9 +25,11 @@ class ClgMultigrid {
  public:
   /// The fine operator on a w×h grid in the padded layout (pw = w + 2): the blocks d11, d12,
   /// d22, and the edge weights g to the right (er) and below (ed), all 0 on the ghosts; alpha
-  /// multiplies the weights. Reuses the buffers of a previous Build.
+  /// multiplies the weights; unit_weights: every g inside the grid is 1 (er, ed are then read
+  /// only to coarsen). The arrays are borrowed, not copied: they must outlive every Apply.
+  /// Reuses the buffers of a previous Build.
   void Build(int w, int h, const float* d11, const float* d12, const float* d22, const float* er,
-             const float* ed, float alpha);
+             const float* ed, float alpha, bool unit_weights);
   /// z = B·r, one V-cycle (B ≈ A⁻¹, symmetric positive definite); r and z are 2·plane long,
   /// ghosts of z are 0.
   void Apply(const float* r, float* z);
@@ -38,7 +40,19 @@ class ClgMultigrid {
     int w = 0, h = 0;
     std::ptrdiff_t pw = 0;
     std::size_t plane = 0;
-    std::vector<float> d11, d12, d22, er, ed;
+    /// The operator: borrowed on the finest grid, own_* on the coarser ones.
+    struct Operator {
+      const float* d11 = nullptr;
+      const float* d12 = nullptr;
+      const float* d22 = nullptr;
+      const float* er = nullptr;
+      const float* ed = nullptr;
+      float weight_scale = 1.0f;  ///< multiplies er, ed (α on the finest grid)
+      bool unit_weights = false;
+    } op;
+    std::vector<float> own_d11, own_d12, own_d22, own_er, own_ed;
+    /// Sets w, h and the padded row pitch and plane size.
+    void SetGrid(int width, int height);
     std::vector<float> s11, s12, s22;  ///< ω·D⁻¹, the smoother
     std::vector<float> r, e, t;  ///< right-hand side, correction, residual (2·plane; r, e unused
                                  ///< on the finest grid, whose vectors are Apply's)

@@ -37,9 +37,13 @@ void Derivatives(const cv::Mat& image, cv::Mat& dx, cv::Mat& dy) {
   cv::filter2D(image, dy, CV_32F, kx.t(), cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
 }
 
+/// Gaussian kernels are truncated at this many σ (OpenCV's default for float images is 4).
+constexpr double kGaussianSupport_sigma = 3.0;
+
 void GaussianIfAny(cv::Mat& m, double sigma_px) {
-  if (sigma_px > 0.0)
-    cv::GaussianBlur(m, m, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REPLICATE);
+  if (sigma_px <= 0.0) return;
+  const int side = 2 * static_cast<int>(std::ceil(kGaussianSupport_sigma * sigma_px)) + 1;
+  cv::GaussianBlur(m, m, cv::Size(side, side), sigma_px, sigma_px, cv::BORDER_REPLICATE);
 }
 
 /// Image 2 sampled at x + w (bilinear) and the mask of pixels whose x + w lies inside.
@@ -266,6 +270,23 @@ void WeightedRow(const float* __restrict pu, const float* __restrict pv, const f
   }
 }
 
+/// The inverses (i11, i12, i22) of n symmetric 2×2 blocks (a11, a12, a22), positive definite.
+void InvertBlocks(const float* __restrict a11, const float* __restrict a12,
+                  const float* __restrict a22, int n, float* __restrict i11, float* __restrict i12,
+                  float* __restrict i22) {
+  for (int k = 0; k < n; ++k) {
+    const float inv_det = 1.0f / (a11[k] * a22[k] - a12[k] * a12[k]);
+    i11[k] = a22[k] * inv_det;
+    i12[k] = -a12[k] * inv_det;
+    i22[k] = a11[k] * inv_det;
+  }
+}
+
+/// v holds size zeros the first time; later calls of the same size keep its contents.
+void FitZeros(std::vector<float>& v, std::size_t size) {
+  if (v.size() != size) v.assign(size, 0.0f);
+}
+
 /// z = M⁻¹·r for n pixels of the block-Jacobi preconditioner (inverse blocks i11, i12, i22).
 void BlockInverse(const float* __restrict i11, const float* __restrict i12,
                   const float* __restrict i22, const float* __restrict ru,
@@ -301,6 +322,9 @@ std::string LkHsFlowOptions::Problems() const {
   }
   if (cg_max_iterations < 1) {
     out << "cg_max_iterations must be >= 1, is " << cg_max_iterations << "\n";
+  }
+  if (cg_max_iterations_finest < 1) {
+    out << "cg_max_iterations_finest must be >= 1, is " << cg_max_iterations_finest << "\n";
   }
   if (!(presmoothing_sigma_px >= 0.0) || !std::isfinite(presmoothing_sigma_px)) {
     out << "presmoothing_sigma_px must be finite and >= 0, is " << presmoothing_sigma_px << "\n";
@@ -379,12 +403,16 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   const std::size_t n = 2 * plane;
   const auto at = [pw](int l) { return static_cast<std::size_t>((l + 1) * pw + 1); };
   const float alpha = static_cast<float>(system.alpha);
-  // Per padded pixel: a11, a22 (the diagonal), a12, the inverse block (i11, i12, i22), and the
-  // edge weights to the right and below (0 across the image border).
-  for (std::vector<float>* v :
-       {&ws.a11, &ws.a22, &ws.a12, &ws.i11, &ws.i12, &ws.i22, &ws.er, &ws.ed})
-    v->assign(plane, 0.0f);
-  for (std::vector<float>* v : {&ws.b, &ws.x, &ws.r, &ws.z, &ws.p, &ws.q}) v->assign(n, 0.0f);
+  // Per padded pixel: a11, a22 (the diagonal), a12, the inverse block (i11, i12, i22; block
+  // Jacobi only), and the edge weights to the right and below (0 across the image border).
+  // Buffers of a workspace used before at this size are not cleared: every pass below writes
+  // the interior only, so their ghosts are still 0.
+  const bool multigrid = preconditioner == ClgPreconditioner::kMultigrid;
+  for (std::vector<float>* v : {&ws.a11, &ws.a22, &ws.a12, &ws.er, &ws.ed}) FitZeros(*v, plane);
+  if (!multigrid) {
+    for (std::vector<float>* v : {&ws.i11, &ws.i12, &ws.i22}) FitZeros(*v, plane);
+  }
+  for (std::vector<float>* v : {&ws.b, &ws.x, &ws.r, &ws.z, &ws.p, &ws.q}) FitZeros(*v, n);
   float* __restrict er = ws.er.data();
   float* __restrict ed = ws.ed.data();
   const bool weighted = !system.edge_right.empty() || !system.edge_down.empty();
@@ -418,9 +446,6 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
     float* __restrict a11 = ws.a11.data() + i0;
     float* __restrict a12 = ws.a12.data() + i0;
     float* __restrict a22 = ws.a22.data() + i0;
-    float* __restrict i11 = ws.i11.data() + i0;
-    float* __restrict i12 = ws.i12.data() + i0;
-    float* __restrict i22 = ws.i22.data() + i0;
     float* __restrict bu = ws.b.data() + i0;
     float* __restrict bv = ws.b.data() + plane + i0;
     for (int k = 0; k < w; ++k) {
@@ -434,16 +459,17 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       a11[k] = j11[k] + alpha * deg;
       a12[k] = j12[k];
       a22[k] = j22[k] + alpha * deg;
-      const float inv_det = 1.0f / (a11[k] * a22[k] - a12[k] * a12[k]);
-      i11[k] = a22[k] * inv_det;
-      i12[k] = -a12[k] * inv_det;
-      i22[k] = a11[k] * inv_det;
     }
   }
   std::fill(ws.x.begin(), ws.x.end(), 0.0f);
-  const bool multigrid = preconditioner == ClgPreconditioner::kMultigrid;
   if (multigrid) {
-    ws.multigrid.Build(w, h, ws.a11.data(), ws.a12.data(), ws.a22.data(), er, ed, alpha);
+    ws.multigrid.Build(w, h, ws.a11.data(), ws.a12.data(), ws.a22.data(), er, ed, alpha, !weighted);
+  } else {
+    for (int l = 0; l < h; ++l) {
+      const std::size_t i0 = at(l);
+      InvertBlocks(ws.a11.data() + i0, ws.a12.data() + i0, ws.a22.data() + i0, w,
+                   ws.i11.data() + i0, ws.i12.data() + i0, ws.i22.data() + i0);
+    }
   }
   const std::vector<float>& b = ws.b;
   ws.r = b;
@@ -611,6 +637,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
     u = cv::Mat::zeros(pyr1.back().size(), CV_32FC1);
     v = cv::Mat::zeros(pyr1.back().size(), CV_32FC1);
   }
+  workspaces_.resize(static_cast<std::size_t>(levels));
   const int finest = std::min(options_.finest_level, levels - 1);
   for (int level = levels - 1; level >= finest; --level) {
     const cv::Mat& i1 = pyr1[static_cast<std::size_t>(level)];
@@ -630,8 +657,10 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       const ClgSystem system = BuildClgSystem(i1, warped, valid, u, v, o.window_sigma_px,
                                               o.smoothness, o.smoothness_epsilon);
       cv::Mat du, dv;
-      const CgResult cg = SolveClgIncrement(system, o.cg_tolerance, o.cg_max_iterations, du, dv,
-                                            false, &workspace_, o.cg_preconditioner);
+      const CgResult cg = SolveClgIncrement(
+          system, o.cg_tolerance,
+          level == finest ? o.cg_max_iterations_finest : o.cg_max_iterations, du, dv, false,
+          &workspaces_[static_cast<std::size_t>(level)], o.cg_preconditioner);
       rep.cg_iterations = cg.iterations;
       rep.cg_relative_residual = cg.relative_residual;
       // Safeguard: take the full step, else half of it, else none, whichever first does not

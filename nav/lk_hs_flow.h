@@ -57,9 +57,12 @@ struct LkHsFlowOptions {
   double smoothness_epsilon = 0.0;
   /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
   int warps_per_level = 1;
-  /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
+  /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after
+  /// cg_max_iterations (cg_max_iterations_finest on the finest level solved, where the coarser
+  /// levels have already found the smooth part of the flow).
   double cg_tolerance = 1e-3;
   int cg_max_iterations = 5;
+  int cg_max_iterations_finest = 3;
   /// The CG's preconditioner.
   ClgPreconditioner cg_preconditioner = ClgPreconditioner::kMultigrid;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
@@ -118,7 +121,7 @@ class LkHsFlow final : public FlowEstimator {
                     const cv::Mat* initial_flow) override;
   LkHsFlowOptions options_;
   LkHsFlowReport report_;
-  ClgWorkspace workspace_;
+  std::vector<ClgWorkspace> workspaces_;  ///< one per pyramid level, kept between calls
 };
 
 /// @name The building blocks of one warp, public for testing.

@@ -197,12 +197,14 @@ TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
   o.median_filter_px = 4;
   o.smoothness_epsilon = -0.1;
   o.finest_level = -1;
+  o.cg_max_iterations_finest = 0;
   const std::string problems = o.Problems();
   EXPECT_NE(problems.find("smoothness"), std::string::npos);
   EXPECT_NE(problems.find("scale_factor"), std::string::npos);
   EXPECT_NE(problems.find("median_filter_px"), std::string::npos);
   EXPECT_NE(problems.find("smoothness_epsilon"), std::string::npos);
   EXPECT_NE(problems.find("finest_level"), std::string::npos);
+  EXPECT_NE(problems.find("cg_max_iterations_finest"), std::string::npos);
   EXPECT_THROW(LkHsFlow{o}, std::invalid_argument);
 }
 
