@@ -344,21 +344,42 @@ void LkHsFlowOptions::Validate() const {
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
                          const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
                          double smoothness_epsilon) {
-  cv::Mat mean = 0.5 * (image1 + image2_warped);
+  const int w = image1.cols, h = image1.rows;
+  cv::Mat mean;
+  cv::addWeighted(image1, 0.5, image2_warped, 0.5, 0.0, mean);
   cv::Mat ix, iy;
   Derivatives(mean, ix, iy);
-  cv::Mat it = image2_warped - image1;
-  const cv::Mat invalid = valid == 0;
-  ix.setTo(0.0f, invalid);
-  iy.setTo(0.0f, invalid);
-  it.setTo(0.0f, invalid);
+  // The products ∇I ∇Iᵀ and ∇I I_t in one pass, 0 where x + w leaves image 2: (j11, j12, j22,
+  // j13) interleaved, so that one Gaussian pass smooths all four, and j23.
+  cv::Mat j4(h, w, CV_32FC4), j23(h, w, CV_32FC1);
+  for (int l = 0; l < h; ++l) {
+    const float* __restrict i1 = image1.ptr<float>(l);
+    const float* __restrict i2 = image2_warped.ptr<float>(l);
+    const unsigned char* __restrict ok = valid.ptr<unsigned char>(l);
+    const float* __restrict dx = ix.ptr<float>(l);
+    const float* __restrict dy = iy.ptr<float>(l);
+    float* __restrict out4 = j4.ptr<float>(l);
+    float* __restrict out1 = j23.ptr<float>(l);
+    for (int k = 0; k < w; ++k) {
+      const float m = ok[k] != 0 ? 1.0f : 0.0f;
+      const float gx = m * dx[k], gy = m * dy[k], gt = m * (i2[k] - i1[k]);
+      out4[4 * k] = gx * gx;
+      out4[4 * k + 1] = gx * gy;
+      out4[4 * k + 2] = gy * gy;
+      out4[4 * k + 3] = gx * gt;
+      out1[k] = gy * gt;
+    }
+  }
+  GaussianIfAny(j4, window_sigma_px);
+  GaussianIfAny(j23, window_sigma_px);
   ClgSystem s;
-  s.j11 = ix.mul(ix);
-  s.j12 = ix.mul(iy);
-  s.j22 = iy.mul(iy);
-  s.j13 = ix.mul(it);
-  s.j23 = iy.mul(it);
-  for (cv::Mat* m : {&s.j11, &s.j12, &s.j22, &s.j13, &s.j23}) GaussianIfAny(*m, window_sigma_px);
+  std::vector<cv::Mat> planes;
+  cv::split(j4, planes);
+  s.j11 = planes[0];
+  s.j12 = planes[1];
+  s.j22 = planes[2];
+  s.j13 = planes[3];
+  s.j23 = j23;
   s.u = u.isContinuous() ? u : u.clone();
   s.v = v.isContinuous() ? v : v.clone();
   s.alpha = alpha;
