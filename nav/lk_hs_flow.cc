@@ -689,7 +689,8 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       rep.step = 0.0;
       for (double step = 1.0; step >= kMinStep; step *= 0.5) {
         cv::Mat cu = u + step * du, cv = v + step * dv;
-        if (o.median_filter_px > 1 && warp + 1 == o.warps_per_level) {
+        if (o.median_filter_px > 1 && warp + 1 == o.warps_per_level &&
+            (level != finest || o.median_on_finest_level)) {
           cv::medianBlur(cu, cu, o.median_filter_px);
           cv::medianBlur(cv, cv, o.median_filter_px);
         }

@@ -50,7 +50,7 @@ struct LkHsFlowOptions {
   /// 0 gives the pure Horn–Schunck data term.
   double window_sigma_px = 2.0;
   /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
-  double smoothness = 0.002;
+  double smoothness = 0.001;
   /// ε of a robust (Charbonnier) smoothness penalty on flow differences, px; 0: quadratic, the
   /// paper's Horn–Schunck. With ε > 0 the edges are reweighted each warp (lagged IRLS), so flow
   /// edges at motion boundaries cost less.
@@ -71,6 +71,9 @@ struct LkHsFlowOptions {
   /// Black, CVPR 2010; a heuristic that removes outliers the quadratic model lets through).
   /// 0 or 1: none; else 3 or 5 (OpenCV's float median takes no more).
   int median_filter_px = 5;
+  /// Whether the median also runs on the finest level solved (false: the coarser levels have
+  /// removed the outliers; at 320×240 it would cost 10 % of the time for 0.003 px of mean EPE).
+  bool median_on_finest_level = false;
 
   /// Every invalid field with its value, one per line; empty when the options are usable.
   std::string Problems() const;
