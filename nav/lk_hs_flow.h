@@ -61,7 +61,7 @@ struct LkHsFlowOptions {
   /// cg_max_iterations (cg_max_iterations_finest on the finest level solved, where the coarser
   /// levels have already found the smooth part of the flow).
   double cg_tolerance = 1e-3;
-  int cg_max_iterations = 5;
+  int cg_max_iterations = 4;
   int cg_max_iterations_finest = 3;
   /// The CG's preconditioner.
   ClgPreconditioner cg_preconditioner = ClgPreconditioner::kMultigrid;
