@@ -70,15 +70,6 @@ void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& wa
   cv::remap(image2, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
 }
 
-/// Σ over 4-neighbour edges of (a_i − a_j)², for a continuous CV_32FC1.
-double EdgeSquares(const cv::Mat& a) {
-  const int w = a.cols, h = a.rows;
-  double sum = 0.0;
-  if (w > 1) sum += cv::norm(a.colRange(1, w), a.colRange(0, w - 1), cv::NORM_L2SQR);
-  if (h > 1) sum += cv::norm(a.rowRange(1, h), a.rowRange(0, h - 1), cv::NORM_L2SQR);
-  return sum;
-}
-
 /// Σ over 4-neighbour edges of ψ(‖w_i − w_j‖²), ψ(s²) = 2ε²(√(1 + s²/ε²) − 1).
 double RobustEdgeSum(const cv::Mat& u, const cv::Mat& v, double epsilon) {
   const double e2 = epsilon * epsilon;
@@ -598,16 +589,31 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
 
 namespace {
 
-/// FlowEnergy of the flow (u, v) given image 2 already warped by it (Warp).
+/// FlowEnergy of the flow (u, v) given image 2 already warped by it (Warp), in one pass.
 double WarpedFlowEnergy(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
                         const cv::Mat& u, const cv::Mat& v, double alpha,
                         double smoothness_epsilon) {
-  cv::Mat diff = image2_warped - image1;
-  diff.setTo(0.0f, valid == 0);
-  if (smoothness_epsilon > 0.0) {
-    return diff.dot(diff) + alpha * RobustEdgeSum(u, v, smoothness_epsilon);
+  using Row = Eigen::Map<const Eigen::ArrayXf>;
+  const int w = image1.cols, h = image1.rows;
+  std::vector<float> diff(static_cast<std::size_t>(w));
+  double data = 0.0, smooth = 0.0;
+  for (int l = 0; l < h; ++l) {
+    const float* i1 = image1.ptr<float>(l);
+    const float* i2 = image2_warped.ptr<float>(l);
+    const unsigned char* ok = valid.ptr<unsigned char>(l);
+    for (int k = 0; k < w; ++k)
+      diff[static_cast<std::size_t>(k)] = ok[k] != 0 ? i2[k] - i1[k] : 0.0f;
+    data += static_cast<double>(Row(diff.data(), w).square().sum());
+    if (smoothness_epsilon > 0.0) continue;
+    for (const cv::Mat* m : {&u, &v}) {
+      const Row row(m->ptr<float>(l), w);
+      smooth += static_cast<double>((row.tail(w - 1) - row.head(w - 1)).square().sum());
+      if (l + 1 < h)
+        smooth += static_cast<double>((Row(m->ptr<float>(l + 1), w) - row).square().sum());
+    }
   }
-  return diff.dot(diff) + alpha * (EdgeSquares(u) + EdgeSquares(v));
+  if (smoothness_epsilon > 0.0) smooth = RobustEdgeSum(u, v, smoothness_epsilon);
+  return data + alpha * smooth;
 }
 
 }  // namespace
