@@ -18,7 +18,8 @@
 ///     (J_ρ + α L) dw = −b_ρ − α L w                                   (per component pair)
 ///
 /// with L the graph Laplacian of the pixel grid (Neumann boundary): (L x)_i = Σ_j∈N(i) (x_i − x_j).
-/// It is solved by conjugate gradients preconditioned by the 2×2 diagonal block of each pixel.
+/// It is solved by conjugate gradients preconditioned by one multigrid V-cycle (ClgMultigrid,
+/// nav/clg_multigrid.h) or by the 2×2 diagonal block of each pixel.
 /// Intensities are used on a 0…1 scale (grey level / 255), so α is in (1/255 grey levels)².
 
 #include <string>
@@ -143,9 +144,10 @@ struct ClgSystem {
 
 /// Builds the system for images on a 0…1 scale (CV_32FC1): image2_warped = I₂(x + w), valid
 /// (CV_8UC1) non-zero where x + w lies inside image 2; the data term is dropped elsewhere.
-/// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂.
-/// With smoothness_epsilon = ε > 0 the edges get the lagged IRLS weights ψ'(‖w_i − w_j‖²) =
-/// ε/√(‖w_i − w_j‖² + ε²) of the current flow (Charbonnier smoothness, FlowEnergy).
+/// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂;
+/// K_ρ is truncated at 3ρ. With smoothness_epsilon = ε > 0 the edges get the lagged IRLS weights
+/// ψ'(‖w_i − w_j‖²) = ε/√(‖w_i − w_j‖² + ε²) of the current flow (Charbonnier smoothness,
+/// FlowEnergy).
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
                          const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
                          double smoothness_epsilon = 0.0);
