@@ -125,7 +125,7 @@ void ClgMultigrid::Build(int w, int h, const float* d11, const float* d12, const
 void ClgMultigrid::Coarsen(const Level& f, Level& c) {
   c.SetGrid((f.w + 1) / 2, (f.h + 1) / 2);
   for (std::vector<float>* v : {&c.own_d11, &c.own_d12, &c.own_d22, &c.own_er, &c.own_ed})
-    v->assign(c.plane, 0.0f);
+    FitZeros(*v, c.plane);
   c.op = {c.own_d11.data(),
           c.own_d12.data(),
           c.own_d22.data(),
@@ -134,32 +134,25 @@ void ClgMultigrid::Coarsen(const Level& f, Level& c) {
           1.0f,
           false};
   const float g = f.op.weight_scale;
-  for (int l = 0; l < f.h; ++l) {
-    for (int k = 0; k < f.w; ++k) {
-      const std::size_t i = At(f.pw, l, k);
-      const std::size_t I = At(c.pw, l / 2, k / 2);
+  // Aggregate (L, K) holds fine rows 2L, 2L + 1 and columns 2K, 2K + 1. Where the grid's side is
+  // odd, the second row or column is the ghost one, whose blocks and weights are 0, and the
+  // weights of the last fine column (to the right) and row (below) are 0 too: so the sums
+  // below need no branches.
+  for (int L = 0; L < c.h; ++L) {
+    const std::size_t r0 = At(f.pw, 2 * L, 0), r1 = r0 + static_cast<std::size_t>(f.pw);
+    const std::size_t R = At(c.pw, L, 0);
+    for (int K = 0; K < c.w; ++K) {
+      const std::size_t a0 = r0 + 2 * static_cast<std::size_t>(K), a1 = a0 + 1;
+      const std::size_t b0 = r1 + 2 * static_cast<std::size_t>(K), b1 = b0 + 1;
+      const std::size_t I = R + static_cast<std::size_t>(K);
       // Inner edges of the aggregate leave its diagonal (−2g for the ordered pairs); edges
-      // between aggregates add to the coarse edge weight.
-      float inner = 0.0f;
-      if (k + 1 < f.w) {
-        const float e = g * (f.op.unit_weights ? 1.0f : f.op.er[i]);
-        if ((k + 1) / 2 == k / 2) {
-          inner += e;
-        } else {
-          c.own_er[I] += e;
-        }
-      }
-      if (l + 1 < f.h) {
-        const float e = g * (f.op.unit_weights ? 1.0f : f.op.ed[i]);
-        if ((l + 1) / 2 == l / 2) {
-          inner += e;
-        } else {
-          c.own_ed[I] += e;
-        }
-      }
-      c.own_d11[I] += f.op.d11[i] - 2.0f * inner;
-      c.own_d22[I] += f.op.d22[i] - 2.0f * inner;
-      c.own_d12[I] += f.op.d12[i];
+      // between aggregates add to the coarse edge weights.
+      const float inner = g * (f.op.er[a0] + f.op.er[b0] + f.op.ed[a0] + f.op.ed[a1]);
+      c.own_d11[I] = f.op.d11[a0] + f.op.d11[a1] + f.op.d11[b0] + f.op.d11[b1] - 2.0f * inner;
+      c.own_d22[I] = f.op.d22[a0] + f.op.d22[a1] + f.op.d22[b0] + f.op.d22[b1] - 2.0f * inner;
+      c.own_d12[I] = f.op.d12[a0] + f.op.d12[a1] + f.op.d12[b0] + f.op.d12[b1];
+      c.own_er[I] = g * (f.op.er[a1] + f.op.er[b1]);
+      c.own_ed[I] = g * (f.op.ed[b0] + f.op.ed[b1]);
     }
   }
 }
