@@ -64,6 +64,16 @@ void SmoothSet(const float* __restrict s11, const float* __restrict s12,
   }
 }
 
+/// fine[k] += coarse[k / 2] for k < w.
+void ProlongRow(const float* __restrict coarse, int w, float* __restrict fine) {
+  const int pairs = w / 2;
+  for (int K = 0; K < pairs; ++K) {
+    fine[2 * K] += coarse[K];
+    fine[2 * K + 1] += coarse[K];
+  }
+  if (w % 2 != 0) fine[w - 1] += coarse[pairs];
+}
+
 std::size_t At(std::ptrdiff_t pw, int l, int k) {
   return static_cast<std::size_t>((l + 1) * pw + k + 1);
 }
@@ -212,7 +222,7 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
     for (std::size_t o : {std::size_t{0}, n}) {
       float* ef = e + o + At(lv.pw, l, 0);
       const float* ec = c.e.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l / 2, 0);
-      for (int kk = 0; kk < lv.w; ++kk) ef[kk] += ec[kk / 2];
+      ProlongRow(ec, lv.w, ef);
     }
   }
   residual();
