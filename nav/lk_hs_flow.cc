@@ -261,6 +261,29 @@ void WeightedRow(const float* __restrict pu, const float* __restrict pv, const f
   }
 }
 
+/// One row of the solver's system: the blocks a = J_ρ + α·deg (deg the weighted degree) and the
+/// right-hand side b = −b_ρ − α L w, from the structure tensor rows, the flow w = (xu, xv) and
+/// the edge weights wr (to the right) and wd (below), padded rows.
+void SystemRow(const float* __restrict j11, const float* __restrict j12,
+               const float* __restrict j22, const float* __restrict j13,
+               const float* __restrict j23, const float* __restrict xu, const float* __restrict xv,
+               const float* __restrict wr, const float* __restrict wd, float alpha,
+               std::ptrdiff_t pw, int w, float* __restrict a11, float* __restrict a12,
+               float* __restrict a22, float* __restrict bu, float* __restrict bv) {
+  for (int k = 0; k < w; ++k) {
+    const float deg = wr[k - 1] + wr[k] + wd[k - pw] + wd[k];
+    const float lu = deg * xu[k] - (wr[k - 1] * xu[k - 1] + wr[k] * xu[k + 1] +
+                                    wd[k - pw] * xu[k - pw] + wd[k] * xu[k + pw]);
+    const float lv = deg * xv[k] - (wr[k - 1] * xv[k - 1] + wr[k] * xv[k + 1] +
+                                    wd[k - pw] * xv[k - pw] + wd[k] * xv[k + pw]);
+    bu[k] = -j13[k] - alpha * lu;
+    bv[k] = -j23[k] - alpha * lv;
+    a11[k] = j11[k] + alpha * deg;
+    a12[k] = j12[k];
+    a22[k] = j22[k] + alpha * deg;
+  }
+}
+
 /// The inverses (i11, i12, i22) of n symmetric 2×2 blocks (a11, a12, a22), positive definite.
 void InvertBlocks(const float* __restrict a11, const float* __restrict a12,
                   const float* __restrict a22, int n, float* __restrict i11, float* __restrict i12,
@@ -446,32 +469,10 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   }
   for (int l = 0; l < h; ++l) {
     const std::size_t i0 = at(l);
-    const float* j11 = system.j11.ptr<float>(l);
-    const float* j12 = system.j12.ptr<float>(l);
-    const float* j22 = system.j22.ptr<float>(l);
-    const float* j13 = system.j13.ptr<float>(l);
-    const float* j23 = system.j23.ptr<float>(l);
-    const float* __restrict xu = x + i0;
-    const float* __restrict xv = x + plane + i0;
-    const float* __restrict wr = er + i0;
-    const float* __restrict wd = ed + i0;
-    float* __restrict a11 = ws.a11.data() + i0;
-    float* __restrict a12 = ws.a12.data() + i0;
-    float* __restrict a22 = ws.a22.data() + i0;
-    float* __restrict bu = ws.b.data() + i0;
-    float* __restrict bv = ws.b.data() + plane + i0;
-    for (int k = 0; k < w; ++k) {
-      const float deg = wr[k - 1] + wr[k] + wd[k - pw] + wd[k];
-      const float lu = deg * xu[k] - (wr[k - 1] * xu[k - 1] + wr[k] * xu[k + 1] +
-                                      wd[k - pw] * xu[k - pw] + wd[k] * xu[k + pw]);
-      const float lv = deg * xv[k] - (wr[k - 1] * xv[k - 1] + wr[k] * xv[k + 1] +
-                                      wd[k - pw] * xv[k - pw] + wd[k] * xv[k + pw]);
-      bu[k] = -j13[k] - alpha * lu;
-      bv[k] = -j23[k] - alpha * lv;
-      a11[k] = j11[k] + alpha * deg;
-      a12[k] = j12[k];
-      a22[k] = j22[k] + alpha * deg;
-    }
+    SystemRow(system.j11.ptr<float>(l), system.j12.ptr<float>(l), system.j22.ptr<float>(l),
+              system.j13.ptr<float>(l), system.j23.ptr<float>(l), x + i0, x + plane + i0, er + i0,
+              ed + i0, alpha, pw, w, ws.a11.data() + i0, ws.a12.data() + i0, ws.a22.data() + i0,
+              ws.b.data() + i0, ws.b.data() + plane + i0);
   }
   std::fill(ws.x.begin(), ws.x.end(), 0.0f);
   if (multigrid) {
