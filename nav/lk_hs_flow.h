@@ -18,7 +18,8 @@
 ///     (J_ρ + α L) dw = −b_ρ − α L w                                   (per component pair)
 ///
 /// with L the graph Laplacian of the pixel grid (Neumann boundary): (L x)_i = Σ_j∈N(i) (x_i − x_j).
-/// It is solved by conjugate gradients preconditioned by the 2×2 diagonal block of each pixel.
+/// It is solved by conjugate gradients preconditioned by one multigrid V-cycle (ClgMultigrid,
+/// nav/clg_multigrid.h) or by the 2×2 diagonal block of each pixel.
 /// Intensities are used on a 0…1 scale (grey level / 255), so α is in (1/255 grey levels)².
 
 #include <string>
@@ -26,36 +27,54 @@
 
 #include <opencv2/core.hpp>
 
+#include "nav/clg_multigrid.h"
 #include "nav/flow.h"
 
 namespace fbn::nav {
+
+/// The preconditioner of the CG (docs/flow.md, "Solver").
+enum class ClgPreconditioner {
+  kBlockJacobi,  ///< the inverse of each pixel's 2×2 diagonal block
+  kMultigrid,    ///< one V-cycle of ClgMultigrid
+};
 
 struct LkHsFlowOptions {
   /// Most pyramid levels (1: no pyramid). Levels whose shorter side would fall below
   /// kMinPyramidSide_px are not built.
   int pyramid_levels = 5;
+  /// The finest level solved (0: full resolution); the flow of that level is upsampled to the
+  /// image size (bilinear), as DIS does with its finest scale.
+  int finest_level = 0;
   /// Size ratio between successive levels, in (0, 1).
   double scale_factor = 0.5;
   /// ρ: σ of the Gaussian window K_ρ of eq. 2.2 (the structure tensor's integration scale), px.
   /// 0 gives the pure Horn–Schunck data term.
   double window_sigma_px = 2.0;
   /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
-  double smoothness = 0.002;
+  double smoothness = 0.001;
   /// ε of a robust (Charbonnier) smoothness penalty on flow differences, px; 0: quadratic, the
   /// paper's Horn–Schunck. With ε > 0 the edges are reweighted each warp (lagged IRLS), so flow
   /// edges at motion boundaries cost less.
   double smoothness_epsilon = 0.0;
   /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
   int warps_per_level = 1;
-  /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after cg_max_iterations.
+  /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after
+  /// cg_max_iterations (cg_max_iterations_finest on the finest level solved, where the coarser
+  /// levels have already found the smooth part of the flow).
   double cg_tolerance = 1e-3;
-  int cg_max_iterations = 40;
+  int cg_max_iterations = 4;
+  int cg_max_iterations_finest = 3;
+  /// The CG's preconditioner.
+  ClgPreconditioner cg_preconditioner = ClgPreconditioner::kMultigrid;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
   double presmoothing_sigma_px = 0.5;
   /// Side of a median filter applied to the flow after each level's last warp (Sun, Roth and
   /// Black, CVPR 2010; a heuristic that removes outliers the quadratic model lets through).
   /// 0 or 1: none; else 3 or 5 (OpenCV's float median takes no more).
   int median_filter_px = 5;
+  /// Whether the median also runs on the finest level solved (false: the coarser levels have
+  /// removed the outliers; at 320×240 it would cost 10 % of the time for 0.003 px of mean EPE).
+  bool median_on_finest_level = false;
 
   /// Every invalid field with its value, one per line; empty when the options are usable.
   std::string Problems() const;
@@ -85,6 +104,13 @@ struct LkHsFlowReport {
   std::vector<WarpReport> warps;  ///< coarsest level first, in the order solved
 };
 
+/// The buffers of SolveClgIncrement, kept between calls so that they are not allocated (and
+/// faulted in) per warp; contents are scratch.
+struct ClgWorkspace {
+  std::vector<float> a11, a22, a12, i11, i12, i22, er, ed, b, x, r, z, p, q;
+  ClgMultigrid multigrid;
+};
+
 class LkHsFlow final : public FlowEstimator {
  public:
   /// Throws std::invalid_argument if the options are invalid.
@@ -99,6 +125,7 @@ class LkHsFlow final : public FlowEstimator {
                     const cv::Mat* initial_flow) override;
   LkHsFlowOptions options_;
   LkHsFlowReport report_;
+  std::vector<ClgWorkspace> workspaces_;  ///< one per pyramid level, kept between calls
 };
 
 /// @name The building blocks of one warp, public for testing.
@@ -117,9 +144,10 @@ struct ClgSystem {
 
 /// Builds the system for images on a 0…1 scale (CV_32FC1): image2_warped = I₂(x + w), valid
 /// (CV_8UC1) non-zero where x + w lies inside image 2; the data term is dropped elsewhere.
-/// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂.
-/// With smoothness_epsilon = ε > 0 the edges get the lagged IRLS weights ψ'(‖w_i − w_j‖²) =
-/// ε/√(‖w_i − w_j‖² + ε²) of the current flow (Charbonnier smoothness, FlowEnergy).
+/// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂;
+/// K_ρ is truncated at 3ρ. With smoothness_epsilon = ε > 0 the edges get the lagged IRLS weights
+/// ψ'(‖w_i − w_j‖²) = ε/√(‖w_i − w_j‖² + ε²) of the current flow (Charbonnier smoothness,
+/// FlowEnergy).
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
                          const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
                          double smoothness_epsilon = 0.0);
@@ -138,9 +166,12 @@ struct CgResult {
   std::vector<double> model_energy;
 };
 
-/// Solves A·dw = rhs by block-Jacobi preconditioned CG from dw = 0; writes du, dv (CV_32FC1).
+/// Solves A·dw = rhs by preconditioned CG from dw = 0; writes du, dv (CV_32FC1).
+/// workspace: reused buffers (nullptr: local ones).
 CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_iterations,
-                           cv::Mat& du, cv::Mat& dv, bool record_model_energy = false);
+                           cv::Mat& du, cv::Mat& dv, bool record_model_energy = false,
+                           ClgWorkspace* workspace = nullptr,
+                           ClgPreconditioner preconditioner = ClgPreconditioner::kBlockJacobi);
 
 /// The nonlinear energy of flow (CV_32FC2) on images on a 0…1 scale: Σ (I₂(x + w) − I₁)² over
 /// pixels whose x + w lies inside image 2, plus α Σ_edges ‖w_i − w_j‖².
