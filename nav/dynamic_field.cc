@@ -17,24 +17,28 @@ constexpr double kUnitCurrent_A = 1.0;
 
 double FaceWeight(double rho_a, double rho_b) { return 2.0 * rho_a * rho_b / (rho_a + rho_b); }
 
-// The conducting cells 4-connected to `seed`.
-cv::Mat RegionOf(const cv::Mat& conductivity, GridCell seed) {
-  cv::Mat region = cv::Mat::zeros(conductivity.size(), CV_8UC1);
-  std::deque<GridCell> queue{seed};
+// region = 1 on the conducting cells 4-connected to `seed` (breadth-first, `queue` as scratch).
+void FillRegion(const cv::Mat& conductivity, GridCell seed, cv::Mat& region,
+                std::vector<int>& queue) {
+  const int w = conductivity.cols, h = conductivity.rows;
+  region.create(conductivity.size(), CV_8UC1);
+  region.setTo(0);
+  queue.clear();
+  queue.push_back(seed.y * w + seed.x);
   region.at<std::uint8_t>(seed.y, seed.x) = 1;
-  constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
-  while (!queue.empty()) {
-    const GridCell c = queue.front();
-    queue.pop_front();
-    for (int k = 0; k < 4; ++k) {
-      const GridCell n{c.x + kDx[k], c.y + kDy[k]};
-      if (IsConducting(conductivity, n) && !region.at<std::uint8_t>(n.y, n.x)) {
-        region.at<std::uint8_t>(n.y, n.x) = 1;
-        queue.push_back(n);
-      }
-    }
+  const auto visit = [&](int x, int y) {
+    std::uint8_t& in = region.ptr<std::uint8_t>(y)[x];
+    if (in || conductivity.ptr<double>(y)[x] < kBlockedConductivity) return;
+    in = 1;
+    queue.push_back(y * w + x);
+  };
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const int x = queue[head] % w, y = queue[head] / w;
+    if (x + 1 < w) visit(x + 1, y);
+    if (x > 0) visit(x - 1, y);
+    if (y + 1 < h) visit(x, y + 1);
+    if (y > 0) visit(x, y - 1);
   }
-  return region;
 }
 
 struct Faces {
@@ -61,29 +65,38 @@ Faces FieldFaces(const cv::Mat& conductivity, const cv::Mat& region) {
 
 void FillCellCurrents(DynamicField& field) {
   const cv::Size size = field.flux_x.size();
-  field.current_x = cv::Mat::zeros(size, CV_64FC1);
-  field.current_y = cv::Mat::zeros(size, CV_64FC1);
+  field.current_x.create(size, CV_64FC1);
+  field.current_y.create(size, CV_64FC1);
   for (int y = 0; y < size.height; ++y) {
+    const double* fx = field.flux_x.ptr<double>(y);
+    const double* fy = field.flux_y.ptr<double>(y);
+    const double* fy_up = y > 0 ? field.flux_y.ptr<double>(y - 1) : nullptr;
+    double* jx = field.current_x.ptr<double>(y);
+    double* jy = field.current_y.ptr<double>(y);
     for (int x = 0; x < size.width; ++x) {
-      const double left = x > 0 ? field.flux_x.at<double>(y, x - 1) : 0.0;
-      const double up = y > 0 ? field.flux_y.at<double>(y - 1, x) : 0.0;
-      field.current_x.at<double>(y, x) = 0.5 * (left + field.flux_x.at<double>(y, x));
-      field.current_y.at<double>(y, x) = 0.5 * (up + field.flux_y.at<double>(y, x));
+      jx[x] = 0.5 * ((x > 0 ? fx[x - 1] : 0.0) + fx[x]);
+      jy[x] = 0.5 * ((fy_up ? fy_up[x] : 0.0) + fy[x]);
     }
   }
 }
 
 void SolvePotentialForm(const cv::Mat& conductivity, GridCell source, GridCell drain,
-                        const Faces& faces, const DynamicFieldOptions& options,
+                        const DynamicFieldOptions& options, DynamicFieldWorkspace& workspace,
                         DynamicField& field) {
   const int w = conductivity.cols, h = conductivity.rows;
-  GridLaplacian a(w, h);
+  GridLaplacian& a = workspace.laplacian;
+  if (a.width != w || a.height != h) a.Reset(w, h);
   for (int y = 0; y < h; ++y) {
+    const double* rho = conductivity.ptr<double>(y);
+    const double* rho_down = y + 1 < h ? conductivity.ptr<double>(y + 1) : nullptr;
+    const std::uint8_t* in = field.in_field.ptr<std::uint8_t>(y);
+    const std::uint8_t* in_down = y + 1 < h ? field.in_field.ptr<std::uint8_t>(y + 1) : nullptr;
     for (int x = 0; x < w; ++x) {
       const int i = y * w + x;
-      a.active[i] = field.in_field.at<std::uint8_t>(y, x);
-      a.weight_x[i] = faces.weight_x.at<double>(y, x);
-      a.weight_y[i] = faces.weight_y.at<double>(y, x);
+      a.active[i] = in[x];
+      a.diagonal_extra[i] = 0.0;
+      a.weight_x[i] = in[x] && x + 1 < w && in[x + 1] ? FaceWeight(rho[x], rho[x + 1]) : 0.0;
+      a.weight_y[i] = in[x] && in_down && in_down[x] ? FaceWeight(rho[x], rho_down[x]) : 0.0;
     }
   }
   // φ = 0 at the drain: its faces become Dirichlet couplings of its neighbours.
@@ -94,40 +107,39 @@ void SolvePotentialForm(const cv::Mat& conductivity, GridCell source, GridCell d
   if (drain.y + 1 < h) a.diagonal_extra[d + w] += a.weight_y[d];
   if (drain.y > 0) a.diagonal_extra[d - w] += a.weight_y[d - w];
 
-  std::vector<double> b(static_cast<size_t>(w) * h, 0.0), phi;
+  std::vector<double>& b = workspace.rhs;
+  std::vector<double>& phi = workspace.potential;
+  b.assign(static_cast<size_t>(w) * h, 0.0);
   b[source.y * w + source.x] = kUnitCurrent_A;
+  phi.clear();  // a zero initial guess
   GridSolverOptions solver;
   solver.relative_tolerance = options.relative_tolerance;
   solver.max_iterations = options.max_iterations;
-  const GridSolveResult solved = SolveGridLaplacian(a, b, phi, solver);
+  const GridSolveResult solved = workspace.solver.Solve(a, b, phi, solver);
   field.iterations = solved.iterations;
   field.solver_relative_residual = solved.relative_residual;
   field.status = solved.converged ? PlanStatus::kOk : PlanStatus::kNotConverged;
 
-  field.potential = cv::Mat::zeros(h, w, CV_64FC1);
+  // F = w(φ_i − φ_n); the drain's faces keep their weights (φ_drain = 0).
+  field.potential.create(h, w, CV_64FC1);
+  field.flux_x.create(h, w, CV_64FC1);
+  field.flux_y.create(h, w, CV_64FC1);
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) field.potential.at<double>(y, x) = phi[y * w + x];
-  }
-  field.flux_x = cv::Mat::zeros(h, w, CV_64FC1);
-  field.flux_y = cv::Mat::zeros(h, w, CV_64FC1);
-  for (int y = 0; y < h; ++y) {
+    double* p = field.potential.ptr<double>(y);
+    double* fx = field.flux_x.ptr<double>(y);
+    double* fy = field.flux_y.ptr<double>(y);
     for (int x = 0; x < w; ++x) {
-      const double p = field.potential.at<double>(y, x);
-      if (x + 1 < w) {
-        field.flux_x.at<double>(y, x) =
-            faces.weight_x.at<double>(y, x) * (p - field.potential.at<double>(y, x + 1));
-      }
-      if (y + 1 < h) {
-        field.flux_y.at<double>(y, x) =
-            faces.weight_y.at<double>(y, x) * (p - field.potential.at<double>(y + 1, x));
-      }
+      const int i = y * w + x;
+      p[x] = phi[i];
+      fx[x] = x + 1 < w ? a.weight_x[i] * (phi[i] - phi[i + 1]) : 0.0;
+      fy[x] = y + 1 < h ? a.weight_y[i] * (phi[i] - phi[i + w]) : 0.0;
     }
   }
 }
 
 void SolveLeastSquaresForm(const cv::Mat& conductivity, GridCell source, GridCell drain,
                            const Faces& faces, const DynamicFieldOptions& options,
-                           DynamicField& field) {
+                           DynamicFieldWorkspace& workspace, DynamicField& field) {
   const int w = conductivity.cols, h = conductivity.rows;
   // Unknowns: one flux per face in the field.
   cv::Mat id_x(h, w, CV_32SC1, cv::Scalar(-1)), id_y(h, w, CV_32SC1, cv::Scalar(-1));
@@ -205,7 +217,7 @@ void SolveLeastSquaresForm(const cv::Mat& conductivity, GridCell source, GridCel
   if (options.least_squares_warm_start) {
     DynamicField potential;
     potential.in_field = field.in_field;
-    SolvePotentialForm(conductivity, source, drain, faces, options, potential);
+    SolvePotentialForm(conductivity, source, drain, options, workspace, potential);
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
         if (const int f = id_x.at<int>(y, x); f >= 0) guess[f] = potential.flux_x.at<double>(y, x);
@@ -268,25 +280,34 @@ double Median(std::vector<double> v) {
 
 DynamicField SolveDynamicField(const cv::Mat& conductivity, GridCell source, GridCell drain,
                                const DynamicFieldOptions& options) {
+  DynamicFieldWorkspace workspace;
   DynamicField field;
-  field.in_field = RegionOf(conductivity, source);
-  const cv::Size size = conductivity.size();
+  SolveDynamicField(conductivity, source, drain, options, workspace, field);
+  return field;
+}
+
+void SolveDynamicField(const cv::Mat& conductivity, GridCell source, GridCell drain,
+                       const DynamicFieldOptions& options, DynamicFieldWorkspace& workspace,
+                       DynamicField& field) {
+  field.iterations = 0;
+  field.solver_relative_residual = 0.0;
+  FillRegion(conductivity, source, field.in_field, workspace.queue);
   if (!field.in_field.at<std::uint8_t>(drain.y, drain.x)) {
     field.status = PlanStatus::kNoPath;
-    field.potential = cv::Mat::zeros(size, CV_64FC1);
-    field.flux_x = cv::Mat::zeros(size, CV_64FC1);
-    field.flux_y = cv::Mat::zeros(size, CV_64FC1);
+    for (cv::Mat* m : {&field.potential, &field.flux_x, &field.flux_y}) {
+      m->create(conductivity.size(), CV_64FC1);
+      m->setTo(0.0);
+    }
     FillCellCurrents(field);
-    return field;
+    return;
   }
-  const Faces faces = FieldFaces(conductivity, field.in_field);
   if (options.form == FieldForm::kPotential) {
-    SolvePotentialForm(conductivity, source, drain, faces, options, field);
+    SolvePotentialForm(conductivity, source, drain, options, workspace, field);
   } else {
-    SolveLeastSquaresForm(conductivity, source, drain, faces, options, field);
+    const Faces faces = FieldFaces(conductivity, field.in_field);
+    SolveLeastSquaresForm(conductivity, source, drain, faces, options, workspace, field);
   }
   FillCellCurrents(field);
-  return field;
 }
 
 FieldDiagnostics DiagnoseField(const DynamicField& field, const cv::Mat& conductivity,

@@ -27,8 +27,11 @@
 ///    normal equations (eq. 2.11–2.14) are SPD for λ > 0 and are solved by CG with an
 ///    incomplete-Cholesky preconditioner. φ is recovered by integrating F/w from the drain.
 
+#include <vector>
+
 #include <opencv2/core.hpp>
 
+#include "nav/grid_laplacian_solver.h"
 #include "nav/planner.h"
 
 namespace fbn::nav {
@@ -59,9 +62,24 @@ struct DynamicField {
   double solver_relative_residual = 0.0;
 };
 
+/// Scratch buffers of SolveDynamicField, kept between solves so that a solve on a grid of the
+/// size of the previous one allocates nothing. Holds no results; not thread-safe.
+struct DynamicFieldWorkspace {
+  GridLaplacian laplacian;  ///< the potential form's operator, drain pinned
+  GridLaplacianSolver solver;
+  std::vector<double> rhs, potential;  ///< flat y·width + x
+  std::vector<int> queue;              ///< flood fill of the source's region
+};
+
 /// Solves for the field. `conductivity` as in planner.h; source and drain conducting cells.
 DynamicField SolveDynamicField(const cv::Mat& conductivity, GridCell source, GridCell drain,
                                const DynamicFieldOptions& options = {});
+
+/// The same into `field`, reusing its matrices and the workspace's buffers (the result is
+/// identical to the function above).
+void SolveDynamicField(const cv::Mat& conductivity, GridCell source, GridCell drain,
+                       const DynamicFieldOptions& options, DynamicFieldWorkspace& workspace,
+                       DynamicField& field);
 
 /// Checks of a solved field against eq. 2.7 and 2.9.
 struct FieldDiagnostics {

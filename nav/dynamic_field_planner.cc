@@ -5,7 +5,8 @@ namespace fbn::nav {
 PlanResult DynamicFieldPlanner::DoPlan(const cv::Mat& conductivity, GridCell start,
                                        GridCell goal) const {
   PlanResult result;
-  const DynamicField field = SolveDynamicField(conductivity, start, goal, options_.field);
+  SolveDynamicField(conductivity, start, goal, options_.field, workspace_, field_);
+  const DynamicField& field = field_;
   result.solver_iterations = field.iterations;
   if (field.status != PlanStatus::kOk) {
     result.status = field.status;

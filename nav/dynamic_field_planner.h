@@ -14,6 +14,9 @@ struct DynamicFieldPlannerOptions {
   PathSearchOptions search;
 };
 
+/// Keeps the field and its solver's workspace between Plan() calls (scratch, no state that
+/// changes results): repeated plans on grids of one size allocate no field buffers. Plan() on
+/// one object is therefore not thread-safe; use one planner per thread.
 class DynamicFieldPlanner final : public Planner {
  public:
   explicit DynamicFieldPlanner(DynamicFieldPlannerOptions options = {}) : options_(options) {}
@@ -22,6 +25,8 @@ class DynamicFieldPlanner final : public Planner {
  private:
   PlanResult DoPlan(const cv::Mat& conductivity, GridCell start, GridCell goal) const override;
   DynamicFieldPlannerOptions options_;
+  mutable DynamicFieldWorkspace workspace_;
+  mutable DynamicField field_;
 };
 
 }  // namespace fbn::nav

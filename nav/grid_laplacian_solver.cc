@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 
@@ -25,122 +26,139 @@ double Dot(const std::vector<double>& a, const std::vector<double>& b) {
   return (s0 + s1) + (s2 + s3);
 }
 
+// One level of the hierarchy, stored with a one-cell halo: cell (x, y) at (y + 1)·stride + x + 1,
+// stride = width + 2. Every halo entry is zero and stays zero (only real cells are written), and
+// faces towards inactive cells and across the border have zero weight, so stencils need no tests.
 struct Level {
-  GridLaplacian op;  // faces towards inactive cells and beyond the border zeroed
-  std::vector<double> diagonal;
-  std::vector<double> inverse_diagonal;
-  std::vector<double> x, b, r;  // work vectors
+  int width = 0;
+  int height = 0;
+  int stride = 0;
+  std::vector<std::uint8_t> active;
+  std::vector<double> weight_x, weight_y, diagonal_extra;
+  std::vector<double> diagonal, inverse_diagonal;  // zero on inactive cells
+  std::vector<double> x, b, r;                     // iterate, right-hand side, residual
+
+  int Index(int xx, int yy) const { return (yy + 1) * stride + xx + 1; }
+  int First() const { return Index(0, 0); }
+  int End() const { return Index(width - 1, height - 1) + 1; }
+
+  // Reallocates (zeroed) only when the size changes.
+  void Resize(int w, int h) {
+    if (w == width && h == height) return;
+    width = w;
+    height = h;
+    stride = w + 2;
+    const size_t n = static_cast<size_t>(w + 2) * static_cast<size_t>(h + 2);
+    active.assign(n, 0);
+    for (std::vector<double>* v :
+         {&weight_x, &weight_y, &diagonal_extra, &diagonal, &inverse_diagonal, &x, &b, &r}) {
+      v->assign(n, 0.0);
+    }
+  }
 };
 
-GridLaplacian Coarsen(const GridLaplacian& fine) {
-  const int wc = (fine.width + 1) / 2, hc = (fine.height + 1) / 2;
-  GridLaplacian c(wc, hc);
-  const int w = fine.width;
-  for (int y = 0; y < fine.height; ++y) {
-    for (int x = 0; x < fine.width; ++x) {
-      const int i = y * w + x;
-      if (!fine.active[i]) continue;
-      const int ci = (y / 2) * wc + x / 2;
-      c.active[ci] = 1;
-      c.diagonal_extra[ci] += kCoarseOperatorScale * fine.diagonal_extra[i];
-      // Faces that cross aggregate boundaries carry over; faces inside an aggregate vanish.
-      if (x + 1 < fine.width && (x % 2) == 1 && fine.active[i + 1]) {
-        c.weight_x[ci] += kCoarseOperatorScale * fine.weight_x[i];
-      }
-      if (y + 1 < fine.height && (y % 2) == 1 && fine.active[i + w]) {
-        c.weight_y[ci] += kCoarseOperatorScale * fine.weight_y[i];
-      }
-    }
-  }
-  return c;
-}
-
-std::vector<double> InverseDiagonal(const GridLaplacian& a) {
-  const int w = a.width;
-  std::vector<double> inv(a.active.size(), 0.0);
-  for (int y = 0; y < a.height; ++y) {
+// The finest level from the caller's operator, faces towards inactive cells zeroed.
+void LoadFinest(const GridLaplacian& a, Level& level) {
+  const int w = a.width, h = a.height;
+  level.Resize(w, h);
+  for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      const int i = y * w + x;
-      if (!a.active[i]) continue;
-      double d = a.diagonal_extra[i];
-      if (x + 1 < w && a.active[i + 1]) d += a.weight_x[i];
-      if (x > 0 && a.active[i - 1]) d += a.weight_x[i - 1];
-      if (y + 1 < a.height && a.active[i + w]) d += a.weight_y[i];
-      if (y > 0 && a.active[i - w]) d += a.weight_y[i - w];
-      inv[i] = d > 0.0 ? 1.0 / d : 0.0;
-    }
-  }
-  return inv;
-}
-
-// One Gauss-Seidel pass over the cells of one colour ((x + y) % 2 == colour). Faces towards
-// inactive cells and beyond the border have zero weight and inactive cells a zero inverse
-// diagonal, so inner rows need no tests: x ± 1 past a row end reads the neighbouring row
-// through a zero weight.
-void SweepColour(const Level& level, std::vector<double>& x, const std::vector<double>& b,
-                 int colour) {
-  const GridLaplacian& a = level.op;
-  const int w = a.width, h = a.height;
-  const double* wx = a.weight_x.data();
-  const double* wy = a.weight_y.data();
-  const double* inv = level.inverse_diagonal.data();
-  double* u = x.data();
-  const double* f = b.data();
-  for (int yy = 0; yy < h; ++yy) {
-    const bool inner = yy > 0 && yy + 1 < h;
-    for (int xx = (yy + colour) % 2; xx < w; xx += 2) {
-      const int i = yy * w + xx;
-      double s = f[i];
-      if (inner) {
-        s += wx[i] * u[i + 1] + wx[i - 1] * u[i - 1] + wy[i] * u[i + w] + wy[i - w] * u[i - w];
-      } else {
-        if (xx + 1 < w || yy + 1 < h) s += wx[i] * u[i + 1];
-        if (i > 0) s += wx[i - 1] * u[i - 1];
-        if (yy + 1 < h) s += wy[i] * u[i + w];
-        if (yy > 0) s += wy[i - w] * u[i - w];
-      }
-      u[i] = s * inv[i];
+      const int i = y * w + x, j = level.Index(x, y);
+      const bool on = a.active[i] != 0;
+      level.active[j] = on;
+      level.weight_x[j] = on && x + 1 < w && a.active[i + 1] ? a.weight_x[i] : 0.0;
+      level.weight_y[j] = on && y + 1 < h && a.active[i + w] ? a.weight_y[i] : 0.0;
+      level.diagonal_extra[j] = on ? a.diagonal_extra[i] : 0.0;
     }
   }
 }
 
-// out = A·u for a level's (zeroed) operator.
-void ApplyLevel(const Level& level, const std::vector<double>& x, std::vector<double>& out) {
-  const GridLaplacian& a = level.op;
-  const int w = a.width, h = a.height;
-  const double* wx = a.weight_x.data();
-  const double* wy = a.weight_y.data();
-  const double* d = level.diagonal.data();
-  const double* u = x.data();
-  out.resize(x.size());
-  double* o = out.data();
-  for (int yy = 0; yy < h; ++yy) {
-    const bool inner = yy > 0 && yy + 1 < h;
-    for (int xx = 0; xx < w; ++xx) {
-      const int i = yy * w + xx;
-      double s = d[i] * u[i];
-      if (inner) {
-        s -= wx[i] * u[i + 1] + wx[i - 1] * u[i - 1] + wy[i] * u[i + w] + wy[i - w] * u[i - w];
-      } else {
-        if (xx + 1 < w || yy + 1 < h) s -= wx[i] * u[i + 1];
-        if (i > 0) s -= wx[i - 1] * u[i - 1];
-        if (yy + 1 < h) s -= wy[i] * u[i + w];
-        if (yy > 0) s -= wy[i - w] * u[i - w];
-      }
-      o[i] = s;
+// The 2×2 aggregate (xc, yc) holds fine cells f, f + 1, f + s, f + s + 1 (halo where the fine
+// grid has odd size: zero, inactive). Faces inside an aggregate vanish; the others carry over.
+void Coarsen(const Level& fine, Level& coarse) {
+  coarse.Resize((fine.width + 1) / 2, (fine.height + 1) / 2);
+  const int s = fine.stride;
+  for (int yc = 0; yc < coarse.height; ++yc) {
+    for (int xc = 0; xc < coarse.width; ++xc) {
+      const int c = coarse.Index(xc, yc), f = fine.Index(2 * xc, 2 * yc);
+      coarse.active[c] =
+          fine.active[f] | fine.active[f + 1] | fine.active[f + s] | fine.active[f + s + 1];
+      coarse.diagonal_extra[c] =
+          kCoarseOperatorScale * (fine.diagonal_extra[f] + fine.diagonal_extra[f + 1] +
+                                  fine.diagonal_extra[f + s] + fine.diagonal_extra[f + s + 1]);
+      coarse.weight_x[c] = kCoarseOperatorScale * (fine.weight_x[f + 1] + fine.weight_x[f + s + 1]);
+      coarse.weight_y[c] = kCoarseOperatorScale * (fine.weight_y[f + s] + fine.weight_y[f + s + 1]);
+    }
+  }
+}
+
+void ComputeDiagonal(Level& level) {
+  const int s = level.stride;
+  const double* wx = level.weight_x.data();
+  const double* wy = level.weight_y.data();
+  for (int j = level.First(); j < level.End(); ++j) {
+    const double d = level.diagonal_extra[j] + wx[j] + wx[j - 1] + wy[j] + wy[j - s];
+    level.diagonal[j] = d;
+    level.inverse_diagonal[j] = d > 0.0 ? 1.0 / d : 0.0;
+  }
+}
+
+long ActiveCount(const Level& level) {
+  return std::count(level.active.begin(), level.active.end(), std::uint8_t{1});
+}
+
+// out = A·u over the real cells (halo columns between rows come out zero).
+void ApplyLevel(const Level& level, const std::vector<double>& in, std::vector<double>& out) {
+  const int s = level.stride;
+  const double* __restrict wx = level.weight_x.data();
+  const double* __restrict wy = level.weight_y.data();
+  const double* __restrict d = level.diagonal.data();
+  const double* __restrict u = in.data();
+  double* __restrict o = out.data();
+  for (int j = level.First(); j < level.End(); ++j) {
+    o[j] = d[j] * u[j] -
+           (wx[j] * u[j + 1] + wx[j - 1] * u[j - 1] + wy[j] * u[j + s] + wy[j - s] * u[j - s]);
+  }
+}
+
+// One Gauss-Seidel pass over the cells of one colour ((x + y) % 2 == colour). From a zero
+// iterate (`from_zero`) the neighbours, all of the other colour, contribute nothing.
+void SweepColour(const Level& level, const double* __restrict f, double* __restrict u, int colour,
+                 bool from_zero) {
+  const int s = level.stride;
+  const double* __restrict wx = level.weight_x.data();
+  const double* __restrict wy = level.weight_y.data();
+  const double* __restrict inv = level.inverse_diagonal.data();
+  for (int yy = 0; yy < level.height; ++yy) {
+    const int row = level.Index(0, yy);
+    const int end = row + level.width;
+    if (from_zero) {
+      for (int j = row + ((yy + colour) & 1); j < end; j += 2) u[j] = f[j] * inv[j];
+      continue;
+    }
+    for (int j = row + ((yy + colour) & 1); j < end; j += 2) {
+      u[j] = (f[j] + wx[j] * u[j + 1] + wx[j - 1] * u[j - 1] + wy[j] * u[j + s] +
+              wy[j - s] * u[j - s]) *
+             inv[j];
     }
   }
 }
 
 }  // namespace
 
-GridLaplacian::GridLaplacian(int width_cells, int height_cells)
-    : width(width_cells),
-      height(height_cells),
-      active(static_cast<size_t>(width_cells) * height_cells, 0),
-      weight_x(active.size(), 0.0),
-      weight_y(active.size(), 0.0),
-      diagonal_extra(active.size(), 0.0) {}
+GridLaplacian::GridLaplacian(int width_cells, int height_cells) {
+  Reset(width_cells, height_cells);
+}
+
+void GridLaplacian::Reset(int width_cells, int height_cells) {
+  width = width_cells;
+  height = height_cells;
+  const size_t n = static_cast<size_t>(width_cells) * static_cast<size_t>(height_cells);
+  active.assign(n, 0);
+  weight_x.assign(n, 0.0);
+  weight_y.assign(n, 0.0);
+  diagonal_extra.assign(n, 0.0);
+}
 
 void GridLaplacian::Apply(const std::vector<double>& u, std::vector<double>& out) const {
   out.assign(active.size(), 0.0);
@@ -158,204 +176,204 @@ void GridLaplacian::Apply(const std::vector<double>& u, std::vector<double>& out
   }
 }
 
-namespace {
+struct GridLaplacianSolver::Workspace {
+  std::vector<Level> levels;  // levels[0] the caller's grid; only the first `depth` are in use
+  size_t depth = 0;
+  std::vector<double> u, r, z, p, q;  // CG vectors, in the finest level's halo layout
+  std::vector<int> coarse_index;      // coarsest level: cell → dense row, −1 if inactive
+  Eigen::MatrixXd coarse_matrix;
+  Eigen::LDLT<Eigen::MatrixXd> coarse_solver;
+  Eigen::VectorXd coarse_rhs;
 
-// Weights towards inactive cells are zeroed so the smoother needs no activity test per face.
-GridLaplacian WithInactiveFacesZeroed(GridLaplacian a) {
-  const int w = a.width;
-  for (int y = 0; y < a.height; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const int i = y * w + x;
-      if (!a.active[i] || x + 1 >= w || !a.active[i + 1]) a.weight_x[i] = 0.0;
-      if (!a.active[i] || y + 1 >= a.height || !a.active[i + w]) a.weight_y[i] = 0.0;
-    }
-  }
-  return a;
-}
-
-class Multigrid {
- public:
-  Multigrid(const GridLaplacian& a, const GridSolverOptions& options) : options_(options) {
-    levels_.push_back({WithInactiveFacesZeroed(a), {}, {}, {}, {}, {}});
-    for (;;) {
-      const GridLaplacian& op = levels_.back().op;
-      const long active = std::count(op.active.begin(), op.active.end(), 1);
-      if (active <= options.coarsest_cells || (op.width <= 2 && op.height <= 2)) break;
-      levels_.push_back({WithInactiveFacesZeroed(Coarsen(op)), {}, {}, {}, {}, {}});
-    }
-    for (Level& level : levels_) {
-      level.inverse_diagonal = InverseDiagonal(level.op);
-      level.diagonal.assign(level.inverse_diagonal.size(), 0.0);
-      for (size_t i = 0; i < level.diagonal.size(); ++i) {
-        if (level.inverse_diagonal[i] > 0.0) level.diagonal[i] = 1.0 / level.inverse_diagonal[i];
+  void Build(const GridLaplacian& a, const GridSolverOptions& options) {
+    if (levels.empty()) levels.emplace_back();
+    LoadFinest(a, levels[0]);
+    depth = 1;
+    if (options.multigrid) {
+      for (;;) {
+        const Level& last = levels[depth - 1];
+        if (ActiveCount(last) <= options.coarsest_cells || (last.width <= 2 && last.height <= 2)) {
+          break;
+        }
+        if (levels.size() == depth) levels.emplace_back();
+        Coarsen(levels[depth - 1], levels[depth]);
+        ++depth;
       }
-      level.x.assign(level.op.active.size(), 0.0);
-      level.b.assign(level.op.active.size(), 0.0);
-      level.r.assign(level.op.active.size(), 0.0);
     }
-    FactorCoarsest();
+    for (size_t l = 0; l < depth; ++l) ComputeDiagonal(levels[l]);
+    if (options.multigrid) FactorCoarsest();
+    const size_t n = levels[0].active.size();
+    for (std::vector<double>* v : {&u, &r, &z, &p, &q}) {
+      if (v->size() != n) v->assign(n, 0.0);
+    }
   }
 
-  const Level& finest() const { return levels_[0]; }
-
-  // z = M⁻¹ r by one V-cycle.
-  void Apply(const std::vector<double>& r, std::vector<double>& z) {
-    levels_[0].b = r;
-    Cycle(0);
-    z = levels_[0].x;
-  }
-
- private:
   void FactorCoarsest() {
-    const Level& level = levels_.back();
-    const GridLaplacian& a = level.op;
-    coarse_index_.assign(a.active.size(), -1);
+    const Level& level = levels[depth - 1];
+    coarse_index.assign(level.active.size(), -1);
     int n = 0;
-    for (size_t i = 0; i < a.active.size(); ++i) {
-      if (a.active[i]) coarse_index_[i] = n++;
+    for (int j = level.First(); j < level.End(); ++j) {
+      if (level.active[j]) coarse_index[j] = n++;
     }
-    Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n, n);
-    const int w = a.width;
-    for (int y = 0; y < a.height; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const int i = y * w + x;
-        if (!a.active[i]) continue;
-        const int k = coarse_index_[i];
-        m(k, k) += a.diagonal_extra[i];
-        if (x + 1 < w && a.active[i + 1]) {
-          const int l = coarse_index_[i + 1];
-          m(k, k) += a.weight_x[i];
-          m(l, l) += a.weight_x[i];
-          m(k, l) -= a.weight_x[i];
-          m(l, k) -= a.weight_x[i];
-        }
-        if (y + 1 < a.height && a.active[i + w]) {
-          const int l = coarse_index_[i + w];
-          m(k, k) += a.weight_y[i];
-          m(l, l) += a.weight_y[i];
-          m(k, l) -= a.weight_y[i];
-          m(l, k) -= a.weight_y[i];
-        }
+    coarse_matrix.setZero(n, n);
+    const int s = level.stride;
+    for (int j = level.First(); j < level.End(); ++j) {
+      const int k = coarse_index[j];
+      if (k < 0) continue;
+      coarse_matrix(k, k) = level.diagonal[j];
+      for (const auto& [neighbour, weight] :
+           {std::pair{j + 1, level.weight_x[j]}, std::pair{j + s, level.weight_y[j]}}) {
+        if (weight == 0.0) continue;
+        const int l = coarse_index[neighbour];
+        coarse_matrix(k, l) = coarse_matrix(l, k) = -weight;
       }
     }
-    coarse_solver_.compute(m);
-    coarse_rhs_.resize(n);
+    coarse_solver.compute(coarse_matrix);
+    coarse_rhs.resize(n);
   }
 
-  void Cycle(size_t l) {
-    Level& level = levels_[l];
-    std::fill(level.x.begin(), level.x.end(), 0.0);
-    if (l + 1 == levels_.size()) {
-      for (size_t i = 0; i < level.b.size(); ++i) {
-        if (coarse_index_[i] >= 0) coarse_rhs_[coarse_index_[i]] = level.b[i];
+  // x = M⁻¹ f on level l by one V-cycle (f and x in that level's layout).
+  void Cycle(size_t l, const std::vector<double>& f, std::vector<double>& x, int sweeps) {
+    Level& level = levels[l];
+    if (l + 1 == depth) {
+      for (size_t j = 0; j < f.size(); ++j) {
+        if (coarse_index[j] >= 0) coarse_rhs[coarse_index[j]] = f[j];
       }
-      const Eigen::VectorXd sol = coarse_solver_.solve(coarse_rhs_);
-      for (size_t i = 0; i < level.b.size(); ++i) {
-        if (coarse_index_[i] >= 0) level.x[i] = sol[coarse_index_[i]];
+      const Eigen::VectorXd solution = coarse_solver.solve(coarse_rhs);
+      std::fill(x.begin(), x.end(), 0.0);
+      for (size_t j = 0; j < f.size(); ++j) {
+        if (coarse_index[j] >= 0) x[j] = solution[coarse_index[j]];
       }
       return;
     }
-    for (int s = 0; s < options_.smoothing_sweeps; ++s) {
-      SweepColour(level, level.x, level.b, 0);
-      SweepColour(level, level.x, level.b, 1);
+    SweepColour(level, f.data(), x.data(), 0, true);
+    SweepColour(level, f.data(), x.data(), 1, false);
+    for (int k = 1; k < sweeps; ++k) {
+      SweepColour(level, f.data(), x.data(), 0, false);
+      SweepColour(level, f.data(), x.data(), 1, false);
     }
-    ApplyLevel(level, level.x, level.r);
-    Level& coarse = levels_[l + 1];
-    std::fill(coarse.b.begin(), coarse.b.end(), 0.0);
-    const int w = level.op.width, wc = coarse.op.width;
-    for (int y = 0; y < level.op.height; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const int i = y * w + x;
-        coarse.b[(y / 2) * wc + x / 2] += level.b[i] - level.r[i];
+    ApplyLevel(level, x, level.r);
+    for (int j = level.First(); j < level.End(); ++j) level.r[j] = f[j] - level.r[j];
+    Level& coarse = levels[l + 1];
+    const int s = level.stride;
+    for (int yc = 0; yc < coarse.height; ++yc) {
+      for (int xc = 0; xc < coarse.width; ++xc) {
+        const int j = level.Index(2 * xc, 2 * yc);
+        coarse.b[coarse.Index(xc, yc)] =
+            level.r[j] + level.r[j + 1] + level.r[j + s] + level.r[j + s + 1];
       }
     }
-    Cycle(l + 1);
-    for (int y = 0; y < level.op.height; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const int i = y * w + x;
-        level.x[i] += level.op.active[i] * coarse.x[(y / 2) * wc + x / 2];
-      }
+    Cycle(l + 1, coarse.b, coarse.x, sweeps);
+    // Inactive cells pick up the aggregate's value here; the sweeps below reset them to zero.
+    for (int yy = 0; yy < level.height; ++yy) {
+      const int row = level.Index(0, yy), coarse_row = coarse.Index(0, yy / 2);
+      for (int xx = 0; xx < level.width; ++xx) x[row + xx] += coarse.x[coarse_row + xx / 2];
     }
-    for (int s = 0; s < options_.smoothing_sweeps; ++s) {
-      SweepColour(level, level.x, level.b, 1);
-      SweepColour(level, level.x, level.b, 0);
+    for (int k = 0; k < sweeps; ++k) {
+      SweepColour(level, f.data(), x.data(), 1, false);
+      SweepColour(level, f.data(), x.data(), 0, false);
     }
   }
 
-  GridSolverOptions options_;
-  std::vector<Level> levels_;
-  std::vector<int> coarse_index_;
-  Eigen::LDLT<Eigen::MatrixXd> coarse_solver_;
-  Eigen::VectorXd coarse_rhs_;
+  void Precondition(const GridSolverOptions& options) {
+    if (options.multigrid) {
+      Cycle(0, r, z, options.smoothing_sweeps);
+      return;
+    }
+    const std::vector<double>& inv = levels[0].inverse_diagonal;
+    for (size_t j = 0; j < r.size(); ++j) z[j] = inv[j] * r[j];
+  }
 };
 
-}  // namespace
+GridLaplacianSolver::GridLaplacianSolver() : workspace_(std::make_unique<Workspace>()) {}
+GridLaplacianSolver::~GridLaplacianSolver() = default;
+GridLaplacianSolver::GridLaplacianSolver(const GridLaplacianSolver& other)
+    : workspace_(std::make_unique<Workspace>(*other.workspace_)) {}
+GridLaplacianSolver& GridLaplacianSolver::operator=(const GridLaplacianSolver& other) {
+  if (this != &other) workspace_ = std::make_unique<Workspace>(*other.workspace_);
+  return *this;
+}
+GridLaplacianSolver::GridLaplacianSolver(GridLaplacianSolver&&) noexcept = default;
+GridLaplacianSolver& GridLaplacianSolver::operator=(GridLaplacianSolver&&) noexcept = default;
 
-GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<double>& b,
-                                   std::vector<double>& u, const GridSolverOptions& options) {
+GridSolveResult GridLaplacianSolver::Solve(const GridLaplacian& a, const std::vector<double>& b,
+                                           std::vector<double>& u,
+                                           const GridSolverOptions& options) {
   const size_t n = a.active.size();
-  u.resize(n, 0.0);
-  std::vector<double> rhs(b);
-  for (size_t i = 0; i < n; ++i) {
-    if (!a.active[i]) {
-      rhs[i] = 0.0;
-      u[i] = 0.0;
-    }
+  if (options.smoothing_sweeps < 1) {
+    throw std::invalid_argument("GridLaplacianSolver: smoothing_sweeps must be at least 1");
   }
+  if (b.size() != n || (!u.empty() && u.size() != n) || a.weight_x.size() != n ||
+      a.weight_y.size() != n || a.diagonal_extra.size() != n ||
+      n != static_cast<size_t>(a.width) * static_cast<size_t>(a.height)) {
+    throw std::invalid_argument("GridLaplacianSolver: operator, b and u sizes differ");
+  }
+  double b_norm2 = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    if (a.active[i]) b_norm2 += b[i] * b[i];
+  }
+  const double b_norm = std::sqrt(b_norm2);
   GridSolveResult result;
-  const double b_norm = std::sqrt(Dot(rhs, rhs));
   if (b_norm == 0.0) {
-    std::fill(u.begin(), u.end(), 0.0);
+    u.assign(n, 0.0);
     result.converged = true;
     return result;
   }
-  std::unique_ptr<Multigrid> mg;
-  Level jacobi;
-  if (options.multigrid) {
-    mg = std::make_unique<Multigrid>(a, options);
-  } else {
-    jacobi.op = WithInactiveFacesZeroed(a);
-    jacobi.inverse_diagonal = InverseDiagonal(jacobi.op);
-    jacobi.diagonal.assign(n, 0.0);
-    for (size_t i = 0; i < n; ++i) {
-      if (jacobi.inverse_diagonal[i] > 0.0) jacobi.diagonal[i] = 1.0 / jacobi.inverse_diagonal[i];
+  if (!workspace_) workspace_ = std::make_unique<Workspace>();
+  Workspace& ws = *workspace_;
+  ws.Build(a, options);
+  const Level& fine = ws.levels[0];
+  const int w = a.width;
+  for (int y = 0; y < a.height; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = y * w + x, j = fine.Index(x, y);
+      const bool on = a.active[i] != 0;
+      ws.r[j] = on ? b[i] : 0.0;
+      ws.u[j] = on && !u.empty() ? u[i] : 0.0;
     }
   }
-  const Level& fine = mg ? mg->finest() : jacobi;
-  const auto precondition = [&](const std::vector<double>& in, std::vector<double>& out) {
-    if (mg) {
-      mg->Apply(in, out);
-    } else {
-      for (size_t i = 0; i < n; ++i) out[i] = jacobi.inverse_diagonal[i] * in[i];
+  u.assign(n, 0.0);
+  ApplyLevel(fine, ws.u, ws.q);
+  for (int j = fine.First(); j < fine.End(); ++j) ws.r[j] -= ws.q[j];
+  result.relative_residual = std::sqrt(Dot(ws.r, ws.r)) / b_norm;
+  if (result.relative_residual > options.relative_tolerance && options.max_iterations > 0) {
+    ws.Precondition(options);
+    ws.p = ws.z;
+    double rz = Dot(ws.r, ws.z);
+    for (;;) {
+      ApplyLevel(fine, ws.p, ws.q);
+      const double alpha = rz / Dot(ws.p, ws.q);
+      for (size_t j = 0; j < ws.u.size(); ++j) {
+        ws.u[j] += alpha * ws.p[j];
+        ws.r[j] -= alpha * ws.q[j];
+      }
+      ++result.iterations;
+      result.relative_residual = std::sqrt(Dot(ws.r, ws.r)) / b_norm;
+      if (result.relative_residual <= options.relative_tolerance ||
+          result.iterations >= options.max_iterations) {
+        break;
+      }
+      ws.Precondition(options);
+      const double rz_next = Dot(ws.r, ws.z);
+      const double beta = rz_next / rz;
+      rz = rz_next;
+      for (size_t j = 0; j < ws.p.size(); ++j) ws.p[j] = ws.z[j] + beta * ws.p[j];
     }
-  };
-  std::vector<double> r, z(n), p(n), q(n);
-  ApplyLevel(fine, u, q);
-  r = rhs;
-  for (size_t i = 0; i < n; ++i) r[i] -= q[i];
-
-  precondition(r, z);
-  p = z;
-  double rz = Dot(r, z);
-  result.relative_residual = std::sqrt(Dot(r, r)) / b_norm;
-  while (result.relative_residual > options.relative_tolerance &&
-         result.iterations < options.max_iterations) {
-    ApplyLevel(fine, p, q);
-    const double alpha = rz / Dot(p, q);
-    for (size_t i = 0; i < n; ++i) {
-      u[i] += alpha * p[i];
-      r[i] -= alpha * q[i];
-    }
-    ++result.iterations;
-    result.relative_residual = std::sqrt(Dot(r, r)) / b_norm;
-    precondition(r, z);
-    const double rz_next = Dot(r, z);
-    const double beta = rz_next / rz;
-    rz = rz_next;
-    for (size_t i = 0; i < n; ++i) p[i] = z[i] + beta * p[i];
   }
   result.converged = result.relative_residual <= options.relative_tolerance;
+  for (int y = 0; y < a.height; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = y * w + x;
+      if (a.active[i]) u[i] = ws.u[fine.Index(x, y)];
+    }
+  }
   return result;
+}
+
+GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<double>& b,
+                                   std::vector<double>& u, const GridSolverOptions& options) {
+  GridLaplacianSolver solver;
+  return solver.Solve(a, b, u, options);
 }
 
 }  // namespace fbn::nav

@@ -18,6 +18,11 @@
 /// rediscretised coarse Laplacian; Braess 1995), smoothing is red-black Gauss-Seidel (red then
 /// black before the coarse correction, black then red after it, so the cycle is symmetric) and
 /// the coarsest level is solved exactly by a dense Cholesky factorisation.
+///
+/// Workspace: GridLaplacianSolver keeps the hierarchy's buffers between solves; a solve on a
+/// grid of the size of the previous one allocates nothing (the planner solves once per frame on
+/// the image grid). Internally every level is stored with a one-cell halo of zero weight, so the
+/// smoother and the operator need no border tests.
 
 #include <cstdint>
 #include <memory>
@@ -37,6 +42,9 @@ struct GridLaplacian {
   GridLaplacian(int width_cells, int height_cells);
   GridLaplacian() = default;
 
+  /// Makes this the all-inactive operator of the given size, reusing the buffers' storage.
+  void Reset(int width_cells, int height_cells);
+
   /// out = A·u (out is zero on inactive cells).
   void Apply(const std::vector<double>& u, std::vector<double>& out) const;
 };
@@ -44,7 +52,7 @@ struct GridLaplacian {
 struct GridSolverOptions {
   double relative_tolerance = 1e-10;  ///< stop when ‖b − A u‖₂ ≤ tolerance · ‖b‖₂
   int max_iterations = 200;
-  int smoothing_sweeps = 2;  ///< red-black sweeps before and after each coarse correction
+  int smoothing_sweeps = 2;  ///< red-black sweeps before and after each coarse correction, ≥ 1
   int coarsest_cells = 64;   ///< coarsen until at most this many active cells remain
   bool multigrid = true;     ///< false: Jacobi (diagonal) preconditioning, for comparison
 };
@@ -55,8 +63,29 @@ struct GridSolveResult {
   double relative_residual = 0.0;
 };
 
-/// Solves A u = b by preconditioned CG; u holds the initial guess on entry (zero is fine) and
-/// the solution on exit. b and u are sized width·height; inactive entries are ignored and zeroed.
+/// The solver with its reusable workspace (the multigrid hierarchy and the CG vectors). Not
+/// thread-safe: one object per thread. Copies carry the workspace along; it holds no results.
+class GridLaplacianSolver {
+ public:
+  GridLaplacianSolver();
+  ~GridLaplacianSolver();
+  GridLaplacianSolver(const GridLaplacianSolver& other);
+  GridLaplacianSolver& operator=(const GridLaplacianSolver& other);
+  GridLaplacianSolver(GridLaplacianSolver&&) noexcept;
+  GridLaplacianSolver& operator=(GridLaplacianSolver&&) noexcept;
+
+  /// Solves A u = b by preconditioned CG; u holds the initial guess on entry (empty or zero is
+  /// fine) and the solution on exit. b is sized width·height; inactive entries are ignored and
+  /// zeroed in u. Throws std::invalid_argument for smoothing_sweeps < 1 or mismatched sizes.
+  GridSolveResult Solve(const GridLaplacian& a, const std::vector<double>& b,
+                        std::vector<double>& u, const GridSolverOptions& options = {});
+
+ private:
+  struct Workspace;
+  std::unique_ptr<Workspace> workspace_;
+};
+
+/// One solve with a fresh workspace (GridLaplacianSolver::Solve).
 GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<double>& b,
                                    std::vector<double>& u, const GridSolverOptions& options = {});
 
