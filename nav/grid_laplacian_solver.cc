@@ -9,6 +9,9 @@
 namespace fbn::nav {
 namespace {
 
+// The V-cycle's arithmetic (see the header).
+using Real = float;
+
 // The coarse operator of aggregation is scaled by this factor (see the header).
 constexpr double kCoarseOperatorScale = 0.5;
 
@@ -36,7 +39,9 @@ struct Level {
   std::vector<std::uint8_t> active;
   std::vector<double> weight_x, weight_y, diagonal_extra;
   std::vector<double> diagonal, inverse_diagonal;  // zero on inactive cells
-  std::vector<double> x, b, r;                     // iterate, right-hand side, residual
+  // The V-cycle's copies of the operator and its vectors (iterate, right-hand side, residual).
+  std::vector<Real> weight_x_v, weight_y_v, diagonal_extra_v, inverse_diagonal_v;
+  std::vector<Real> x, b, r;
 
   int Index(int xx, int yy) const { return (yy + 1) * stride + xx + 1; }
   int First() const { return Index(0, 0); }
@@ -51,8 +56,12 @@ struct Level {
     const size_t n = static_cast<size_t>(w + 2) * static_cast<size_t>(h + 2);
     active.assign(n, 0);
     for (std::vector<double>* v :
-         {&weight_x, &weight_y, &diagonal_extra, &diagonal, &inverse_diagonal, &x, &b, &r}) {
+         {&weight_x, &weight_y, &diagonal_extra, &diagonal, &inverse_diagonal}) {
       v->assign(n, 0.0);
+    }
+    for (std::vector<Real>* v :
+         {&weight_x_v, &weight_y_v, &diagonal_extra_v, &inverse_diagonal_v, &x, &b, &r}) {
+      v->assign(n, Real{0});
     }
   }
 };
@@ -100,6 +109,10 @@ void ComputeDiagonal(Level& level) {
     const double d = level.diagonal_extra[j] + wx[j] + wx[j - 1] + wy[j] + wy[j - s];
     level.diagonal[j] = d;
     level.inverse_diagonal[j] = d > 0.0 ? 1.0 / d : 0.0;
+    level.weight_x_v[j] = static_cast<Real>(wx[j]);
+    level.weight_y_v[j] = static_cast<Real>(wy[j]);
+    level.diagonal_extra_v[j] = static_cast<Real>(level.diagonal_extra[j]);
+    level.inverse_diagonal_v[j] = static_cast<Real>(level.inverse_diagonal[j]);
   }
 }
 
@@ -121,25 +134,73 @@ void ApplyLevel(const Level& level, const std::vector<double>& in, std::vector<d
   }
 }
 
-// One Gauss-Seidel pass over the cells of one colour ((x + y) % 2 == colour). From a zero
-// iterate (`from_zero`) the neighbours, all of the other colour, contribute nothing.
-void SweepColour(const Level& level, const double* __restrict f, double* __restrict u, int colour,
-                 bool from_zero) {
-  const int s = level.stride;
-  const double* __restrict wx = level.weight_x.data();
-  const double* __restrict wy = level.weight_y.data();
-  const double* __restrict inv = level.inverse_diagonal.data();
-  for (int yy = 0; yy < level.height; ++yy) {
-    const int row = level.Index(0, yy);
-    const int end = row + level.width;
-    if (from_zero) {
-      for (int j = row + ((yy + colour) & 1); j < end; j += 2) u[j] = f[j] * inv[j];
-      continue;
+// The row-wise steps of a V-cycle on one level (f the right-hand side, u the iterate).
+enum class RowStep {
+  kRedFromZero,  // Gauss-Seidel on the red cells ((x + y) even) of a zero iterate: u = f / diag
+  kRed,          // Gauss-Seidel on the red cells
+  kBlack,        // Gauss-Seidel on the black cells
+  kResidual,     // r = f − A u
+  kProlong,      // u += the coarse correction of the cell's aggregate
+};
+
+struct CycleRows {
+  const Level& level;
+  const Real* __restrict f;
+  Real* __restrict u;
+  Real* __restrict r;
+  const Level* coarse;  // for kProlong
+  const Real* __restrict coarse_x;
+
+  void Run(RowStep step, int yy) const {
+    const int s = level.stride;
+    const Real* __restrict wx = level.weight_x_v.data();
+    const Real* __restrict wy = level.weight_y_v.data();
+    const Real* __restrict inv = level.inverse_diagonal_v.data();
+    const int row = level.Index(0, yy), end = row + level.width;
+    switch (step) {
+      case RowStep::kRedFromZero:
+        for (int j = row + (yy & 1); j < end; j += 2) u[j] = f[j] * inv[j];
+        return;
+      case RowStep::kRed:
+      case RowStep::kBlack:
+        for (int j = row + ((yy + (step == RowStep::kBlack)) & 1); j < end; j += 2) {
+          u[j] = (f[j] + wx[j] * u[j + 1] + wx[j - 1] * u[j - 1] + wy[j] * u[j + s] +
+                  wy[j - s] * u[j - s]) *
+                 inv[j];
+        }
+        return;
+      case RowStep::kResidual: {
+        // In face differences, not d·u − Σ w·u_n: for the smooth components, which the coarse
+        // levels must see, those two nearly cancel and single precision would lose them.
+        const Real* __restrict e = level.diagonal_extra_v.data();
+        for (int j = row; j < end; ++j) {
+          const Real uj = u[j];
+          r[j] = f[j] - e[j] * uj -
+                 (wx[j] * (uj - u[j + 1]) + wx[j - 1] * (uj - u[j - 1]) + wy[j] * (uj - u[j + s]) +
+                  wy[j - s] * (uj - u[j - s]));
+        }
+        return;
+      }
+      case RowStep::kProlong: {
+        const Real* __restrict c = coarse_x + coarse->Index(0, yy / 2);
+        for (int xx = 0; xx < level.width; ++xx) u[row + xx] += c[xx / 2];
+        return;
+      }
     }
-    for (int j = row + ((yy + colour) & 1); j < end; j += 2) {
-      u[j] = (f[j] + wx[j] * u[j + 1] + wx[j - 1] * u[j - 1] + wy[j] * u[j + s] +
-              wy[j - s] * u[j - s]) *
-             inv[j];
+  }
+};
+
+// Runs `steps` in order over the whole level as one wavefront: step k works on row y − k while
+// step k − 1 works on row y. Each step reads only rows y − 1 … y + 1 of its predecessor's
+// output, which are complete by then, and its successor has not touched them yet, so the result
+// equals running the steps one after the other over the whole grid, in a single pass through
+// memory.
+void RunWavefront(const CycleRows& rows, const std::vector<RowStep>& steps) {
+  const int m = static_cast<int>(steps.size()), h = rows.level.height;
+  for (int y = 0; y < h + m - 1; ++y) {
+    for (int k = 0; k < m; ++k) {
+      const int row = y - k;
+      if (row >= 0 && row < h) rows.Run(steps[static_cast<size_t>(k)], row);
     }
   }
 }
@@ -179,11 +240,14 @@ void GridLaplacian::Apply(const std::vector<double>& u, std::vector<double>& out
 struct GridLaplacianSolver::Workspace {
   std::vector<Level> levels;  // levels[0] the caller's grid; only the first `depth` are in use
   size_t depth = 0;
-  std::vector<double> u, r, z, p, q;  // CG vectors, in the finest level's halo layout
-  std::vector<int> coarse_index;      // coarsest level: cell → dense row, −1 if inactive
+  std::vector<double> u, r, z, z_previous, p, q;  // CG vectors, in the finest level's halo layout
+  std::vector<int> coarse_index;  // coarsest level: cell → dense row, −1 if inactive
   Eigen::MatrixXd coarse_matrix;
   Eigen::LDLT<Eigen::MatrixXd> coarse_solver;
   Eigen::VectorXd coarse_rhs;
+  // Pre-smoothing (red, black)^sweeps from a zero iterate, then the residual; prolongation,
+  // then post-smoothing (black, red)^sweeps: the adjoint order, so the cycle is symmetric.
+  std::vector<RowStep> pre_steps, post_steps;
 
   void Build(const GridLaplacian& a, const GridSolverOptions& options) {
     if (levels.empty()) levels.emplace_back();
@@ -202,8 +266,15 @@ struct GridLaplacianSolver::Workspace {
     }
     for (size_t l = 0; l < depth; ++l) ComputeDiagonal(levels[l]);
     if (options.multigrid) FactorCoarsest();
+    pre_steps.assign({RowStep::kRedFromZero, RowStep::kBlack});
+    post_steps.assign({RowStep::kProlong});
+    for (int k = 0; k < options.smoothing_sweeps; ++k) {
+      if (k > 0) pre_steps.insert(pre_steps.end(), {RowStep::kRed, RowStep::kBlack});
+      post_steps.insert(post_steps.end(), {RowStep::kBlack, RowStep::kRed});
+    }
+    pre_steps.push_back(RowStep::kResidual);
     const size_t n = levels[0].active.size();
-    for (std::vector<double>* v : {&u, &r, &z, &p, &q}) {
+    for (std::vector<double>* v : {&u, &r, &z, &z_previous, &p, &q}) {
       if (v->size() != n) v->assign(n, 0.0);
     }
   }
@@ -233,28 +304,22 @@ struct GridLaplacianSolver::Workspace {
   }
 
   // x = M⁻¹ f on level l by one V-cycle (f and x in that level's layout).
-  void Cycle(size_t l, const std::vector<double>& f, std::vector<double>& x, int sweeps) {
+  void Cycle(size_t l, const std::vector<Real>& f, std::vector<Real>& x) {
     Level& level = levels[l];
     if (l + 1 == depth) {
       for (size_t j = 0; j < f.size(); ++j) {
         if (coarse_index[j] >= 0) coarse_rhs[coarse_index[j]] = f[j];
       }
       const Eigen::VectorXd solution = coarse_solver.solve(coarse_rhs);
-      std::fill(x.begin(), x.end(), 0.0);
+      std::fill(x.begin(), x.end(), Real{0});
       for (size_t j = 0; j < f.size(); ++j) {
-        if (coarse_index[j] >= 0) x[j] = solution[coarse_index[j]];
+        if (coarse_index[j] >= 0) x[j] = static_cast<Real>(solution[coarse_index[j]]);
       }
       return;
     }
-    SweepColour(level, f.data(), x.data(), 0, true);
-    SweepColour(level, f.data(), x.data(), 1, false);
-    for (int k = 1; k < sweeps; ++k) {
-      SweepColour(level, f.data(), x.data(), 0, false);
-      SweepColour(level, f.data(), x.data(), 1, false);
-    }
-    ApplyLevel(level, x, level.r);
-    for (int j = level.First(); j < level.End(); ++j) level.r[j] = f[j] - level.r[j];
     Level& coarse = levels[l + 1];
+    const CycleRows rows{level, f.data(), x.data(), level.r.data(), &coarse, coarse.x.data()};
+    RunWavefront(rows, pre_steps);
     const int s = level.stride;
     for (int yc = 0; yc < coarse.height; ++yc) {
       for (int xc = 0; xc < coarse.width; ++xc) {
@@ -263,21 +328,17 @@ struct GridLaplacianSolver::Workspace {
             level.r[j] + level.r[j + 1] + level.r[j + s] + level.r[j + s + 1];
       }
     }
-    Cycle(l + 1, coarse.b, coarse.x, sweeps);
-    // Inactive cells pick up the aggregate's value here; the sweeps below reset them to zero.
-    for (int yy = 0; yy < level.height; ++yy) {
-      const int row = level.Index(0, yy), coarse_row = coarse.Index(0, yy / 2);
-      for (int xx = 0; xx < level.width; ++xx) x[row + xx] += coarse.x[coarse_row + xx / 2];
-    }
-    for (int k = 0; k < sweeps; ++k) {
-      SweepColour(level, f.data(), x.data(), 1, false);
-      SweepColour(level, f.data(), x.data(), 0, false);
-    }
+    Cycle(l + 1, coarse.b, coarse.x);
+    // Inactive cells pick up the aggregate's value in kProlong; the sweeps reset them to zero.
+    RunWavefront(rows, post_steps);
   }
 
   void Precondition(const GridSolverOptions& options) {
     if (options.multigrid) {
-      Cycle(0, r, z, options.smoothing_sweeps);
+      Level& fine = levels[0];
+      for (size_t j = 0; j < r.size(); ++j) fine.b[j] = static_cast<Real>(r[j]);
+      Cycle(0, fine.b, fine.x);
+      for (size_t j = 0; j < z.size(); ++j) z[j] = fine.x[j];
       return;
     }
     const std::vector<double>& inv = levels[0].inverse_diagonal;
@@ -353,9 +414,10 @@ GridSolveResult GridLaplacianSolver::Solve(const GridLaplacian& a, const std::ve
           result.iterations >= options.max_iterations) {
         break;
       }
+      std::swap(ws.z, ws.z_previous);
       ws.Precondition(options);
       const double rz_next = Dot(ws.r, ws.z);
-      const double beta = rz_next / rz;
+      const double beta = (rz_next - Dot(ws.r, ws.z_previous)) / rz;
       rz = rz_next;
       for (size_t j = 0; j < ws.p.size(); ++j) ws.p[j] = ws.z[j] + beta * ws.p[j];
     }

@@ -17,7 +17,9 @@
 /// piecewise-constant prolongation (the ½ makes the Galerkin operator of aggregation match the
 /// rediscretised coarse Laplacian; Braess 1995), smoothing is red-black Gauss-Seidel (red then
 /// black before the coarse correction, black then red after it, so the cycle is symmetric) and
-/// the coarsest level is solved exactly by a dense Cholesky factorisation.
+/// the coarsest level is solved exactly by a dense Cholesky factorisation. The V-cycle runs in
+/// single precision (it only preconditions); CG, its residual and the stopping test are double,
+/// with the Polak-Ribière β, which tolerates the slightly inexact preconditioner.
 ///
 /// Workspace: GridLaplacianSolver keeps the hierarchy's buffers between solves; a solve on a
 /// grid of the size of the previous one allocates nothing (the planner solves once per frame on
