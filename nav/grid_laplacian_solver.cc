@@ -1,6 +1,7 @@
 #include "nav/grid_laplacian_solver.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -29,23 +30,36 @@ double Dot(const std::vector<double>& a, const std::vector<double>& b) {
   return (s0 + s1) + (s2 + s3);
 }
 
-// One level of the hierarchy, stored with a one-cell halo: cell (x, y) at (y + 1)·stride + x + 1,
-// stride = width + 2. Every halo entry is zero and stays zero (only real cells are written), and
-// faces towards inactive cells and across the border have zero weight, so stencils need no tests.
+// One level of the hierarchy. The operator (double, for CG, coarsening and the coarsest solve)
+// is stored with a one-cell halo: cell (x, y) at (y + 1)·stride + x + 1, stride = width + 2.
+// Every halo entry is zero and stays zero (only real cells are written), and faces towards
+// inactive cells and across the border have zero weight, so stencils need no tests.
+//
+// The V-cycle's copy (Real) is split by colour, red (x + y even) and black, so that a
+// Gauss-Seidel sweep over one colour reads and writes contiguous memory: cell (x, y) of colour
+// (x + y) & 1 sits at (y + 1)·half_stride + x / 2 + 1 of that colour's arrays, half_stride =
+// (width + 1) / 2 + 2, again with a zero halo (and zero unused slots at odd row ends). In row y
+// (parity p = y & 1) red cell k has its black neighbours west at k + p − 1, east at k + p and
+// north and south at k; black cell k has its red neighbours west at k − p, east at k + 1 − p,
+// north and south at k. Each cell owns its east and south face.
 struct Level {
   int width = 0;
   int height = 0;
   int stride = 0;
+  int half_stride = 0;
   std::vector<std::uint8_t> active;
   std::vector<double> weight_x, weight_y, diagonal_extra;
   std::vector<double> diagonal, inverse_diagonal;  // zero on inactive cells
-  // The V-cycle's copies of the operator and its vectors (iterate, right-hand side, residual).
-  std::vector<Real> weight_x_v, weight_y_v, diagonal_extra_v, inverse_diagonal_v;
-  std::vector<Real> x, b, r;
+  // Per colour: east and south face weights, Dirichlet coupling, inverse diagonal, and the
+  // iterate, right-hand side and residual.
+  std::array<std::vector<Real>, 2> east, south, extra, inverse, x, b, r;
 
   int Index(int xx, int yy) const { return (yy + 1) * stride + xx + 1; }
   int First() const { return Index(0, 0); }
   int End() const { return Index(width - 1, height - 1) + 1; }
+  int HalfIndex(int xx, int yy) const { return (yy + 1) * half_stride + xx / 2 + 1; }
+  // Cells of `colour` in row yy.
+  int HalfCount(int yy, int colour) const { return (width - ((yy + colour) & 1) + 1) / 2; }
 
   // Reallocates (zeroed) only when the size changes.
   void Resize(int w, int h) {
@@ -53,15 +67,16 @@ struct Level {
     width = w;
     height = h;
     stride = w + 2;
+    half_stride = (w + 1) / 2 + 2;
     const size_t n = static_cast<size_t>(w + 2) * static_cast<size_t>(h + 2);
     active.assign(n, 0);
     for (std::vector<double>* v :
          {&weight_x, &weight_y, &diagonal_extra, &diagonal, &inverse_diagonal}) {
       v->assign(n, 0.0);
     }
-    for (std::vector<Real>* v :
-         {&weight_x_v, &weight_y_v, &diagonal_extra_v, &inverse_diagonal_v, &x, &b, &r}) {
-      v->assign(n, Real{0});
+    const size_t half = static_cast<size_t>(half_stride) * static_cast<size_t>(h + 2);
+    for (auto* v : {&east, &south, &extra, &inverse, &x, &b, &r}) {
+      for (std::vector<Real>& c : *v) c.assign(half, Real{0});
     }
   }
 };
@@ -105,14 +120,17 @@ void ComputeDiagonal(Level& level) {
   const int s = level.stride;
   const double* wx = level.weight_x.data();
   const double* wy = level.weight_y.data();
-  for (int j = level.First(); j < level.End(); ++j) {
-    const double d = level.diagonal_extra[j] + wx[j] + wx[j - 1] + wy[j] + wy[j - s];
-    level.diagonal[j] = d;
-    level.inverse_diagonal[j] = d > 0.0 ? 1.0 / d : 0.0;
-    level.weight_x_v[j] = static_cast<Real>(wx[j]);
-    level.weight_y_v[j] = static_cast<Real>(wy[j]);
-    level.diagonal_extra_v[j] = static_cast<Real>(level.diagonal_extra[j]);
-    level.inverse_diagonal_v[j] = static_cast<Real>(level.inverse_diagonal[j]);
+  for (int yy = 0; yy < level.height; ++yy) {
+    for (int xx = 0; xx < level.width; ++xx) {
+      const int j = level.Index(xx, yy), h = level.HalfIndex(xx, yy), c = (xx + yy) & 1;
+      const double d = level.diagonal_extra[j] + wx[j] + wx[j - 1] + wy[j] + wy[j - s];
+      level.diagonal[j] = d;
+      level.inverse_diagonal[j] = d > 0.0 ? 1.0 / d : 0.0;
+      level.east[c][h] = static_cast<Real>(wx[j]);
+      level.south[c][h] = static_cast<Real>(wy[j]);
+      level.extra[c][h] = static_cast<Real>(level.diagonal_extra[j]);
+      level.inverse[c][h] = static_cast<Real>(level.inverse_diagonal[j]);
+    }
   }
 }
 
@@ -144,48 +162,86 @@ enum class RowStep {
 };
 
 struct CycleRows {
-  const Level& level;
-  const Real* __restrict f;
-  Real* __restrict u;
-  Real* __restrict r;
-  const Level* coarse;  // for kProlong
-  const Real* __restrict coarse_x;
+  Level& level;
+  const Level* coarse;      // for kProlong
+  std::vector<Real>& line;  // scratch: one coarse row in natural order
+
+  // Gauss-Seidel on the cells of colour c in row yy (see Level for the neighbour offsets).
+  void Sweep(int c, int yy, bool from_zero) const {
+    const int hs = level.half_stride, o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
+    const int p = yy & 1;
+    // Offsets of the west and east neighbours (other colour, same row).
+    const int west = c == 0 ? p - 1 : -p, east = c == 0 ? p : 1 - p;
+    const Real* __restrict f = level.b[c].data() + o;
+    const Real* __restrict inv = level.inverse[c].data() + o;
+    Real* __restrict u = level.x[c].data() + o;
+    if (from_zero) {
+      for (int k = 0; k < n; ++k) u[k] = f[k] * inv[k];
+      return;
+    }
+    const Real* __restrict we = level.east[c].data() + o;            // own east face
+    const Real* __restrict ww = level.east[1 - c].data() + o;        // west neighbour's east face
+    const Real* __restrict ws = level.south[c].data() + o;           // own south face
+    const Real* __restrict wn = level.south[1 - c].data() + o - hs;  // north neighbour's south
+    const Real* __restrict v = level.x[1 - c].data() + o;
+    for (int k = 0; k < n; ++k) {
+      u[k] = (f[k] + we[k] * v[k + east] + ww[k + west] * v[k + west] + ws[k] * v[k + hs] +
+              wn[k] * v[k - hs]) *
+             inv[k];
+    }
+  }
+
+  // r = f − A u in face differences, not d·u − Σ w·u_n: for the smooth components, which the
+  // coarse levels must see, those two nearly cancel and single precision would lose them.
+  void Residual(int c, int yy) const {
+    const int hs = level.half_stride, o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
+    const int p = yy & 1;
+    const int west = c == 0 ? p - 1 : -p, east = c == 0 ? p : 1 - p;
+    const Real* __restrict f = level.b[c].data() + o;
+    const Real* __restrict e = level.extra[c].data() + o;
+    const Real* __restrict u = level.x[c].data() + o;
+    const Real* __restrict we = level.east[c].data() + o;
+    const Real* __restrict ww = level.east[1 - c].data() + o;
+    const Real* __restrict ws = level.south[c].data() + o;
+    const Real* __restrict wn = level.south[1 - c].data() + o - hs;
+    const Real* __restrict v = level.x[1 - c].data() + o;
+    Real* __restrict r = level.r[c].data() + o;
+    for (int k = 0; k < n; ++k) {
+      const Real uk = u[k];
+      r[k] = f[k] - e[k] * uk -
+             (we[k] * (uk - v[k + east]) + ww[k + west] * (uk - v[k + west]) +
+              ws[k] * (uk - v[k + hs]) + wn[k] * (uk - v[k - hs]));
+    }
+  }
+
+  // Fine cell k of either colour in row yy lies in aggregate column k (x / 2 = k for both).
+  void Prolong(int yy) const {
+    const int yc = yy / 2;
+    for (int xc = 0; xc < coarse->width; ++xc) {
+      line[static_cast<size_t>(xc)] = coarse->x[(xc + yc) & 1][coarse->HalfIndex(xc, yc)];
+    }
+    const int o = (yy + 1) * level.half_stride + 1;
+    for (int c = 0; c < 2; ++c) {
+      Real* __restrict u = level.x[c].data() + o;
+      const Real* __restrict l = line.data();
+      const int n = level.HalfCount(yy, c);
+      for (int k = 0; k < n; ++k) u[k] += l[k];
+    }
+  }
 
   void Run(RowStep step, int yy) const {
-    const int s = level.stride;
-    const Real* __restrict wx = level.weight_x_v.data();
-    const Real* __restrict wy = level.weight_y_v.data();
-    const Real* __restrict inv = level.inverse_diagonal_v.data();
-    const int row = level.Index(0, yy), end = row + level.width;
     switch (step) {
       case RowStep::kRedFromZero:
-        for (int j = row + (yy & 1); j < end; j += 2) u[j] = f[j] * inv[j];
-        return;
+        return Sweep(0, yy, true);
       case RowStep::kRed:
+        return Sweep(0, yy, false);
       case RowStep::kBlack:
-        for (int j = row + ((yy + (step == RowStep::kBlack)) & 1); j < end; j += 2) {
-          u[j] = (f[j] + wx[j] * u[j + 1] + wx[j - 1] * u[j - 1] + wy[j] * u[j + s] +
-                  wy[j - s] * u[j - s]) *
-                 inv[j];
-        }
-        return;
-      case RowStep::kResidual: {
-        // In face differences, not d·u − Σ w·u_n: for the smooth components, which the coarse
-        // levels must see, those two nearly cancel and single precision would lose them.
-        const Real* __restrict e = level.diagonal_extra_v.data();
-        for (int j = row; j < end; ++j) {
-          const Real uj = u[j];
-          r[j] = f[j] - e[j] * uj -
-                 (wx[j] * (uj - u[j + 1]) + wx[j - 1] * (uj - u[j - 1]) + wy[j] * (uj - u[j + s]) +
-                  wy[j - s] * (uj - u[j - s]));
-        }
-        return;
-      }
-      case RowStep::kProlong: {
-        const Real* __restrict c = coarse_x + coarse->Index(0, yy / 2);
-        for (int xx = 0; xx < level.width; ++xx) u[row + xx] += c[xx / 2];
-        return;
-      }
+        return Sweep(1, yy, false);
+      case RowStep::kResidual:
+        Residual(0, yy);
+        return Residual(1, yy);
+      case RowStep::kProlong:
+        return Prolong(yy);
     }
   }
 };
@@ -248,6 +304,7 @@ struct GridLaplacianSolver::Workspace {
   // Pre-smoothing (red, black)^sweeps from a zero iterate, then the residual; prolongation,
   // then post-smoothing (black, red)^sweeps: the adjoint order, so the cycle is symmetric.
   std::vector<RowStep> pre_steps, post_steps;
+  std::vector<Real> line;  // CycleRows' scratch row
 
   void Build(const GridLaplacian& a, const GridSolverOptions& options) {
     if (levels.empty()) levels.emplace_back();
@@ -266,6 +323,7 @@ struct GridLaplacianSolver::Workspace {
     }
     for (size_t l = 0; l < depth; ++l) ComputeDiagonal(levels[l]);
     if (options.multigrid) FactorCoarsest();
+    line.resize(static_cast<size_t>(levels[0].width));
     pre_steps.assign({RowStep::kRedFromZero, RowStep::kBlack});
     post_steps.assign({RowStep::kProlong});
     for (int k = 0; k < options.smoothing_sweeps; ++k) {
@@ -303,32 +361,41 @@ struct GridLaplacianSolver::Workspace {
     coarse_rhs.resize(n);
   }
 
-  // x = M⁻¹ f on level l by one V-cycle (f and x in that level's layout).
-  void Cycle(size_t l, const std::vector<Real>& f, std::vector<Real>& x) {
+  // level.x = M⁻¹ level.b on level l by one V-cycle.
+  void Cycle(size_t l) {
     Level& level = levels[l];
     if (l + 1 == depth) {
-      for (size_t j = 0; j < f.size(); ++j) {
-        if (coarse_index[j] >= 0) coarse_rhs[coarse_index[j]] = f[j];
+      for (int yy = 0; yy < level.height; ++yy) {
+        for (int xx = 0; xx < level.width; ++xx) {
+          const int k = coarse_index[level.Index(xx, yy)];
+          if (k >= 0) coarse_rhs[k] = level.b[(xx + yy) & 1][level.HalfIndex(xx, yy)];
+        }
       }
       const Eigen::VectorXd solution = coarse_solver.solve(coarse_rhs);
-      std::fill(x.begin(), x.end(), Real{0});
-      for (size_t j = 0; j < f.size(); ++j) {
-        if (coarse_index[j] >= 0) x[j] = static_cast<Real>(solution[coarse_index[j]]);
+      for (int yy = 0; yy < level.height; ++yy) {
+        for (int xx = 0; xx < level.width; ++xx) {
+          const int k = coarse_index[level.Index(xx, yy)];
+          level.x[(xx + yy) & 1][level.HalfIndex(xx, yy)] =
+              k >= 0 ? static_cast<Real>(solution[k]) : Real{0};
+        }
       }
       return;
     }
     Level& coarse = levels[l + 1];
-    const CycleRows rows{level, f.data(), x.data(), level.r.data(), &coarse, coarse.x.data()};
+    const CycleRows rows{level, &coarse, line};
     RunWavefront(rows, pre_steps);
-    const int s = level.stride;
+    // Aggregate (xc, yc): red and black cell xc of fine rows 2yc and 2yc + 1.
+    const int hs = level.half_stride;
     for (int yc = 0; yc < coarse.height; ++yc) {
+      const int o = (2 * yc + 1) * hs + 1;
+      const Real* r0 = level.r[0].data() + o;
+      const Real* r1 = level.r[1].data() + o;
       for (int xc = 0; xc < coarse.width; ++xc) {
-        const int j = level.Index(2 * xc, 2 * yc);
-        coarse.b[coarse.Index(xc, yc)] =
-            level.r[j] + level.r[j + 1] + level.r[j + s] + level.r[j + s + 1];
+        coarse.b[(xc + yc) & 1][coarse.HalfIndex(xc, yc)] =
+            r0[xc] + r1[xc] + r0[xc + hs] + r1[xc + hs];
       }
     }
-    Cycle(l + 1, coarse.b, coarse.x);
+    Cycle(l + 1);
     // Inactive cells pick up the aggregate's value in kProlong; the sweeps reset them to zero.
     RunWavefront(rows, post_steps);
   }
@@ -336,9 +403,17 @@ struct GridLaplacianSolver::Workspace {
   void Precondition(const GridSolverOptions& options) {
     if (options.multigrid) {
       Level& fine = levels[0];
-      for (size_t j = 0; j < r.size(); ++j) fine.b[j] = static_cast<Real>(r[j]);
-      Cycle(0, fine.b, fine.x);
-      for (size_t j = 0; j < z.size(); ++j) z[j] = fine.x[j];
+      for (int yy = 0; yy < fine.height; ++yy) {
+        for (int xx = 0; xx < fine.width; ++xx) {
+          fine.b[(xx + yy) & 1][fine.HalfIndex(xx, yy)] = static_cast<Real>(r[fine.Index(xx, yy)]);
+        }
+      }
+      Cycle(0);
+      for (int yy = 0; yy < fine.height; ++yy) {
+        for (int xx = 0; xx < fine.width; ++xx) {
+          z[fine.Index(xx, yy)] = fine.x[(xx + yy) & 1][fine.HalfIndex(xx, yy)];
+        }
+      }
       return;
     }
     const std::vector<double>& inv = levels[0].inverse_diagonal;
