@@ -53,11 +53,17 @@ struct Level {
   // Per colour: east and south face weights, Dirichlet coupling, inverse diagonal, and the
   // iterate, right-hand side and residual.
   std::array<std::vector<Real>, 2> east, south, extra, inverse, x, b, r;
+  // The same split in double for CG, both colours in one vector: red, then black at `half`.
+  size_t half = 0;
+  std::vector<double> cg_east, cg_south, cg_diagonal, cg_inverse;
 
   int Index(int xx, int yy) const { return (yy + 1) * stride + xx + 1; }
   int First() const { return Index(0, 0); }
   int End() const { return Index(width - 1, height - 1) + 1; }
   int HalfIndex(int xx, int yy) const { return (yy + 1) * half_stride + xx / 2 + 1; }
+  size_t SplitIndex(int xx, int yy) const {
+    return ((xx + yy) & 1) * half + static_cast<size_t>(HalfIndex(xx, yy));
+  }
   // Cells of `colour` in row yy.
   int HalfCount(int yy, int colour) const { return (width - ((yy + colour) & 1) + 1) / 2; }
 
@@ -74,9 +80,12 @@ struct Level {
          {&weight_x, &weight_y, &diagonal_extra, &diagonal, &inverse_diagonal}) {
       v->assign(n, 0.0);
     }
-    const size_t half = static_cast<size_t>(half_stride) * static_cast<size_t>(h + 2);
+    half = static_cast<size_t>(half_stride) * static_cast<size_t>(h + 2);
     for (auto* v : {&east, &south, &extra, &inverse, &x, &b, &r}) {
       for (std::vector<Real>& c : *v) c.assign(half, Real{0});
+    }
+    for (std::vector<double>* v : {&cg_east, &cg_south, &cg_diagonal, &cg_inverse}) {
+      v->assign(2 * half, 0.0);
     }
   }
 };
@@ -130,6 +139,11 @@ void ComputeDiagonal(Level& level) {
       level.south[c][h] = static_cast<Real>(wy[j]);
       level.extra[c][h] = static_cast<Real>(level.diagonal_extra[j]);
       level.inverse[c][h] = static_cast<Real>(level.inverse_diagonal[j]);
+      const size_t k = level.SplitIndex(xx, yy);
+      level.cg_east[k] = wx[j];
+      level.cg_south[k] = wy[j];
+      level.cg_diagonal[k] = d;
+      level.cg_inverse[k] = level.inverse_diagonal[j];
     }
   }
 }
@@ -138,18 +152,42 @@ long ActiveCount(const Level& level) {
   return std::count(level.active.begin(), level.active.end(), std::uint8_t{1});
 }
 
-// out = A·u over the real cells (halo columns between rows come out zero).
-void ApplyLevel(const Level& level, const std::vector<double>& in, std::vector<double>& out) {
-  const int s = level.stride;
-  const double* __restrict wx = level.weight_x.data();
-  const double* __restrict wy = level.weight_y.data();
-  const double* __restrict d = level.diagonal.data();
-  const double* __restrict u = in.data();
-  double* __restrict o = out.data();
-  for (int j = level.First(); j < level.End(); ++j) {
-    o[j] = d[j] * u[j] -
-           (wx[j] * u[j + 1] + wx[j - 1] * u[j - 1] + wy[j] * u[j + s] + wy[j - s] * u[j - s]);
+// Offsets, within a row of the colour-split storage, of the west and east neighbours of a cell
+// of colour c in a row of parity p (see Level).
+int WestOffset(int c, int p) { return c == 0 ? p - 1 : -p; }
+int EastOffset(int c, int p) { return c == 0 ? p : 1 - p; }
+
+// out = A·u in the CG (double, colour-split) layout; unused slots stay zero. Returns u·out.
+double ApplyLevel(const Level& level, const std::vector<double>& in, std::vector<double>& out) {
+  const int hs = level.half_stride;
+  double dot0 = 0.0, dot1 = 0.0;
+  for (int yy = 0; yy < level.height; ++yy) {
+    for (int c = 0; c < 2; ++c) {
+      const size_t o = c * level.half + static_cast<size_t>((yy + 1) * hs + 1);
+      const size_t other = (1 - c) * level.half + static_cast<size_t>((yy + 1) * hs + 1);
+      const int n = level.HalfCount(yy, c), west = WestOffset(c, yy & 1),
+                east = EastOffset(c, yy & 1);
+      const double* __restrict d = level.cg_diagonal.data() + o;
+      const double* __restrict we = level.cg_east.data() + o;
+      const double* __restrict ww = level.cg_east.data() + other;
+      const double* __restrict ws = level.cg_south.data() + o;
+      const double* __restrict wn = level.cg_south.data() + other - hs;
+      const double* __restrict u = in.data() + o;
+      const double* __restrict v = in.data() + other;
+      double* __restrict q = out.data() + o;
+      for (int k = 0; k < n; ++k) {
+        q[k] = d[k] * u[k] - (we[k] * v[k + east] + ww[k + west] * v[k + west] + ws[k] * v[k + hs] +
+                              wn[k] * v[k - hs]);
+      }
+      // The row is in cache: the dot product in a second, separate pass over it.
+      for (int k = 0; k + 1 < n; k += 2) {
+        dot0 += u[k] * q[k];
+        dot1 += u[k + 1] * q[k + 1];
+      }
+      if (n % 2) dot0 += u[n - 1] * q[n - 1];
+    }
   }
+  return dot0 + dot1;
 }
 
 // The row-wise steps of a V-cycle on one level (f the right-hand side, u the iterate).
@@ -170,8 +208,7 @@ struct CycleRows {
   void Sweep(int c, int yy, bool from_zero) const {
     const int hs = level.half_stride, o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
     const int p = yy & 1;
-    // Offsets of the west and east neighbours (other colour, same row).
-    const int west = c == 0 ? p - 1 : -p, east = c == 0 ? p : 1 - p;
+    const int west = WestOffset(c, p), east = EastOffset(c, p);
     const Real* __restrict f = level.b[c].data() + o;
     const Real* __restrict inv = level.inverse[c].data() + o;
     Real* __restrict u = level.x[c].data() + o;
@@ -196,7 +233,7 @@ struct CycleRows {
   void Residual(int c, int yy) const {
     const int hs = level.half_stride, o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
     const int p = yy & 1;
-    const int west = c == 0 ? p - 1 : -p, east = c == 0 ? p : 1 - p;
+    const int west = WestOffset(c, p), east = EastOffset(c, p);
     const Real* __restrict f = level.b[c].data() + o;
     const Real* __restrict e = level.extra[c].data() + o;
     const Real* __restrict u = level.x[c].data() + o;
@@ -296,8 +333,8 @@ void GridLaplacian::Apply(const std::vector<double>& u, std::vector<double>& out
 struct GridLaplacianSolver::Workspace {
   std::vector<Level> levels;  // levels[0] the caller's grid; only the first `depth` are in use
   size_t depth = 0;
-  std::vector<double> u, r, z, z_previous, p, q;  // CG vectors, in the finest level's halo layout
-  std::vector<int> coarse_index;  // coarsest level: cell → dense row, −1 if inactive
+  std::vector<double> u, r, z, p, q;  // CG vectors, in the finest level's halo layout
+  std::vector<int> coarse_index;      // coarsest level: cell → dense row, −1 if inactive
   Eigen::MatrixXd coarse_matrix;
   Eigen::LDLT<Eigen::MatrixXd> coarse_solver;
   Eigen::VectorXd coarse_rhs;
@@ -331,8 +368,8 @@ struct GridLaplacianSolver::Workspace {
       post_steps.insert(post_steps.end(), {RowStep::kBlack, RowStep::kRed});
     }
     pre_steps.push_back(RowStep::kResidual);
-    const size_t n = levels[0].active.size();
-    for (std::vector<double>* v : {&u, &r, &z, &z_previous, &p, &q}) {
+    const size_t n = levels[0].cg_diagonal.size();
+    for (std::vector<double>* v : {&u, &r, &z, &p, &q}) {
       if (v->size() != n) v->assign(n, 0.0);
     }
   }
@@ -400,24 +437,68 @@ struct GridLaplacianSolver::Workspace {
     RunWavefront(rows, post_steps);
   }
 
-  void Precondition(const GridSolverOptions& options) {
-    if (options.multigrid) {
-      Level& fine = levels[0];
-      for (int yy = 0; yy < fine.height; ++yy) {
-        for (int xx = 0; xx < fine.width; ++xx) {
-          fine.b[(xx + yy) & 1][fine.HalfIndex(xx, yy)] = static_cast<Real>(r[fine.Index(xx, yy)]);
-        }
+  // The preconditioned residual z = M⁻¹ r is left where it is made (multigrid: the finest
+  // level's iterate, in Real; Jacobi: z) and used through these two, so it is never copied.
+  // Returns r·z.
+  double Precondition(const GridSolverOptions& options) {
+    if (!options.multigrid) {
+      const std::vector<double>& inv = levels[0].cg_inverse;
+      for (size_t j = 0; j < r.size(); ++j) z[j] = inv[j] * r[j];
+      return Dot(r, z);
+    }
+    Level& fine = levels[0];
+    Cycle(0);
+    double s0 = 0.0, s1 = 0.0;
+    for (int c = 0; c < 2; ++c) {
+      const double* rc = r.data() + c * fine.half;
+      const Real* xc = fine.x[c].data();
+      for (size_t j = 0; j + 1 < fine.half; j += 2) {
+        s0 += rc[j] * xc[j];
+        s1 += rc[j + 1] * xc[j + 1];
       }
-      Cycle(0);
-      for (int yy = 0; yy < fine.height; ++yy) {
-        for (int xx = 0; xx < fine.width; ++xx) {
-          z[fine.Index(xx, yy)] = fine.x[(xx + yy) & 1][fine.HalfIndex(xx, yy)];
-        }
-      }
+      if (fine.half % 2) s0 += rc[fine.half - 1] * xc[fine.half - 1];
+    }
+    return s0 + s1;
+  }
+
+  // p = z + β·p.
+  void UpdateDirection(const GridSolverOptions& options, double beta) {
+    if (!options.multigrid) {
+      for (size_t j = 0; j < p.size(); ++j) p[j] = z[j] + beta * p[j];
       return;
     }
-    const std::vector<double>& inv = levels[0].inverse_diagonal;
-    for (size_t j = 0; j < r.size(); ++j) z[j] = inv[j] * r[j];
+    const Level& fine = levels[0];
+    for (int c = 0; c < 2; ++c) {
+      double* pc = p.data() + c * fine.half;
+      const Real* xc = fine.x[c].data();
+      for (size_t j = 0; j < fine.half; ++j) pc[j] = xc[j] + beta * pc[j];
+    }
+  }
+
+  // u += α·p, r −= α·q, the finest level's right-hand side = r; returns r·r.
+  double UpdateIterate(double alpha) {
+    Level& fine = levels[0];
+    double s0 = 0.0, s1 = 0.0;
+    for (int c = 0; c < 2; ++c) {
+      const size_t o = c * fine.half;
+      double* __restrict uc = u.data() + o;
+      double* __restrict rc = r.data() + o;
+      const double* __restrict pc = p.data() + o;
+      const double* __restrict qc = q.data() + o;
+      Real* __restrict bc = fine.b[c].data();
+      for (size_t j = 0; j < fine.half; ++j) {
+        uc[j] += alpha * pc[j];
+        const double rj = rc[j] - alpha * qc[j];
+        rc[j] = rj;
+        bc[j] = static_cast<Real>(rj);
+      }
+      for (size_t j = 0; j + 1 < fine.half; j += 2) {
+        s0 += rc[j] * rc[j];
+        s1 += rc[j + 1] * rc[j + 1];
+      }
+      if (fine.half % 2) s0 += rc[fine.half - 1] * rc[fine.half - 1];
+    }
+    return s0 + s1;
   }
 };
 
@@ -462,46 +543,41 @@ GridSolveResult GridLaplacianSolver::Solve(const GridLaplacian& a, const std::ve
   const int w = a.width;
   for (int y = 0; y < a.height; ++y) {
     for (int x = 0; x < w; ++x) {
-      const int i = y * w + x, j = fine.Index(x, y);
+      const int i = y * w + x;
+      const size_t j = fine.SplitIndex(x, y);
       const bool on = a.active[i] != 0;
       ws.r[j] = on ? b[i] : 0.0;
       ws.u[j] = on && !u.empty() ? u[i] : 0.0;
     }
   }
   u.assign(n, 0.0);
-  ApplyLevel(fine, ws.u, ws.q);
-  for (int j = fine.First(); j < fine.End(); ++j) ws.r[j] -= ws.q[j];
-  result.relative_residual = std::sqrt(Dot(ws.r, ws.r)) / b_norm;
+  // r = b − A u (u the initial guess), through the update with α = 0 after q = A u, p = u.
+  ws.p = ws.u;
+  ApplyLevel(fine, ws.p, ws.q);
+  ws.p.assign(ws.p.size(), 0.0);
+  for (size_t j = 0; j < ws.r.size(); ++j) ws.r[j] -= ws.q[j];
+  result.relative_residual = std::sqrt(ws.UpdateIterate(0.0)) / b_norm;
   if (result.relative_residual > options.relative_tolerance && options.max_iterations > 0) {
-    ws.Precondition(options);
-    ws.p = ws.z;
-    double rz = Dot(ws.r, ws.z);
+    double rz = ws.Precondition(options);
+    ws.UpdateDirection(options, 0.0);
     for (;;) {
-      ApplyLevel(fine, ws.p, ws.q);
-      const double alpha = rz / Dot(ws.p, ws.q);
-      for (size_t j = 0; j < ws.u.size(); ++j) {
-        ws.u[j] += alpha * ws.p[j];
-        ws.r[j] -= alpha * ws.q[j];
-      }
+      const double alpha = rz / ApplyLevel(fine, ws.p, ws.q);
+      result.relative_residual = std::sqrt(ws.UpdateIterate(alpha)) / b_norm;
       ++result.iterations;
-      result.relative_residual = std::sqrt(Dot(ws.r, ws.r)) / b_norm;
       if (result.relative_residual <= options.relative_tolerance ||
           result.iterations >= options.max_iterations) {
         break;
       }
-      std::swap(ws.z, ws.z_previous);
-      ws.Precondition(options);
-      const double rz_next = Dot(ws.r, ws.z);
-      const double beta = (rz_next - Dot(ws.r, ws.z_previous)) / rz;
+      const double rz_next = ws.Precondition(options);
+      ws.UpdateDirection(options, rz_next / rz);
       rz = rz_next;
-      for (size_t j = 0; j < ws.p.size(); ++j) ws.p[j] = ws.z[j] + beta * ws.p[j];
     }
   }
   result.converged = result.relative_residual <= options.relative_tolerance;
   for (int y = 0; y < a.height; ++y) {
     for (int x = 0; x < w; ++x) {
       const int i = y * w + x;
-      if (a.active[i]) u[i] = ws.u[fine.Index(x, y)];
+      if (a.active[i]) u[i] = ws.u[fine.SplitIndex(x, y)];
     }
   }
   return result;

@@ -18,13 +18,15 @@
 /// rediscretised coarse Laplacian; Braess 1995), smoothing is red-black Gauss-Seidel (red then
 /// black before the coarse correction, black then red after it, so the cycle is symmetric) and
 /// the coarsest level is solved exactly by a dense Cholesky factorisation. The V-cycle runs in
-/// single precision (it only preconditions); CG, its residual and the stopping test are double,
-/// with the Polak-Ribière β, which tolerates the slightly inexact preconditioner.
+/// single precision (it only preconditions; rounding costs one or two CG iterations); CG, its
+/// residual and the stopping test are double.
 ///
 /// Workspace: GridLaplacianSolver keeps the hierarchy's buffers between solves; a solve on a
 /// grid of the size of the previous one allocates nothing (the planner solves once per frame on
-/// the image grid). Internally every level is stored with a one-cell halo of zero weight, so the
-/// smoother and the operator need no border tests.
+/// the image grid). Internally every level is stored split by colour (red cells, black cells),
+/// each row with a one-cell halo of zero weight, so a red-black sweep and the operator run over
+/// contiguous memory with no border tests; CG works in the same layout, and each smoothing phase
+/// of a V-cycle is one pass through memory (a wavefront over the rows).
 
 #include <cstdint>
 #include <memory>
