@@ -157,6 +157,18 @@ long ActiveCount(const Level& level) {
 int WestOffset(int c, int p) { return c == 0 ? p - 1 : -p; }
 int EastOffset(int c, int p) { return c == 0 ? p : 1 - p; }
 
+// q = A·u on the cells of one colour in one row of the CG layout (d the diagonal; the other
+// arguments as for SweepRow below).
+void ApplyRow(int n, int west, int east, int hs, const double* __restrict d,
+              const double* __restrict we, const double* __restrict ww, const double* __restrict ws,
+              const double* __restrict wn, const double* __restrict u, const double* __restrict v,
+              double* __restrict q) {
+  for (int k = 0; k < n; ++k) {
+    q[k] = d[k] * u[k] - (we[k] * v[k + east] + ww[k + west] * v[k + west] + ws[k] * v[k + hs] +
+                          wn[k] * v[k - hs]);
+  }
+}
+
 // out = A·u in the CG (double, colour-split) layout; unused slots stay zero. Returns u·out.
 double ApplyLevel(const Level& level, const std::vector<double>& in, std::vector<double>& out) {
   const int hs = level.half_stride;
@@ -167,18 +179,11 @@ double ApplyLevel(const Level& level, const std::vector<double>& in, std::vector
       const size_t other = (1 - c) * level.half + static_cast<size_t>((yy + 1) * hs + 1);
       const int n = level.HalfCount(yy, c), west = WestOffset(c, yy & 1),
                 east = EastOffset(c, yy & 1);
-      const double* __restrict d = level.cg_diagonal.data() + o;
-      const double* __restrict we = level.cg_east.data() + o;
-      const double* __restrict ww = level.cg_east.data() + other;
-      const double* __restrict ws = level.cg_south.data() + o;
-      const double* __restrict wn = level.cg_south.data() + other - hs;
-      const double* __restrict u = in.data() + o;
-      const double* __restrict v = in.data() + other;
-      double* __restrict q = out.data() + o;
-      for (int k = 0; k < n; ++k) {
-        q[k] = d[k] * u[k] - (we[k] * v[k + east] + ww[k + west] * v[k + west] + ws[k] * v[k + hs] +
-                              wn[k] * v[k - hs]);
-      }
+      const double* u = in.data() + o;
+      double* q = out.data() + o;
+      ApplyRow(n, west, east, hs, level.cg_diagonal.data() + o, level.cg_east.data() + o,
+               level.cg_east.data() + other, level.cg_south.data() + o,
+               level.cg_south.data() + other - hs, u, in.data() + other, q);
       // The row is in cache: the dot product in a second, separate pass over it.
       for (int k = 0; k + 1 < n; k += 2) {
         dot0 += u[k] * q[k];
@@ -199,84 +204,94 @@ enum class RowStep {
   kProlong,      // u += the coarse correction of the cell's aggregate
 };
 
+// Row kernels on the colour-split storage: the cells of one colour in one row, n of them, with
+// own east and south faces we, ws, the west neighbour's east face ww, the north neighbour's
+// south face wn and the other colour's iterate v (see Level for the offsets). Restrict-qualified
+// parameters: the compiler vectorises without run-time alias checks.
+void SweepRow(int n, int west, int east, int hs, const Real* __restrict f,
+              const Real* __restrict inv, const Real* __restrict we, const Real* __restrict ww,
+              const Real* __restrict ws, const Real* __restrict wn, const Real* __restrict v,
+              Real* __restrict u) {
+  for (int k = 0; k < n; ++k) {
+    u[k] = (f[k] + we[k] * v[k + east] + ww[k + west] * v[k + west] + ws[k] * v[k + hs] +
+            wn[k] * v[k - hs]) *
+           inv[k];
+  }
+}
+
+// r = f − A u in face differences, not d·u − Σ w·u_n: for the smooth components, which the
+// coarse levels must see, those two nearly cancel and single precision would lose them.
+void ResidualRow(int n, int west, int east, int hs, const Real* __restrict f,
+                 const Real* __restrict e, const Real* __restrict we, const Real* __restrict ww,
+                 const Real* __restrict ws, const Real* __restrict wn, const Real* __restrict v,
+                 const Real* __restrict u, Real* __restrict r) {
+  for (int k = 0; k < n; ++k) {
+    const Real uk = u[k];
+    r[k] = f[k] - e[k] * uk -
+           (we[k] * (uk - v[k + east]) + ww[k + west] * (uk - v[k + west]) +
+            ws[k] * (uk - v[k + hs]) + wn[k] * (uk - v[k - hs]));
+  }
+}
+
+void ScaleRow(int n, const Real* __restrict f, const Real* __restrict inv, Real* __restrict u) {
+  for (int k = 0; k < n; ++k) u[k] = f[k] * inv[k];
+}
+
+void AddRow(int n, const Real* __restrict add, Real* __restrict u) {
+  for (int k = 0; k < n; ++k) u[k] += add[k];
+}
+
 struct CycleRows {
   Level& level;
   const Level* coarse;      // for kProlong
   std::vector<Real>& line;  // scratch: one coarse row in natural order
 
-  // Gauss-Seidel on the cells of colour c in row yy (see Level for the neighbour offsets).
-  void Sweep(int c, int yy, bool from_zero) const {
+  // Gauss-Seidel on the cells of colour c in row yy; r = f − A u there for `residual`.
+  void Stencil(int c, int yy, bool residual) const {
     const int hs = level.half_stride, o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
-    const int p = yy & 1;
-    const int west = WestOffset(c, p), east = EastOffset(c, p);
-    const Real* __restrict f = level.b[c].data() + o;
-    const Real* __restrict inv = level.inverse[c].data() + o;
-    Real* __restrict u = level.x[c].data() + o;
-    if (from_zero) {
-      for (int k = 0; k < n; ++k) u[k] = f[k] * inv[k];
-      return;
-    }
-    const Real* __restrict we = level.east[c].data() + o;            // own east face
-    const Real* __restrict ww = level.east[1 - c].data() + o;        // west neighbour's east face
-    const Real* __restrict ws = level.south[c].data() + o;           // own south face
-    const Real* __restrict wn = level.south[1 - c].data() + o - hs;  // north neighbour's south
-    const Real* __restrict v = level.x[1 - c].data() + o;
-    for (int k = 0; k < n; ++k) {
-      u[k] = (f[k] + we[k] * v[k + east] + ww[k + west] * v[k + west] + ws[k] * v[k + hs] +
-              wn[k] * v[k - hs]) *
-             inv[k];
-    }
-  }
-
-  // r = f − A u in face differences, not d·u − Σ w·u_n: for the smooth components, which the
-  // coarse levels must see, those two nearly cancel and single precision would lose them.
-  void Residual(int c, int yy) const {
-    const int hs = level.half_stride, o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
-    const int p = yy & 1;
-    const int west = WestOffset(c, p), east = EastOffset(c, p);
-    const Real* __restrict f = level.b[c].data() + o;
-    const Real* __restrict e = level.extra[c].data() + o;
-    const Real* __restrict u = level.x[c].data() + o;
-    const Real* __restrict we = level.east[c].data() + o;
-    const Real* __restrict ww = level.east[1 - c].data() + o;
-    const Real* __restrict ws = level.south[c].data() + o;
-    const Real* __restrict wn = level.south[1 - c].data() + o - hs;
-    const Real* __restrict v = level.x[1 - c].data() + o;
-    Real* __restrict r = level.r[c].data() + o;
-    for (int k = 0; k < n; ++k) {
-      const Real uk = u[k];
-      r[k] = f[k] - e[k] * uk -
-             (we[k] * (uk - v[k + east]) + ww[k + west] * (uk - v[k + west]) +
-              ws[k] * (uk - v[k + hs]) + wn[k] * (uk - v[k - hs]));
+    const int west = WestOffset(c, yy & 1), east = EastOffset(c, yy & 1);
+    const Real* we = level.east[c].data() + o;
+    const Real* ww = level.east[1 - c].data() + o;
+    const Real* ws = level.south[c].data() + o;
+    const Real* wn = level.south[1 - c].data() + o - hs;
+    const Real* v = level.x[1 - c].data() + o;
+    if (residual) {
+      ResidualRow(n, west, east, hs, level.b[c].data() + o, level.extra[c].data() + o, we, ww, ws,
+                  wn, v, level.x[c].data() + o, level.r[c].data() + o);
+    } else {
+      SweepRow(n, west, east, hs, level.b[c].data() + o, level.inverse[c].data() + o, we, ww, ws,
+               wn, v, level.x[c].data() + o);
     }
   }
 
   // Fine cell k of either colour in row yy lies in aggregate column k (x / 2 = k for both).
   void Prolong(int yy) const {
-    const int yc = yy / 2;
-    for (int xc = 0; xc < coarse->width; ++xc) {
-      line[static_cast<size_t>(xc)] = coarse->x[(xc + yc) & 1][coarse->HalfIndex(xc, yc)];
+    const int yc = yy / 2, pc = yc & 1, oc = (yc + 1) * coarse->half_stride + 1;
+    for (int c = 0; c < 2; ++c) {
+      const Real* cx = coarse->x[c].data() + oc;
+      // Coarse cell kc of colour c sits at column 2·kc + (c + pc) % 2.
+      const int first = (c + pc) & 1;
+      for (int kc = 0; kc < coarse->HalfCount(yc, c); ++kc) {
+        line[static_cast<size_t>(2 * kc + first)] = cx[kc];
+      }
     }
     const int o = (yy + 1) * level.half_stride + 1;
-    for (int c = 0; c < 2; ++c) {
-      Real* __restrict u = level.x[c].data() + o;
-      const Real* __restrict l = line.data();
-      const int n = level.HalfCount(yy, c);
-      for (int k = 0; k < n; ++k) u[k] += l[k];
-    }
+    for (int c = 0; c < 2; ++c) AddRow(level.HalfCount(yy, c), line.data(), level.x[c].data() + o);
   }
 
   void Run(RowStep step, int yy) const {
+    const int o = (yy + 1) * level.half_stride + 1;
     switch (step) {
       case RowStep::kRedFromZero:
-        return Sweep(0, yy, true);
+        return ScaleRow(level.HalfCount(yy, 0), level.b[0].data() + o, level.inverse[0].data() + o,
+                        level.x[0].data() + o);
       case RowStep::kRed:
-        return Sweep(0, yy, false);
+        return Stencil(0, yy, false);
       case RowStep::kBlack:
-        return Sweep(1, yy, false);
+        return Stencil(1, yy, false);
       case RowStep::kResidual:
-        Residual(0, yy);
-        return Residual(1, yy);
+        Stencil(0, yy, true);
+        return Stencil(1, yy, true);
       case RowStep::kProlong:
         return Prolong(yy);
     }

@@ -57,7 +57,7 @@ struct GridSolverOptions {
   double relative_tolerance = 1e-10;  ///< stop when ‖b − A u‖₂ ≤ tolerance · ‖b‖₂
   int max_iterations = 200;
   int smoothing_sweeps = 2;  ///< red-black sweeps before and after each coarse correction, ≥ 1
-  int coarsest_cells = 64;   ///< coarsen until at most this many active cells remain
+  int coarsest_cells = 256;  ///< coarsen until at most this many active cells remain
   bool multigrid = true;     ///< false: Jacobi (diagonal) preconditioning, for comparison
 };
 
