@@ -2,7 +2,9 @@
 /// against A*, the harmonic and the potential-field planners on the same image-sized grid: a
 /// free floor with seeded square obstacles (6 × 6 cells, one per 400 cells), the source at the
 /// lower middle of the image, the drain a quarter in from the top-left. Targets for the default
-/// (potential form): ≤ 5 ms at 160 × 120, ≤ 20 ms at 320 × 240.
+/// (potential form): ≤ 5 ms at 160 × 120, ≤ 20 ms at 320 × 240. Each planner object is reused
+/// across iterations, as the navigation loop reuses it frame after frame (the dynamic field
+/// planner keeps its solver workspace).
 
 #include <benchmark/benchmark.h>
 
@@ -77,8 +79,22 @@ void BM_PotentialField(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(planner.Plan(s.rho, s.start, s.goal).status);
 }
 
-// The field solve alone (no path search), potential form.
+// The field solve alone (no path search), potential form, reusing one workspace as the planner
+// does.
 void BM_FieldSolvePotential(benchmark::State& state) {
+  const Scenario s =
+      ImageScenario(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  DynamicFieldWorkspace workspace;
+  DynamicField field;
+  for (auto _ : state) {
+    SolveDynamicField(s.rho, s.start, s.goal, {}, workspace, field);
+    benchmark::DoNotOptimize(field.iterations);
+  }
+  state.counters["iterations"] = field.iterations;
+}
+
+// The same with a fresh workspace per solve (allocation and first-touch of every buffer).
+void BM_FieldSolvePotentialFreshWorkspace(benchmark::State& state) {
   const Scenario s =
       ImageScenario(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   for (auto _ : state) {
@@ -89,6 +105,7 @@ void BM_FieldSolvePotential(benchmark::State& state) {
 #define FBN_IMAGE_SIZES Args({160, 120})->Args({320, 240})->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_DynamicFieldPotential)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_FieldSolvePotential)->FBN_IMAGE_SIZES;
+BENCHMARK(BM_FieldSolvePotentialFreshWorkspace)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_DynamicFieldLeastSquares)->FBN_IMAGE_SIZES;
 BENCHMARK(BM_DynamicFieldLeastSquaresCold)->Args({160, 120})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_AStar)->FBN_IMAGE_SIZES;

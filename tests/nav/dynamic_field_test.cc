@@ -22,6 +22,7 @@ constexpr double kFormAgreementTolerance = 1e-3;  // max |ΔF| / max |F|
 constexpr double kFormAgreementAroundHoleTolerance = 2e-2;
 constexpr double kClosedFormTolerance_V = 1e-9;
 constexpr int kMaxMultigridIterations = 20;
+constexpr double kJacobiAgreementTolerance_V = 1e-6;  // two solves at relative residual 1e-10
 // λ small enough not to bias the series-resistance closed form, large enough to keep the
 // least-squares normal equations definite.
 constexpr double kTinySmoothness = 1e-12;
@@ -163,6 +164,75 @@ TEST(GridLaplacianSolver, MultigridNeedsFewIterationsWhereJacobiNeedsMany) {
                 mg.solver_relative_residual);
     EXPECT_LE(mg.iterations, kMaxMultigridIterations);
   }
+}
+
+cv::Mat SquaresMap(int w, int h, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> x(0, w - 7), y(0, h - 7);
+  cv::Mat rho(h, w, CV_64FC1, cv::Scalar(1.0));
+  for (int k = 0; k < w * h / 400; ++k) cv::Mat(rho, cv::Rect(x(rng), y(rng), 6, 6)).setTo(0.0);
+  rho.at<double>(h - 1, w / 2) = 1.0;
+  rho.at<double>(h / 4, w / 4) = 1.0;
+  return rho;
+}
+
+// A workspace carries buffers only: solving other grids in between (same, odd and even sizes,
+// a no-path case) changes nothing in the next result, bit for bit.
+TEST(DynamicField, ReusedWorkspaceGivesTheFreshResult) {
+  struct Case {
+    cv::Mat rho;
+    GridCell source, drain;
+  };
+  // The size of the first case, other obstacles (and a wall the drain is behind, then not).
+  cv::Mat walled = SquaresMap(160, 120, 5);
+  walled.col(100).setTo(0.0);
+  const std::vector<Case> cases = {
+      {SquaresMap(160, 120, 42), {80, 119}, {40, 30}},
+      {SquaresMap(37, 23, 7), {18, 22}, {9, 5}},
+      {walled, {80, 119}, {140, 30}},
+      {walled, {80, 119}, {40, 30}},
+      {SquaresMap(160, 120, 42), {80, 119}, {40, 30}},
+      {SquaresMap(61, 45, 9), {30, 44}, {15, 11}},
+  };
+  DynamicFieldWorkspace workspace;
+  DynamicField reused;
+  for (const Case& c : cases) {
+    SolveDynamicField(c.rho, c.source, c.drain, {}, workspace, reused);
+    const DynamicField fresh = SolveDynamicField(c.rho, c.source, c.drain);
+    ASSERT_EQ(reused.status, fresh.status);
+    EXPECT_EQ(reused.iterations, fresh.iterations);
+    EXPECT_EQ(cv::norm(reused.potential, fresh.potential, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(reused.flux_x, fresh.flux_x, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(reused.flux_y, fresh.flux_y, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(reused.in_field, fresh.in_field, cv::NORM_INF), 0.0);
+  }
+}
+
+// The preconditioner changes the path to the solution, not the solution: Jacobi-preconditioned
+// CG (the single-precision V-cycle not involved) reaches the same potential.
+TEST(GridLaplacianSolver, MultigridAndJacobiReachTheSameSolution) {
+  const cv::Mat rho = SquaresMap(61, 45, 9);
+  DynamicFieldWorkspace workspace;
+  DynamicField field;
+  SolveDynamicField(rho, {30, 44}, {15, 11}, {}, workspace, field);
+  ASSERT_EQ(field.status, PlanStatus::kOk);
+  GridSolverOptions tight;
+  tight.relative_tolerance = 1e-10;
+  tight.max_iterations = 20000;
+  std::vector<double> multigrid, jacobi;
+  const GridSolveResult a =
+      SolveGridLaplacian(workspace.laplacian, workspace.rhs, multigrid, tight);
+  tight.multigrid = false;
+  const GridSolveResult b = SolveGridLaplacian(workspace.laplacian, workspace.rhs, jacobi, tight);
+  ASSERT_TRUE(a.converged);
+  ASSERT_TRUE(b.converged);
+  std::printf("61x45: multigrid %d, Jacobi %d iterations\n", a.iterations, b.iterations);
+  EXPECT_LT(a.iterations, b.iterations);
+  double max_difference_V = 0.0;
+  for (size_t i = 0; i < multigrid.size(); ++i) {
+    max_difference_V = std::max(max_difference_V, std::abs(multigrid[i] - jacobi[i]));
+  }
+  EXPECT_LE(max_difference_V, kJacobiAgreementTolerance_V);
 }
 
 }  // namespace
