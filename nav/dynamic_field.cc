@@ -7,6 +7,7 @@
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
+#include <opencv2/imgproc.hpp>
 
 #include "nav/grid_laplacian_solver.h"
 
@@ -17,28 +18,23 @@ constexpr double kUnitCurrent_A = 1.0;
 
 double FaceWeight(double rho_a, double rho_b) { return 2.0 * rho_a * rho_b / (rho_a + rho_b); }
 
-// region = 1 on the conducting cells 4-connected to `seed` (breadth-first, `queue` as scratch).
-void FillRegion(const cv::Mat& conductivity, GridCell seed, cv::Mat& region,
-                std::vector<int>& queue) {
-  const int w = conductivity.cols, h = conductivity.rows;
-  region.create(conductivity.size(), CV_8UC1);
-  region.setTo(0);
-  queue.clear();
-  queue.push_back(seed.y * w + seed.x);
-  region.at<std::uint8_t>(seed.y, seed.x) = 1;
-  const auto visit = [&](int x, int y) {
-    std::uint8_t& in = region.ptr<std::uint8_t>(y)[x];
-    if (in || conductivity.ptr<double>(y)[x] < kBlockedConductivity) return;
-    in = 1;
-    queue.push_back(y * w + x);
-  };
-  for (size_t head = 0; head < queue.size(); ++head) {
-    const int x = queue[head] % w, y = queue[head] / w;
-    if (x + 1 < w) visit(x + 1, y);
-    if (x > 0) visit(x - 1, y);
-    if (y + 1 < h) visit(x, y + 1);
-    if (y > 0) visit(x, y - 1);
+// Marks of FillRegion's flood fill.
+constexpr std::uint8_t kConductingMark = 255;
+constexpr std::uint8_t kRegionMark = 1;
+
+// region = 1 on the conducting cells 4-connected to `seed`, 0 elsewhere (all 0 when the seed does
+// not conduct): the conducting mask, then OpenCV's scan-line flood fill from the seed.
+void FillRegion(const cv::Mat& conductivity, GridCell seed, cv::Mat& region) {
+  cv::compare(conductivity, kBlockedConductivity, region, cv::CMP_GE);  // 255 where conducting
+  if (region.at<std::uint8_t>(seed.y, seed.x) != kConductingMark) {
+    region.setTo(0);
+    return;
   }
+  constexpr int kFourConnected = 4;
+  cv::floodFill(region, cv::Point(seed.x, seed.y), cv::Scalar(kRegionMark), nullptr, cv::Scalar(0),
+                cv::Scalar(0), kFourConnected);
+  cv::compare(region, kRegionMark, region, cv::CMP_EQ);  // 255 in the region
+  cv::min(region, kRegionMark, region);
 }
 
 struct Faces {
@@ -291,7 +287,7 @@ void SolveDynamicField(const cv::Mat& conductivity, GridCell source, GridCell dr
                        DynamicField& field) {
   field.iterations = 0;
   field.solver_relative_residual = 0.0;
-  FillRegion(conductivity, source, field.in_field, workspace.queue);
+  FillRegion(conductivity, source, field.in_field);
   if (!field.in_field.at<std::uint8_t>(drain.y, drain.x)) {
     field.status = PlanStatus::kNoPath;
     for (cv::Mat* m : {&field.potential, &field.flux_x, &field.flux_y}) {

@@ -68,7 +68,6 @@ struct DynamicFieldWorkspace {
   GridLaplacian laplacian;  ///< the potential form's operator, drain pinned
   GridLaplacianSolver solver;
   std::vector<double> rhs, potential;  ///< flat y·width + x
-  std::vector<int> queue;              ///< flood fill of the source's region
 };
 
 /// Solves for the field. `conductivity` as in planner.h; source and drain conducting cells.

@@ -49,21 +49,18 @@ struct Level {
   int half_stride = 0;
   std::vector<std::uint8_t> active;
   std::vector<double> weight_x, weight_y, diagonal_extra;
-  std::vector<double> diagonal, inverse_diagonal;  // zero on inactive cells
+  std::vector<double> diagonal;  // zero on inactive cells
   // Per colour: east and south face weights, Dirichlet coupling, inverse diagonal, and the
   // iterate, right-hand side and residual.
   std::array<std::vector<Real>, 2> east, south, extra, inverse, x, b, r;
   // The same split in double for CG, both colours in one vector: red, then black at `half`.
   size_t half = 0;
-  std::vector<double> cg_east, cg_south, cg_diagonal, cg_inverse;
+  std::vector<double> cg_east, cg_south, cg_diagonal;
 
   int Index(int xx, int yy) const { return (yy + 1) * stride + xx + 1; }
   int First() const { return Index(0, 0); }
   int End() const { return Index(width - 1, height - 1) + 1; }
   int HalfIndex(int xx, int yy) const { return (yy + 1) * half_stride + xx / 2 + 1; }
-  size_t SplitIndex(int xx, int yy) const {
-    return ((xx + yy) & 1) * half + static_cast<size_t>(HalfIndex(xx, yy));
-  }
   // Cells of `colour` in row yy.
   int HalfCount(int yy, int colour) const { return (width - ((yy + colour) & 1) + 1) / 2; }
 
@@ -76,15 +73,14 @@ struct Level {
     half_stride = (w + 1) / 2 + 2;
     const size_t n = static_cast<size_t>(w + 2) * static_cast<size_t>(h + 2);
     active.assign(n, 0);
-    for (std::vector<double>* v :
-         {&weight_x, &weight_y, &diagonal_extra, &diagonal, &inverse_diagonal}) {
+    for (std::vector<double>* v : {&weight_x, &weight_y, &diagonal_extra, &diagonal}) {
       v->assign(n, 0.0);
     }
     half = static_cast<size_t>(half_stride) * static_cast<size_t>(h + 2);
     for (auto* v : {&east, &south, &extra, &inverse, &x, &b, &r}) {
       for (std::vector<Real>& c : *v) c.assign(half, Real{0});
     }
-    for (std::vector<double>* v : {&cg_east, &cg_south, &cg_diagonal, &cg_inverse}) {
+    for (std::vector<double>* v : {&cg_east, &cg_south, &cg_diagonal}) {
       v->assign(2 * half, 0.0);
     }
   }
@@ -125,31 +121,65 @@ void Coarsen(const Level& fine, Level& coarse) {
   }
 }
 
-void ComputeDiagonal(Level& level) {
-  const int s = level.stride;
-  const double* wx = level.weight_x.data();
-  const double* wy = level.weight_y.data();
+// One colour of one row: from the halo-layout operator at every other cell (wx, wy, e at cell
+// j = 2k, their predecessors at j − 1 and j − s) to the diagonal d and the colour-split
+// copies. Restrict-qualified so that it vectorises.
+void SplitRow(int n, int s, const double* __restrict wx, const double* __restrict wy,
+              const double* __restrict e, double* __restrict d, Real* __restrict east,
+              Real* __restrict south, Real* __restrict extra, Real* __restrict inverse) {
+  for (int k = 0; k < n; ++k) {
+    const int j = 2 * k;
+    const double dj = e[j] + wx[j] + wx[j - 1] + wy[j] + wy[j - s];
+    d[j] = dj;
+    east[k] = static_cast<Real>(wx[j]);
+    south[k] = static_cast<Real>(wy[j]);
+    extra[k] = static_cast<Real>(e[j]);
+    const Real dr = static_cast<Real>(dj);
+    inverse[k] = dr > Real{0} ? Real{1} / dr : Real{0};
+  }
+}
+
+// The diagonal, and the colour-split copies of the operator: Real for the V-cycle and, with
+// `for_cg` (the finest level), double for CG. Walks each row colour by colour, in split order.
+void ComputeDiagonal(Level& level, bool for_cg) {
+  const int s = level.stride, hs = level.half_stride;
   for (int yy = 0; yy < level.height; ++yy) {
-    for (int xx = 0; xx < level.width; ++xx) {
-      const int j = level.Index(xx, yy), h = level.HalfIndex(xx, yy), c = (xx + yy) & 1;
-      const double d = level.diagonal_extra[j] + wx[j] + wx[j - 1] + wy[j] + wy[j - s];
-      level.diagonal[j] = d;
-      level.inverse_diagonal[j] = d > 0.0 ? 1.0 / d : 0.0;
-      level.east[c][h] = static_cast<Real>(wx[j]);
-      level.south[c][h] = static_cast<Real>(wy[j]);
-      level.extra[c][h] = static_cast<Real>(level.diagonal_extra[j]);
-      level.inverse[c][h] = static_cast<Real>(level.inverse_diagonal[j]);
-      const size_t k = level.SplitIndex(xx, yy);
-      level.cg_east[k] = wx[j];
-      level.cg_south[k] = wy[j];
-      level.cg_diagonal[k] = d;
-      level.cg_inverse[k] = level.inverse_diagonal[j];
+    for (int c = 0; c < 2; ++c) {
+      const int o = (yy + 1) * hs + 1, n = level.HalfCount(yy, c);
+      const int first = level.Index((yy + c) & 1, yy);
+      SplitRow(n, s, level.weight_x.data() + first, level.weight_y.data() + first,
+               level.diagonal_extra.data() + first, level.diagonal.data() + first,
+               level.east[c].data() + o, level.south[c].data() + o, level.extra[c].data() + o,
+               level.inverse[c].data() + o);
+      if (!for_cg) continue;
+      const size_t cg = c * level.half + static_cast<size_t>(o);
+      for (int k = 0; k < n; ++k) {
+        const int j = first + 2 * k;
+        level.cg_east[cg + k] = level.weight_x[j];
+        level.cg_south[cg + k] = level.weight_y[j];
+        level.cg_diagonal[cg + k] = level.diagonal[j];
+      }
     }
   }
 }
 
 long ActiveCount(const Level& level) {
   return std::count(level.active.begin(), level.active.end(), std::uint8_t{1});
+}
+
+// Calls visit(i, j) for every cell of the level, colour by colour along each row: i = y·width + x
+// (the caller's layout), j the cell's index in the CG layout.
+template <typename Visit>
+void ForEachCell(const Level& level, Visit visit) {
+  for (int yy = 0; yy < level.height; ++yy) {
+    for (int c = 0; c < 2; ++c) {
+      const size_t j = c * level.half + static_cast<size_t>((yy + 1) * level.half_stride + 1);
+      const size_t i = static_cast<size_t>(yy) * static_cast<size_t>(level.width) +
+                       static_cast<size_t>((yy + c) & 1);
+      const int n = level.HalfCount(yy, c);
+      for (int k = 0; k < n; ++k) visit(i + 2 * static_cast<size_t>(k), j + static_cast<size_t>(k));
+    }
+  }
 }
 
 // Offsets, within a row of the colour-split storage, of the west and east neighbours of a cell
@@ -373,7 +403,7 @@ struct GridLaplacianSolver::Workspace {
         ++depth;
       }
     }
-    for (size_t l = 0; l < depth; ++l) ComputeDiagonal(levels[l]);
+    for (size_t l = 0; l < depth; ++l) ComputeDiagonal(levels[l], l == 0);
     if (options.multigrid) FactorCoarsest();
     line.resize(static_cast<size_t>(levels[0].width));
     pre_steps.assign({RowStep::kRedFromZero, RowStep::kBlack});
@@ -457,8 +487,8 @@ struct GridLaplacianSolver::Workspace {
   // Returns r·z.
   double Precondition(const GridSolverOptions& options) {
     if (!options.multigrid) {
-      const std::vector<double>& inv = levels[0].cg_inverse;
-      for (size_t j = 0; j < r.size(); ++j) z[j] = inv[j] * r[j];
+      const std::vector<double>& d = levels[0].cg_diagonal;
+      for (size_t j = 0; j < r.size(); ++j) z[j] = d[j] > 0.0 ? r[j] / d[j] : 0.0;
       return Dot(r, z);
     }
     Level& fine = levels[0];
@@ -555,16 +585,12 @@ GridSolveResult GridLaplacianSolver::Solve(const GridLaplacian& a, const std::ve
   Workspace& ws = *workspace_;
   ws.Build(a, options);
   const Level& fine = ws.levels[0];
-  const int w = a.width;
-  for (int y = 0; y < a.height; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const int i = y * w + x;
-      const size_t j = fine.SplitIndex(x, y);
-      const bool on = a.active[i] != 0;
-      ws.r[j] = on ? b[i] : 0.0;
-      ws.u[j] = on && !u.empty() ? u[i] : 0.0;
-    }
-  }
+  const bool guess = !u.empty();
+  ForEachCell(fine, [&](size_t i, size_t j) {
+    const bool on = a.active[i] != 0;
+    ws.r[j] = on ? b[i] : 0.0;
+    ws.u[j] = on && guess ? u[i] : 0.0;
+  });
   u.assign(n, 0.0);
   // r = b − A u (u the initial guess), through the update with α = 0 after q = A u, p = u.
   ws.p = ws.u;
@@ -589,12 +615,7 @@ GridSolveResult GridLaplacianSolver::Solve(const GridLaplacian& a, const std::ve
     }
   }
   result.converged = result.relative_residual <= options.relative_tolerance;
-  for (int y = 0; y < a.height; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const int i = y * w + x;
-      if (a.active[i]) u[i] = ws.u[fine.SplitIndex(x, y)];
-    }
-  }
+  ForEachCell(fine, [&](size_t i, size_t j) { u[i] = a.active[i] ? ws.u[j] : 0.0; });
   return result;
 }
 
