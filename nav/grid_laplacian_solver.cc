@@ -378,8 +378,12 @@ void GridLaplacian::Apply(const std::vector<double>& u, std::vector<double>& out
 struct GridLaplacianSolver::Workspace {
   std::vector<Level> levels;  // levels[0] the caller's grid; only the first `depth` are in use
   size_t depth = 0;
-  std::vector<double> u, r, z, p, q;  // CG vectors, in the finest level's halo layout
-  std::vector<int> coarse_index;      // coarsest level: cell → dense row, −1 if inactive
+  // CG vectors in the finest level's colour-split layout, for a grid of cg_width × cg_height:
+  // their unused slots must be zero, so they are reset whenever the grid's shape changes (two
+  // shapes can have storage of one size).
+  std::vector<double> u, r, z, p, q;
+  int cg_width = -1, cg_height = -1;
+  std::vector<int> coarse_index;  // coarsest level: cell → dense row, −1 if inactive
   Eigen::MatrixXd coarse_matrix;
   Eigen::LDLT<Eigen::MatrixXd> coarse_solver;
   Eigen::VectorXd coarse_rhs;
@@ -413,9 +417,11 @@ struct GridLaplacianSolver::Workspace {
       post_steps.insert(post_steps.end(), {RowStep::kBlack, RowStep::kRed});
     }
     pre_steps.push_back(RowStep::kResidual);
-    const size_t n = levels[0].cg_diagonal.size();
-    for (std::vector<double>* v : {&u, &r, &z, &p, &q}) {
-      if (v->size() != n) v->assign(n, 0.0);
+    if (cg_width != a.width || cg_height != a.height) {
+      cg_width = a.width;
+      cg_height = a.height;
+      for (std::vector<double>* v : {&u, &r, &z, &p, &q})
+        v->assign(levels[0].cg_diagonal.size(), 0.0);
     }
   }
 

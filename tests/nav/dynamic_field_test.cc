@@ -193,6 +193,9 @@ TEST(DynamicField, ReusedWorkspaceGivesTheFreshResult) {
       {walled, {80, 119}, {40, 30}},
       {SquaresMap(160, 120, 42), {80, 119}, {40, 30}},
       {SquaresMap(61, 45, 9), {30, 44}, {15, 11}},
+      // Different grids whose solver storage has the same size, (⌈w/2⌉ + 2)·(h + 2) = 484.
+      {cv::Mat(20, 40, CV_64FC1, cv::Scalar(1.0)), {20, 19}, {10, 5}},
+      {cv::Mat(42, 17, CV_64FC1, cv::Scalar(1.0)), {8, 41}, {4, 10}},
   };
   DynamicFieldWorkspace workspace;
   DynamicField reused;
