@@ -17,7 +17,16 @@
 /// piecewise-constant prolongation (the ½ makes the Galerkin operator of aggregation match the
 /// rediscretised coarse Laplacian; Braess 1995), smoothing is red-black Gauss-Seidel (red then
 /// black before the coarse correction, black then red after it, so the cycle is symmetric) and
-/// the coarsest level is solved exactly by a dense Cholesky factorisation.
+/// the coarsest level is solved exactly by a dense Cholesky factorisation. The V-cycle runs in
+/// single precision (it only preconditions; rounding costs one or two CG iterations); CG, its
+/// residual and the stopping test are double.
+///
+/// Workspace: GridLaplacianSolver keeps the hierarchy's buffers between solves; a solve on a
+/// grid of the size of the previous one allocates nothing (the planner solves once per frame on
+/// the image grid). Internally every level is stored split by colour (red cells, black cells),
+/// each row with a one-cell halo of zero weight, so a red-black sweep and the operator run over
+/// contiguous memory with no border tests; CG works in the same layout, and each smoothing phase
+/// of a V-cycle is one pass through memory (a wavefront over the rows).
 
 #include <cstdint>
 #include <memory>
@@ -37,6 +46,9 @@ struct GridLaplacian {
   GridLaplacian(int width_cells, int height_cells);
   GridLaplacian() = default;
 
+  /// Makes this the all-inactive operator of the given size, reusing the buffers' storage.
+  void Reset(int width_cells, int height_cells);
+
   /// out = A·u (out is zero on inactive cells).
   void Apply(const std::vector<double>& u, std::vector<double>& out) const;
 };
@@ -44,8 +56,8 @@ struct GridLaplacian {
 struct GridSolverOptions {
   double relative_tolerance = 1e-10;  ///< stop when ‖b − A u‖₂ ≤ tolerance · ‖b‖₂
   int max_iterations = 200;
-  int smoothing_sweeps = 2;  ///< red-black sweeps before and after each coarse correction
-  int coarsest_cells = 64;   ///< coarsen until at most this many active cells remain
+  int smoothing_sweeps = 2;  ///< red-black sweeps before and after each coarse correction, ≥ 1
+  int coarsest_cells = 256;  ///< coarsen until at most this many active cells remain
   bool multigrid = true;     ///< false: Jacobi (diagonal) preconditioning, for comparison
 };
 
@@ -55,8 +67,29 @@ struct GridSolveResult {
   double relative_residual = 0.0;
 };
 
-/// Solves A u = b by preconditioned CG; u holds the initial guess on entry (zero is fine) and
-/// the solution on exit. b and u are sized width·height; inactive entries are ignored and zeroed.
+/// The solver with its reusable workspace (the multigrid hierarchy and the CG vectors). Not
+/// thread-safe: one object per thread. Copies carry the workspace along; it holds no results.
+class GridLaplacianSolver {
+ public:
+  GridLaplacianSolver();
+  ~GridLaplacianSolver();
+  GridLaplacianSolver(const GridLaplacianSolver& other);
+  GridLaplacianSolver& operator=(const GridLaplacianSolver& other);
+  GridLaplacianSolver(GridLaplacianSolver&&) noexcept;
+  GridLaplacianSolver& operator=(GridLaplacianSolver&&) noexcept;
+
+  /// Solves A u = b by preconditioned CG; u holds the initial guess on entry (empty or zero is
+  /// fine) and the solution on exit. b is sized width·height; inactive entries are ignored and
+  /// zeroed in u. Throws std::invalid_argument for smoothing_sweeps < 1 or mismatched sizes.
+  GridSolveResult Solve(const GridLaplacian& a, const std::vector<double>& b,
+                        std::vector<double>& u, const GridSolverOptions& options = {});
+
+ private:
+  struct Workspace;
+  std::unique_ptr<Workspace> workspace_;
+};
+
+/// One solve with a fresh workspace (GridLaplacianSolver::Solve).
 GridSolveResult SolveGridLaplacian(const GridLaplacian& a, const std::vector<double>& b,
                                    std::vector<double>& u, const GridSolverOptions& options = {});
 
