@@ -50,7 +50,7 @@ void AddDriveCommand(CLI::App& app);
 void AddFlowCommands(CLI::App& app);  ///< flow, flow-eval, depth (robot/cli_flow.cc)
 void AddPlanCommand(CLI::App& app);
 void AddB12EmulatorCommand(CLI::App& app);
-void AddRunCommand(CLI::App& app);  ///< robot/cli_run.cc
+void AddRunCommand(CLI::App& app);    ///< robot/cli_run.cc
 void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli_suite.cc, docs/suite.md)
 
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_set>
@@ -72,19 +73,15 @@ cv::Mat MinPool(const cv::Mat& rho, int factor) {
   return out;
 }
 
-// The conducting cell of `source`'s 8-connected region (no corner cutting) nearest to `target`;
-// nullopt when the source does not conduct.
+// The conducting cell of `source`'s 8-connected region (no corner cutting) of least d2 (a squared
+// distance to where the robot wants to go); nullopt when the source does not conduct.
 std::optional<nav::GridCell> NearestReachable(const cv::Mat& grid, nav::GridCell source,
-                                              nav::GridCell target) {
+                                              const std::function<double(nav::GridCell)>& d2) {
   if (!nav::IsConducting(grid, source)) return std::nullopt;
   cv::Mat seen(grid.size(), CV_8UC1, cv::Scalar(0));
   std::deque<nav::GridCell> queue{source};
   seen.at<std::uint8_t>(source.y, source.x) = 1;
   nav::GridCell best = source;
-  auto d2 = [&](nav::GridCell c) {
-    const double dx = c.x - target.x, dy = c.y - target.y;
-    return dx * dx + dy * dy;
-  };
   double best_d2 = d2(source);
   while (!queue.empty()) {
     const nav::GridCell c = queue.front();
@@ -222,6 +219,10 @@ std::string NavigatorOptions::Problems() const {
   if (!(source_band > 0.0 && source_band <= 1.0)) {
     p << "source_band must lie in (0, 1], is " << source_band << "\n";
   }
+  if (!(source_min_conductivity >= nav::kBlockedConductivity && source_min_conductivity <= 1.0)) {
+    p << "source_min_conductivity must lie in [" << nav::kBlockedConductivity << ", 1], is "
+      << source_min_conductivity << "\n";
+  }
   if (!(source_width > 0.0 && source_width <= 0.5)) {
     p << "source_width must lie in (0, 0.5], is " << source_width << "\n";
   }
@@ -315,6 +316,7 @@ struct Navigator::Impl {
   bool searching = false;       ///< the last cycle was a search turn
   bool search_pending = false;  ///< this cycle turned to search
   int search_sign = 1;          ///< the way the current search turns
+  int search_turns = 0;         ///< turns of the current search
   /// Floor contacts of the obstacles seen so far, odometry W (one per kMemoryCell_m cell).
   std::vector<Eigen::Vector2d> memory_W;
   std::unordered_set<std::int64_t> memory_cells;
@@ -339,6 +341,7 @@ struct Navigator::Impl {
     const MotionResult m = Drive(record.commands.front(), record);
     record.commands_driven = 1;
     search_pending = true;
+    ++search_turns;
     record_status = m.status;
     return m.outcome != MotionOutcome::kFault;
   }
@@ -411,6 +414,24 @@ struct Navigator::Impl {
         break;
       }
     }
+  }
+
+  // The side of the next baseline move: the preferred one (alternating) if its sideways leg
+  // keeps clear of the remembered contacts, else the other; with neither clear the robot first
+  // backs off retreat_m along its heading (the way it came).
+  void ChooseBaselineSide(CycleRecord& record) {
+    const nav::Pose2 at = robot.odometry_pose();
+    const Eigen::Vector2d here(at.x_m, at.y_m);
+    auto clear = [&](int s) {
+      const double a = at.yaw_rad + s * M_PI / 2.0;
+      return LegClear(here, here + options.baseline_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    };
+    if (clear(side)) return;
+    if (clear(-side)) {
+      side = -side;
+      return;
+    }
+    Drive({nav::MotionCommand::Kind::kTranslate, -options.retreat_m}, record);
   }
 
   // A closed bump switch is an obstacle touching the robot's edge in that switch's direction.
@@ -553,8 +574,16 @@ struct Navigator::Impl {
       // when the goal has fallen behind it.
       searching = search_pending;
       search_pending = false;
-      const double max_bearing = searching ? M_PI / 2.0 : options.max_goal_bearing_rad;
-      if (std::abs(bearing) > max_bearing) {
+      if (!searching) search_turns = 0;
+      // A search that has turned a full circle without finding a way out: nothing conducts.
+      if (search_turns * options.search_turn_rad >= 2.0 * M_PI) {
+        record.kind = CycleKind::kNoPath;
+        emit();
+        return finish(NavigationOutcome::kNoPath, cycle + 1);
+      }
+      // While searching the robot looks where it turned; it turns back toward the goal only
+      // when it plans again.
+      if (!searching && std::abs(bearing) > options.max_goal_bearing_rad) {
         record.kind = CycleKind::kTurnToGoal;
         record.commands = {{nav::MotionCommand::Kind::kRotate, bearing}};
         const MotionResult m = Drive(record.commands.front(), record);
@@ -569,6 +598,7 @@ struct Navigator::Impl {
 
       // Image one, the baseline move, image two.
       Clock::time_point t = Clock::now();
+      ChooseBaselineSide(record);
       GrabResult g1 = camera.Grab();
       if (!g1.status.ok()) {
         result.status = g1.status;
@@ -620,6 +650,11 @@ struct Navigator::Impl {
       const nav::Pose2 here = robot.odometry_pose();
       const std::optional<nav::GridCell> source = SourceCell(
           record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {
+            // Known free floor only: unknown cells conduct too, but a source under an
+            // unseen obstacle face would start the path inside it.
+            if (record.plan_grid.at<double>(c.y, c.x) < options.source_min_conductivity) {
+              return false;
+            }
             const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
             if (!p_B1) return false;
             const Eigen::Vector3d p_W =
@@ -648,9 +683,15 @@ struct Navigator::Impl {
         continue;
       }
       record.source = *source;
+      // Stand-in goals: the reachable cell whose floor point is nearest the goal itself (so an
+      // obstacle in the way is passed at its side, not faced).
+      const auto toward_goal = [&](nav::GridCell c) {
+        const std::optional<Eigen::Vector2d> p = CellToFloor_B(c);
+        return p ? (*p - goal_B1).squaredNorm() : std::numeric_limits<double>::infinity();
+      };
       record.goal = record.goal_is_final
                         ? target
-                        : *NearestReachable(record.plan_grid, record.source, target);
+                        : *NearestReachable(record.plan_grid, record.source, toward_goal);
       nav::PlanResult plan = planner->Plan(record.plan_grid, record.source, record.goal);
       if (plan.status != nav::PlanStatus::kOk && record.goal_is_final) {
         // The visible goal cannot be reached from here: say so when it persists, meanwhile go
@@ -662,7 +703,7 @@ struct Navigator::Impl {
           emit();
           return finish(NavigationOutcome::kNoPath, cycle + 1);
         }
-        record.goal = *NearestReachable(record.plan_grid, record.source, target);
+        record.goal = *NearestReachable(record.plan_grid, record.source, toward_goal);
         plan = planner->Plan(record.plan_grid, record.source, record.goal);
       } else if (plan.status == nav::PlanStatus::kOk) {
         no_path_streak = 0;

@@ -68,8 +68,10 @@ struct NavigatorOptions {
   /// The source is the conducting cell nearest the bottom middle of the planning grid within
   /// this fraction of its height (bottom rows) ...
   double source_band = 0.15;
-  /// ... and this fraction of its width either side of the middle.
+  /// ... and this fraction of its width either side of the middle ...
   double source_width = 0.45;
+  /// ... whose conductivity is at least this (known free floor, not unknown).
+  double source_min_conductivity = 0.9;
   /// Consecutive cycles in which the visible goal cannot be reached before reporting no path.
   int no_path_cycles = 2;
   /// Turn made when nothing conducts around the source, radians.
@@ -95,7 +97,9 @@ struct NavigatorOptions {
   nav::FloorMotionOptions floor_motion;
   nav::DepthOptions depth;
   nav::ObstacleMapOptions obstacles;
-  nav::EnlargementOptions enlargement;
+  /// Nine moves over the half disc: five cut box corners to about 0.77 of the radius, which
+  /// let drives end within a few centimetres of a corner.
+  nav::EnlargementOptions enlargement{.half_disc_moves = 9};
   nav::RcmOptions rcm;
 
   /// Every invalid field with its value, one per line, the stages' options included (prefixed
