@@ -242,6 +242,12 @@ std::string Cell(const nlohmann::json& v) {
     return buf;
   }
   if (v.is_string()) return Html(v.get<std::string>());
+  if (v.is_object() && v.contains("x_m") && v.contains("y_m") && v.contains("yaw_rad")) {
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "(%.2f, %.2f) m, %.0f°", v["x_m"].get<double>(),
+                  v["y_m"].get<double>(), v["yaw_rad"].get<double>() * 180.0 / M_PI);
+    return buf;
+  }
   return Html(v.dump());
 }
 
