@@ -34,14 +34,7 @@ fs::path FreshTempDir() {
   return dir;
 }
 
-std::size_t Count(const std::string& text, const std::string& needle) {
-  std::size_t n = 0;
-  for (std::size_t at = text.find(needle); at != std::string::npos;
-       at = text.find(needle, at + needle.size())) {
-    ++n;
-  }
-  return n;
-}
+using fbn::test::CountOccurrences;
 
 nlohmann::json ReadJson(const fs::path& file) {
   std::ifstream in(file);
@@ -58,7 +51,7 @@ TEST(SuiteCli, FailingExpectationExitsOneNamingSceneAndExpectation) {
   EXPECT_NE(r.output.find("no path: expected"), std::string::npos) << r.output;
   std::ifstream junit(dir / "junit.xml");
   const std::string xml((std::istreambuf_iterator<char>(junit)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(Count(xml, "<failure "), 1u) << xml;
+  EXPECT_EQ(CountOccurrences(xml, "<failure "), 1u) << xml;
   EXPECT_TRUE(fs::exists(dir / "out/impossible_expectation/df/metrics.json"));
   EXPECT_TRUE(fs::exists(dir / "out/summary.md"));
 }

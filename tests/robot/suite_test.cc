@@ -64,14 +64,7 @@ std::vector<fs::path> Names(int count) {
   return names;
 }
 
-std::size_t Count(const std::string& text, const std::string& needle) {
-  std::size_t n = 0;
-  for (std::size_t at = text.find(needle); at != std::string::npos;
-       at = text.find(needle, at + needle.size())) {
-    ++n;
-  }
-  return n;
-}
+using fbn::test::CountOccurrences;
 
 // The values of attribute `name` in `xml`, entities decoded: a scan, enough for our writer.
 std::vector<std::string> AttributeValues(const std::string& xml, const std::string& name) {
@@ -320,10 +313,10 @@ TEST(SuiteReports, JunitXmlParsesBack) {
   const std::vector<SuiteRun> runs = SampleRuns();
   const std::string xml = fbn::robot::JunitXml(runs, "fbn suite 1/2", 7.25);
   EXPECT_EQ(xml.rfind("<?xml", 0), 0u);
-  EXPECT_EQ(Count(xml, "<testsuite "), 1u);
-  EXPECT_EQ(Count(xml, "</testsuite>"), 1u);
-  EXPECT_EQ(Count(xml, "<testcase "), runs.size());
-  EXPECT_EQ(Count(xml, "<failure "), 1u);
+  EXPECT_EQ(CountOccurrences(xml, "<testsuite "), 1u);
+  EXPECT_EQ(CountOccurrences(xml, "</testsuite>"), 1u);
+  EXPECT_EQ(CountOccurrences(xml, "<testcase "), runs.size());
+  EXPECT_EQ(CountOccurrences(xml, "<failure "), 1u);
   EXPECT_EQ(AttributeValues(xml, "tests"), std::vector<std::string>{"3"});
   EXPECT_EQ(AttributeValues(xml, "failures"), std::vector<std::string>{"1"});
   EXPECT_EQ(AttributeValues(xml, "classname"),
@@ -349,7 +342,8 @@ TEST(SuiteReports, JunitXmlParsesBack) {
 TEST(SuiteReports, SummaryAndComparisonTables) {
   const std::vector<SuiteRun> runs = SampleRuns();
   const std::string summary = fbn::robot::SummaryMarkdown(runs);
-  EXPECT_EQ(Count(summary, "\n| "), runs.size());  // one row per run after the header row
+  EXPECT_EQ(CountOccurrences(summary, "\n| "),
+            runs.size());  // one row per run after the header row
   EXPECT_NE(summary.find("| paper_room | df | ok | yes | 0.12 | 0 | 7 | 5.30 | 5.00 | 2.0 |"),
             std::string::npos)
       << summary;
