@@ -63,7 +63,8 @@ struct DynamicField {
 };
 
 /// Scratch buffers of SolveDynamicField, kept between solves so that a solve on a grid of the
-/// size of the previous one allocates nothing. Holds no results; not thread-safe.
+/// size of the previous one allocates none of its grid-sized buffers (OpenCV's flood fill keeps a
+/// small stack of its own). Holds no results; not thread-safe.
 struct DynamicFieldWorkspace {
   GridLaplacian laplacian;  ///< the potential form's operator, drain pinned
   GridLaplacianSolver solver;

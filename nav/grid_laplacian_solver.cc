@@ -386,7 +386,7 @@ struct GridLaplacianSolver::Workspace {
   std::vector<int> coarse_index;  // coarsest level: cell → dense row, −1 if inactive
   Eigen::MatrixXd coarse_matrix;
   Eigen::LDLT<Eigen::MatrixXd> coarse_solver;
-  Eigen::VectorXd coarse_rhs;
+  Eigen::VectorXd coarse_rhs, coarse_solution;
   // Pre-smoothing (red, black)^sweeps from a zero iterate, then the residual; prolongation,
   // then post-smoothing (black, red)^sweeps: the adjoint order, so the cycle is symmetric.
   std::vector<RowStep> pre_steps, post_steps;
@@ -459,12 +459,12 @@ struct GridLaplacianSolver::Workspace {
           if (k >= 0) coarse_rhs[k] = level.b[(xx + yy) & 1][level.HalfIndex(xx, yy)];
         }
       }
-      const Eigen::VectorXd solution = coarse_solver.solve(coarse_rhs);
+      coarse_solution = coarse_solver.solve(coarse_rhs);
       for (int yy = 0; yy < level.height; ++yy) {
         for (int xx = 0; xx < level.width; ++xx) {
           const int k = coarse_index[level.Index(xx, yy)];
           level.x[(xx + yy) & 1][level.HalfIndex(xx, yy)] =
-              k >= 0 ? static_cast<Real>(solution[k]) : Real{0};
+              k >= 0 ? static_cast<Real>(coarse_solution[k]) : Real{0};
         }
       }
       return;
