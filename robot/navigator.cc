@@ -570,8 +570,6 @@ struct Navigator::Impl {
       };
 
       const double bearing = std::atan2(goal_B.y(), goal_B.x());
-      // After a search turn the robot looks where it turned; it turns back toward the goal only
-      // when the goal has fallen behind it.
       searching = search_pending;
       search_pending = false;
       if (!searching) search_turns = 0;

@@ -12,10 +12,11 @@
 ///
 /// The goal is a floor point in the odometry frame W. When it lies outside the view the robot
 /// first turns toward it (a rotation in place sweeps nothing beyond the round robot's own
-/// footprint); when it is beyond look_ahead_m or not visible, the cycle's goal is the reachable
-/// conducting cell nearest to where the goal's direction meets the floor look_ahead_m ahead.
+/// footprint); when it is beyond look_ahead_m, out of the view or hidden behind something, the
+/// cycle's goal is a stand-in: the reachable cell whose floor point is nearest the goal.
 /// The robot never translates without a plan, except to back off retreat_m along the way it
 /// came after a bump. Outcomes are typed (NavigationOutcome); nothing here reads ground truth.
+/// docs/run.md describes the whole policy (sources, search turns, obstacle memory).
 
 #include <functional>
 #include <map>
