@@ -31,8 +31,10 @@ if [ "${FBN_SKIP_SANITIZERS:-0}" = "1" ]; then
 fi
 
 echo "== build (ASan + UBSan) =="
+# -O1 with line tables only: the level the sanitizers are made for, and half the compile time
+# of -O2 -g (measured: 23 s against 43 s for robot/scene_run.cc), which keeps CI under 30 min.
 FBN_BUILD_DIR="$root/build-asan" scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DFBN_SANITIZE=ON -DFBN_BUILD_BENCHMARKS=OFF
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DFBN_SANITIZE=ON -DFBN_BUILD_BENCHMARKS=OFF
 echo "== unit tests under ASan + UBSan =="
 # Mesa's llvmpipe keeps a few process-lifetime allocations; tests/lsan.supp names them.
 ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1" \
