@@ -16,6 +16,7 @@
 #include "nav/flow_prior.h"
 #include "nav/harmonic_planner.h"
 #include "nav/potential_field_planner.h"
+#include "sim/camera_mount.h"
 
 namespace fbn::robot {
 namespace {
@@ -45,13 +46,6 @@ double MillisecondsSince(Clock::time_point start) {
 double WrapAngle(double a) {
   a = std::remainder(a, 2.0 * M_PI);
   return a <= -M_PI ? a + 2.0 * M_PI : a;
-}
-
-Eigen::Isometry3d RobotInWorld(const nav::Pose2& pose) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(pose.x_m, pose.y_m, 0.0);
-  X.linear() = Eigen::AngleAxisd(pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return X;
 }
 
 Eigen::Vector2d WorldToBase(const nav::Pose2& pose, const Eigen::Vector2d& p_W) {
@@ -311,6 +305,8 @@ struct Navigator::Impl {
   nav::LkHsFlow flow;
   std::unique_ptr<nav::Planner> planner;
   nav::FloorPlane floor_C;  ///< the floor z = 0 of B seen from C (the mount is rigid)
+  std::vector<std::optional<Eigen::Vector2d>> cell_floor_B;  ///< TabulateCellFloor
+  int plan_cols = 0;
   int bumps = 0;
   int side = 1;                 ///< the next baseline move's direction: +1 left, −1 right
   bool searching = false;       ///< the last cycle was a search turn
@@ -353,7 +349,9 @@ struct Navigator::Impl {
         options(o),
         flow(o.flow),
         planner(MakePlannerByName(o.planner)),
-        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)) {}
+        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)) {
+    TabulateCellFloor();
+  }
 
   // Starts a motion and waits for it; counts bumps; backs off after one.
   MotionResult Drive(const nav::MotionCommand& command, CycleRecord& record) {
@@ -381,15 +379,31 @@ struct Navigator::Impl {
 
   // The floor point (B frame) of a plan-grid cell's centre pixel; nullopt off the floor.
   std::optional<Eigen::Vector2d> CellToFloor_B(nav::GridCell cell) const {
-    const double f = options.plan_downsample;
+    return cell_floor_B[static_cast<std::size_t>(cell.y) * plan_cols + cell.x];
+  }
+
+  // The floor point (B frame) of every planning-grid cell (row-major, plan_cols wide): the
+  // mount is rigid, so they are the same in every cycle.
+  void TabulateCellFloor() {
+    const int f = options.plan_downsample;
     const nav::PinholeCamera& model = camera.model();
-    const double k = std::min((cell.x + 0.5) * f - 0.5, model.width_px() - 1.0);
-    const double l = std::min((cell.y + 0.5) * f - 0.5, model.height_px() - 1.0);
-    const Eigen::Vector3d p = model.Normalized(k, l);
-    const double z = floor_C.Depth(p);
-    if (z == nav::kInvalidDepth_m) return std::nullopt;
-    const Eigen::Vector3d X_B = setup.X_BC * (z * p);
-    return Eigen::Vector2d(X_B.x(), X_B.y());
+    plan_cols = (model.width_px() + f - 1) / f;
+    const int plan_rows = (model.height_px() + f - 1) / f;
+    cell_floor_B.clear();
+    for (int y = 0; y < plan_rows; ++y) {
+      for (int x = 0; x < plan_cols; ++x) {
+        const double k = std::min((x + 0.5) * f - 0.5, model.width_px() - 1.0);
+        const double l = std::min((y + 0.5) * f - 0.5, model.height_px() - 1.0);
+        const Eigen::Vector3d p = model.Normalized(k, l);
+        const double z = floor_C.Depth(p);
+        if (z == nav::kInvalidDepth_m) {
+          cell_floor_B.emplace_back(std::nullopt);
+          continue;
+        }
+        const Eigen::Vector3d X_B = setup.X_BC * (z * p);
+        cell_floor_B.emplace_back(Eigen::Vector2d(X_B.x(), X_B.y()));
+      }
+    }
   }
 
   // Adds the floor contacts of this cycle's obstacles to the memory: in every second column,
@@ -398,7 +412,7 @@ struct Navigator::Impl {
   void Remember(const CycleRecord& record, const nav::Pose2& pose1) {
     const nav::PinholeCamera& model = camera.model();
     const cv::Mat& o = record.basic_obstacles;
-    const Eigen::Isometry3d X_WC = RobotInWorld(pose1) * setup.X_BC;
+    const Eigen::Isometry3d X_WC = sim::RobotInWorld(pose1) * setup.X_BC;
     for (int k = 0; k < o.cols; k += 2) {
       int run = 0;
       for (int l = o.rows - 1 - kMemoryBorder_px; l >= 0; --l) {
@@ -458,7 +472,7 @@ struct Navigator::Impl {
   void BlockBumps(cv::Mat& grid, const nav::Pose2& pose1) const {
     if (bumps_W.empty()) return;
     const double r = setup.robot_radius_m + options.leg_clearance_m;
-    const Eigen::Isometry3d X_WB = RobotInWorld(pose1);
+    const Eigen::Isometry3d X_WB = sim::RobotInWorld(pose1);
     for (int y = 0; y < grid.rows; ++y) {
       double* row = grid.ptr<double>(y);
       for (int x = 0; x < grid.cols; ++x) {
@@ -633,8 +647,8 @@ struct Navigator::Impl {
       record.stage_ms["capture"] = MillisecondsSince(t);
 
       const nav::PinholeCamera& model = camera.model();
-      const Eigen::Isometry3d X_WC1 = RobotInWorld(pose1) * setup.X_BC;
-      const Eigen::Isometry3d X_WC2 = RobotInWorld(pose2) * setup.X_BC;
+      const Eigen::Isometry3d X_WC1 = sim::RobotInWorld(pose1) * setup.X_BC;
+      const Eigen::Isometry3d X_WC2 = sim::RobotInWorld(pose2) * setup.X_BC;
       record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
 
       PerceivePair(model, floor_C, setup.robot_radius_m + options.clearance_margin_m, options, flow,
@@ -656,7 +670,7 @@ struct Navigator::Impl {
             const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
             if (!p_B1) return false;
             const Eigen::Vector3d p_W =
-                RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
+                sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
             return LegClear(Eigen::Vector2d(here.x_m, here.y_m), p_W.head<2>());
           });
       const Eigen::Vector2d goal_B1 = WorldToBase(pose1, goal_W);
@@ -722,7 +736,8 @@ struct Navigator::Impl {
       for (const nav::GridCell& c : plan.turning_points) {
         const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
         if (!p_B1) continue;
-        const Eigen::Vector3d p_W = RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
+        const Eigen::Vector3d p_W =
+            sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
         record.waypoints_W.emplace_back(p_W.x(), p_W.y());
       }
       record.commands = WaypointCommands(robot.odometry_pose(), record.waypoints_W);
