@@ -2,7 +2,7 @@
 baud: 19200                          # 8N1, no flow control; DIP switches 1-3 set the rate
 translate_counts_per_m: 12800        # ~128 counts per cm ("T> 400 ~ 8cm"); calibrate this unit
 rotate_counts_per_rev: 1024          # "400 ~ 360 degrees"
-watchdog_period_s: 1.0               # WD: base halts both axes unless re-armed within this
+watchdog_period_s: 0.15              # WD: base halts both axes unless re-armed within this
 report_period_s: 0.1                 # SP: periodic status report (SD A0A7A)
 max_translate_velocity_mps: 0.40     # TV is clamped to this
 max_translate_acceleration_mps2: 0.50

@@ -4,7 +4,7 @@
 /// (robot/b12.yaml, docs/b12.md).
 ///
 /// Every field has a default (hardware notes §1): 19200 baud, about 128 translate counts per cm
-/// (calibrate), 1024 rotate counts per turn, a 1 s host watchdog, a 0.1 s status report. The
+/// (calibrate), 1024 rotate counts per turn, a 0.15 s host watchdog, a 0.1 s status report. The
 /// limits are what the driver clamps velocities and accelerations to before it sends them.
 
 #include <stdexcept>
@@ -16,7 +16,7 @@ struct B12Config {
   int baud = 19200;                       ///< one of the termios rates 300 … 38400
   double translate_counts_per_m = 12800;  ///< 128 counts per cm [S1], calibrate per unit
   double rotate_counts_per_rev = 1024;    ///< 1024 counts per turn [S1, S2]
-  double watchdog_period_s = 1.0;         ///< WD: the base halts if not re-armed within this
+  double watchdog_period_s = 0.15;        ///< WD: the base halts if not re-armed within this
   double report_period_s = 0.1;           ///< SP: period of the status report
   double max_translate_velocity_mps = 0.40;
   double max_translate_acceleration_mps2 = 0.50;

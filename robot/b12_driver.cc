@@ -29,6 +29,10 @@ constexpr std::uint8_t kBumpBits = 0x3F;     ///< six switches
 constexpr int kMaxFence = 0xFF;              ///< UM takes 8 bits
 /// The watchdog is re-armed when this fraction of its period has passed.
 constexpr double kWatchdogRefreshFraction = 0.25;
+/// After a silence of this fraction of the period the watchdog may have fired (the WD on its way
+/// arrives late): the driver re-arms it and waits for a fence before the next command, so a
+/// `%WDT` of a base at rest is told from one that stopped a motion.
+constexpr double kWatchdogLapseFraction = 0.75;
 /// Longest single wait on the line inside a loop, so the watchdog is fed in time.
 constexpr auto kPumpSlice = std::chrono::milliseconds(20);
 /// After a timeout or bump the driver waits this long for the axes to come to rest.
@@ -116,6 +120,7 @@ struct B12Robot::Impl {
       event.halt_sent_at = Clock::now();
     }
     if (connected && !connecting) faults.push_back(event);
+    motion_pending = false;  // halted above, or by the base's watchdog on a lost line
     port.Close();
     connected = false;
     last_error = status;
@@ -149,6 +154,27 @@ struct B12Robot::Impl {
     }
     last_watchdog = now;
     return Command("WD", Ticks(options.config.watchdog_period_s));
+  }
+
+  /// After a silence in which the watchdog may have fired (kWatchdogLapseFraction of its
+  /// period): re-arms it with a fence and digests what the base sent meanwhile. A `%WDT` of a
+  /// base that was at rest (the navigation loop thinking between moves) stopped nothing and is
+  /// only counted; one of a base that was moving stays pending, and Run reports it as a fault.
+  HalStatus RearmAfterSilence() {
+    if (Clock::now() - last_watchdog <
+        Seconds(kWatchdogLapseFraction * options.config.watchdog_period_s)) {
+      return KeepAlive();
+    }
+    const bool was_at_rest = !motion_pending;
+    last_watchdog = Clock::now();
+    if (HalStatus s = Command("WD", Ticks(options.config.watchdog_period_s)); !s.ok()) return s;
+    if (HalStatus s = Fence(); !s.ok()) return s;
+    if (HalStatus s = AwaitFence(); !s.ok()) return s;
+    if (was_at_rest) {
+      idle_watchdog_messages += watchdog_messages - watchdog_messages_seen;
+      watchdog_messages_seen = watchdog_messages;
+    }
+    return {};
   }
 
   /// Reads what the line has (waiting up to timeout), digests every complete line and checks
@@ -360,7 +386,7 @@ struct B12Robot::Impl {
 
   /// Reconnects if the line is down and the backoff has passed.
   HalStatus EnsureConnected() {
-    if (connected) return KeepAlive();
+    if (connected) return RearmAfterSilence();
     if (Clock::now() < next_attempt) {
       return {HalError::kDisconnected, "line down (" + last_error.message + "); retrying"};
     }
@@ -387,6 +413,7 @@ struct B12Robot::Impl {
   MotionResult Bumped() {
     const int index = LowestClosedSwitch(pending_bumps);
     pending_bumps = 0;
+    motion_pending = false;
     HaltAndSettle();
     MotionResult result;
     result.outcome = MotionOutcome::kBumped;
@@ -407,9 +434,11 @@ struct B12Robot::Impl {
       if (pending_bumps != 0) return Bumped();
       if (watchdog_messages != watchdog_messages_seen) {
         watchdog_messages_seen = watchdog_messages;
+        motion_pending = false;
         return Faulted({HalError::kDevice, "the base's watchdog stopped the motors (%WDT)"});
       }
       if (until_rest && fence_passed && at_rest) {
+        motion_pending = false;
         if (HalStatus s = ReadEncoders(); !s.ok()) return Faulted(s);
         return {};
       }
@@ -420,6 +449,7 @@ struct B12Robot::Impl {
           return {};
         }
         HaltAndSettle();
+        motion_pending = false;
         MotionResult result;
         result.outcome = MotionOutcome::kTimeout;
         return result;
@@ -447,6 +477,7 @@ struct B12Robot::Impl {
         !s.ok()) {
       return s;
     }
+    motion_pending = true;
     return Fence();
   }
 
@@ -484,11 +515,14 @@ struct B12Robot::Impl {
   bool fence_passed = true;
   bool at_rest = true;
   bool fresh_report = false;
+  /// A relative move was sent and no wait has seen it end (at rest, bump, timeout, fault).
+  bool motion_pending = false;
   std::uint8_t closed_switches = 0;
   std::uint8_t pending_bumps = 0;
   int reports = 0;
   int watchdog_messages = 0;
-  int watchdog_messages_seen = 0;  ///< the ones already reported as a fault
+  int watchdog_messages_seen = 0;  ///< the ones already reported as a fault or found idle
+  int idle_watchdog_messages = 0;  ///< the ones that came while the base was at rest
 };
 
 B12Robot::B12Robot(std::string device_path, const B12RobotOptions& options,
@@ -559,6 +593,7 @@ int B12Robot::reports_rejected() const {
   return impl_->assembler.rejected() + impl_->incomplete_reports;
 }
 int B12Robot::watchdog_messages() const { return impl_->watchdog_messages; }
+int B12Robot::idle_watchdog_messages() const { return impl_->idle_watchdog_messages; }
 const std::vector<B12FaultEvent>& B12Robot::fault_events() const { return impl_->faults; }
 const std::vector<B12ConnectAttempt>& B12Robot::connect_attempts() const { return impl_->attempts; }
 

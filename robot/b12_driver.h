@@ -16,10 +16,14 @@
 /// half duplex) and trusts only reports that arrive after the echo, so a report already on the
 /// line when the command left can never end a wait early.
 ///
-/// Watchdog: WD is re-armed only from inside the driver's calls. When the navigation loop stops
-/// calling (crashed, stuck), the base halts both axes within the configured watchdog period; the
-/// next WaitUntilIdle or Wait then returns kFault (kDevice, "%WDT") once. BumpReport::time_s is
-/// seconds since the driver was built.
+/// Watchdog: WD is re-armed only from inside the driver's calls (every quarter period while a
+/// call waits on the line). When the navigation loop stops calling mid-motion (crashed, stuck),
+/// the base halts both axes within the configured watchdog period; the next WaitUntilIdle or
+/// Wait then returns kFault (kDevice, "%WDT") once. A loop that thinks between moves lets the
+/// watchdog lapse while the base rests: the first call after a silence of three quarters of the
+/// period re-arms WD behind a fence (one round trip), and a `%WDT` that came while the base was
+/// at rest stopped nothing, so it is counted (idle_watchdog_messages) and is no fault.
+/// BumpReport::time_s is seconds since the driver was built.
 ///
 /// Failure: the line is checked inside every call (B12LineChecks). A read/write error
 /// (kDisconnected), a reply, fence echo or status report overdue (kTimeout), or a line that is
@@ -100,8 +104,10 @@ class B12Robot final : public Robot {
   /// Status reports received so far and reports ReportAssembler rejected (line noise).
   int reports_received() const;
   int reports_rejected() const;
-  /// "%WDT motors stopped" messages seen.
+  /// "%WDT motors stopped" messages seen, and those of them that came while the base was at rest
+  /// (no fault).
   int watchdog_messages() const;
+  int idle_watchdog_messages() const;
   /// Faults detected on a connected line, in order (failed reconnections are not faults).
   const std::vector<B12FaultEvent>& fault_events() const;
   /// Every attempt to open the line, the one in the constructor included.

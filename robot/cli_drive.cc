@@ -57,7 +57,7 @@ void DriveSim(const DriveArgs& args, const std::string& scene_file,
 }
 
 /// Exit status 1 when the line never comes up or a step faults: the hardware failed, the input
-/// was fine.
+/// was fine. Either is said on stderr as what it is (no "internal error").
 void DriveB12(const DriveArgs& args, const std::string& device,
               const std::vector<sim::MotionStep>& steps) {
   B12RobotOptions options;
@@ -70,20 +70,30 @@ void DriveB12(const DriveArgs& args, const std::string& device,
   }
   B12Robot robot(device, options);
   if (!robot.health().connected) {
-    throw std::runtime_error("B12 not reachable: " + robot.health().detail);
+    std::fprintf(stderr, "fbn drive: B12 not reachable: %s\n", robot.health().detail.c_str());
+    throw ExitStatus(kExitInternal);
   }
   PrintStart(args.robot, robot.odometry_pose());
   int index = 0;
-  bool faulted = false;
+  std::string fault;
   DriveScript(robot, steps, {args.step_timeout_s}, [&](const DriveStepResult& r) {
     ++index;
-    faulted = faulted || r.result.outcome == MotionOutcome::kFault;
+    if (r.result.outcome == MotionOutcome::kFault && fault.empty()) {
+      fault = "step " + std::to_string(index) + ": " + ToString(r.result.status.error) + ": " +
+              r.result.status.message;
+    }
     std::printf("[%d/%zu] %-8s odometry (%.4f, %.4f) m, %.2f deg\n", index, steps.size(),
                 OutcomeText(r).c_str(), r.odometry_W.x_m, r.odometry_W.y_m,
                 r.odometry_W.yaw_rad * kRadToDeg);
     std::fflush(stdout);
   });
-  if (faulted) throw std::runtime_error("B12 fault: " + robot.health().detail);
+  if (!fault.empty()) {
+    const bool halt_sent = !robot.fault_events().empty() && robot.fault_events().back().halt_sent;
+    std::fprintf(stderr, "fbn drive: B12 fault at %s; %s\n", fault.c_str(),
+                 halt_sent ? "the driver sent TH RH"
+                           : "no halt could be sent, the base's watchdog (WD) stops it");
+    throw ExitStatus(kExitInternal);
+  }
 }
 
 void Drive(const DriveArgs& args) {
@@ -112,7 +122,8 @@ void AddDriveCommand(CLI::App& app) {
       "Runs the script through the robot HAL and prints the odometry pose after each step "
       "(and, on the simulator, the ground-truth pose). A bump or timeout ends the script; that is "
       "an outcome, not an error (exit 0).\n"
-      "Exit status: 0 success, 2 bad input, 1 internal failure.");
+      "Exit status: 0 success, 2 bad input, 1 the B12 was not reachable or faulted (said on "
+      "stderr) or an internal failure.");
   cmd->add_option("--robot", args->robot,
                   "Backend: sim:SCENE_FILE (the simulated B12) or b12:DEVICE (an RWI B12 on a "
                   "serial line, e.g. b12:/dev/ttyUSB0 or the link of fbn b12-emulator)")

@@ -29,9 +29,9 @@ using Clock = std::chrono::steady_clock;
 
 /// The bound: halted within 200 ms of the driver's detection.
 constexpr double kHaltAfterDetection_s = 0.2;
-/// A line cut leaves only the base's watchdog; its period plus the driver's refresh interval
-/// (a quarter period) must fit the bound above.
-constexpr double kCutWatchdogPeriod_s = 0.15;
+/// A line cut leaves only the base's watchdog: the default period (robot/b12.yaml,
+/// B12Config) must fit the bound above, since the watchdog may have been fed just before the cut.
+const double kDefaultWatchdogPeriod_s = B12Config{}.watchdog_period_s;
 constexpr double kReplyTimeout_s = 0.5;
 constexpr double kMotionBeforeFault_s = 0.3;
 constexpr double kTranslate_m = 2.0;
@@ -81,10 +81,9 @@ std::optional<HaltSeen> HaltAfter(const B12Emulator& emulator, Clock::time_point
 class B12Fault : public ::testing::Test {
  protected:
   /// Starts the emulator behind a link and the driver on it, and sets off a 2 m translation.
-  void StartMoving(double watchdog_period_s) {
+  void StartMoving() {
     scene_ = test::B12OpenFloor();
     scene_.robot.start = {-3.0, 0.0, 0.0};
-    config_.watchdog_period_s = watchdog_period_s;
     config_.reply_timeout_s = kReplyTimeout_s;
     B12EmulatorOptions options;
     options.config = config_;
@@ -172,9 +171,8 @@ class B12Fault : public ::testing::Test {
     EXPECT_LT(truth.x_m, scene_.robot.start.x_m + kTranslate_m) << "the halt cut the motion";
     ASSERT_TRUE(robot_->TranslateRelative(0.1).ok());
     const MotionResult more = robot_->WaitUntilIdle(kStepTimeout_s);
-    if (config_.watchdog_period_s < B12Config{}.watchdog_period_s &&
-        more.outcome == MotionOutcome::kFault && more.status.error == HalError::kDevice) {
-      // With the cut test's 0.15 s watchdog, a stall of this process longer than about 0.11 s
+    if (more.outcome == MotionOutcome::kFault && more.status.error == HalError::kDevice) {
+      // With the 0.15 s watchdog, a stall of this process longer than about 0.11 s mid-motion
       // (a loaded machine, the sanitizers) lets the base stop itself: the safety net working,
       // reported as such.
       std::printf("the base's watchdog stopped the last motion: %s\n", more.status.message.c_str());
@@ -187,7 +185,7 @@ class B12Fault : public ::testing::Test {
 
   /// A fault that is not a cut: on until the driver has seen it and kFaultHeld_s more.
   void RunLineFault(const B12FaultOptions& faults, HalError expected) {
-    StartMoving(B12Config{}.watchdog_period_s);
+    StartMoving();
     emulator_->SetFaults(faults);
     const B12FaultEvent fault = ExpectFaultAndHalt(expected, "TH RH");
     // Reconnection is refused while the fault holds (each call either waits out the backoff or
@@ -236,7 +234,8 @@ TEST_F(B12Fault, RepliesTwoSecondsLateAreATimeoutThenTheDriverReconnects) {
 }
 
 TEST_F(B12Fault, LineClosedMidMotionIsHaltedByTheWatchdogAndReconnectsWhenItReturns) {
-  StartMoving(kCutWatchdogPeriod_s);
+  ASSERT_LE(kDefaultWatchdogPeriod_s, kHaltAfterDetection_s);
+  StartMoving();
   B12FaultOptions cut;
   cut.close_line_at_s = EmulatorNow_s();
   cut.line_down_s = kLineDown_s;
@@ -277,6 +276,37 @@ TEST(B12FaultOptions, TheEmulatorCommandRefusesABadProbabilityAsBadInput) {
   EXPECT_NE(run.output.find("drop_probability: 1.5: must be in [0, 1]"), std::string::npos)
       << run.output;
   EXPECT_FALSE(std::filesystem::exists("/tmp/fbn_never_made"));
+}
+
+// fbn drive on a line that is cut mid-motion: the fault is reported as what it is, with the step,
+// and the exit status is 1 (the hardware failed, the input was fine); no "internal error".
+TEST(B12FaultDrive, FbnDriveReportsALineCutAsAB12FaultWithExitOne) {
+  constexpr double kCutAfter_s = 1.5;  // the drive process is connected and moving by then
+  const std::string link =
+      (std::filesystem::temp_directory_path() / ("b12_drive_link_" + std::to_string(::getpid())))
+          .string();
+  B12EmulatorOptions options;
+  options.link_path = link;
+  options.faults.close_line_at_s = kCutAfter_s;
+  options.faults.line_down_s = -1.0;
+  B12Emulator emulator(test::B12OpenFloor(), options);
+  emulator.Start();
+  const test::FbnRun run = test::RunFbn("drive --robot b12:" + link + " \"translate 3.0\"");
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find("fbn drive: B12 fault at step 1: disconnected"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("the base's watchdog (WD) stops it"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("internal error"), std::string::npos) << run.output;
+  EXPECT_EQ(emulator.line_cuts_s().size(), 1u);
+}
+
+TEST(B12FaultDrive, FbnDriveReportsAnUnreachableBaseWithExitOne) {
+  const test::FbnRun run = test::RunFbn("drive --robot b12:/tmp/fbn_no_such_tty \"translate 1\"");
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  EXPECT_NE(run.output.find("fbn drive: B12 not reachable: /tmp/fbn_no_such_tty"),
+            std::string::npos)
+      << run.output;
+  EXPECT_EQ(run.output.find("internal error"), std::string::npos) << run.output;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <numbers>
 #include <regex>
 #include <thread>
@@ -41,6 +42,15 @@ using test::AngleDiff;
 using test::TruthOf;
 
 sim::Scene OpenFloor() { return test::B12OpenFloor(); }
+
+/// An emulated base on a pty, started, with this configuration.
+std::unique_ptr<B12Emulator> StartedEmulator(const sim::Scene& scene, const B12Config& config) {
+  B12EmulatorOptions options;
+  options.config = config;
+  auto emulator = std::make_unique<B12Emulator>(scene, options);
+  emulator->Start();
+  return emulator;
+}
 
 /// Every host line is a known mnemonic, optionally a space and upper-case hex that fits its
 /// width, and ends in CR.
@@ -123,32 +133,29 @@ TEST(B12, ScriptThroughThePtyEndsWhereTheSimulatorBackendEnds) {
 TEST(B12, SilentHostIsHaltedByTheBaseWatchdogWithinItsPeriod) {
   sim::Scene scene = OpenFloor();
   scene.robot.start = {-3.0, 0.0, 0.0};
-  B12Config config;
-  config.watchdog_period_s = 0.5;
-  B12EmulatorOptions options;
-  options.config = config;
-  B12Emulator emulator(scene, options);
-  emulator.Start();
-  B12Robot robot(emulator.slave_path(), {config, scene.robot.start});
+  const B12Config config;  // the default watchdog, robot/b12.yaml's
+  const std::unique_ptr<B12Emulator> emulator = StartedEmulator(scene, config);
+  B12Robot robot(emulator->slave_path(), {config, scene.robot.start});
   ASSERT_TRUE(robot.health().connected) << robot.health().detail;
   ASSERT_TRUE(robot.TranslateRelative(5.0).ok());
   // The host falls silent: no call into the driver, so nobody re-arms WD.
   const auto deadline = Clock::now() + std::chrono::seconds(5);
-  while (emulator.watchdog_firings_s().empty() && Clock::now() < deadline) {
+  while (emulator->watchdog_firings_s().empty() && Clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  const std::vector<double> fired = emulator.watchdog_firings_s();
+  const std::vector<double> fired = emulator->watchdog_firings_s();
   ASSERT_EQ(fired.size(), 1u) << "the watchdog did not fire";
-  const double silent_s = fired[0] - emulator.last_watchdog_refresh_s();
-  std::printf("watchdog fired %.3f s after the last WD (period %.3f s)\n", silent_s,
-              config.watchdog_period_s);
-  EXPECT_GE(silent_s, config.watchdog_period_s);
-  EXPECT_LE(silent_s, config.watchdog_period_s + kWatchdogSlack_s);
+  const double silent_s = fired[0] - emulator->last_watchdog_refresh_s();
+  // WD carries the period in 1/256 s: 0.15 s is sent as 38 ticks.
+  const double period_s = std::round(config.watchdog_period_s * 256.0) / 256.0;
+  std::printf("watchdog fired %.3f s after the last WD (period %.3f s)\n", silent_s, period_s);
+  EXPECT_GE(silent_s, period_s);
+  EXPECT_LE(silent_s, period_s + kWatchdogSlack_s);
   // Halted: the base decelerates to rest at its acceleration limit.
   const auto fired_at = Clock::now();
   bool idle = false;
   while (!idle && Clock::now() < fired_at + std::chrono::seconds(5)) {
-    emulator.WithWorld([&](sim::World& w) { idle = w.idle(); });
+    emulator->WithWorld([&](sim::World& w) { idle = w.idle(); });
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   const double stop_s = std::chrono::duration<double>(Clock::now() - fired_at).count();
@@ -163,8 +170,39 @@ TEST(B12, SilentHostIsHaltedByTheBaseWatchdogWithinItsPeriod) {
   EXPECT_EQ(stopped.status.error, HalError::kDevice);
   EXPECT_NE(stopped.status.message.find("WDT"), std::string::npos) << stopped.status.message;
   EXPECT_EQ(robot.WaitUntilIdle(kStepTimeout_s).outcome, MotionOutcome::kDone);
-  EXPECT_LT(TruthOf(emulator).x_m, scene.robot.start.x_m + 1.0);
+  EXPECT_LT(TruthOf(*emulator).x_m, scene.robot.start.x_m + 1.0);
   EXPECT_EQ(robot.watchdog_messages(), 1) << "%WDT motors stopped reaches the driver";
+}
+
+// The navigation loop thinks between moves (perception, planning) for longer than the watchdog
+// period: the base, at rest, lets its watchdog fire, which stops nothing. The next motion re-arms
+// it, runs to the end and is no fault; the idle firing is counted as such.
+TEST(B12, WatchdogFiringWhileTheBaseRestsIsNoFault) {
+  constexpr double kThinking_s = 0.5;  // over three watchdog periods
+  constexpr double kStep_m = 0.2;
+  sim::Scene scene = OpenFloor();
+  scene.robot.start = {-3.0, 0.0, 0.0};
+  const B12Config config;
+  ASSERT_LT(config.watchdog_period_s, kThinking_s);
+  const std::unique_ptr<B12Emulator> emulator = StartedEmulator(scene, config);
+  B12Robot robot(emulator->slave_path(), {config, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  for (int step = 1; step <= 2; ++step) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(kThinking_s));
+    EXPECT_EQ(emulator->watchdog_firings_s().size(), static_cast<std::size_t>(step))
+        << "the base's watchdog fires once a silence (it re-arms only on WD)";
+    ASSERT_TRUE(robot.TranslateRelative(kStep_m).ok());
+    const MotionResult done = robot.WaitUntilIdle(kStepTimeout_s);
+    ASSERT_EQ(done.outcome, MotionOutcome::kDone)
+        << ToString(done.outcome) << ": " << done.status.message;
+  }
+  EXPECT_EQ(robot.watchdog_messages(), 2);
+  EXPECT_EQ(robot.idle_watchdog_messages(), 2);
+  EXPECT_TRUE(robot.fault_events().empty());
+  const sim::Pose2 truth = TruthOf(*emulator);
+  EXPECT_NEAR(truth.x_m, scene.robot.start.x_m + 2.0 * kStep_m, kSamePose_m)
+      << "both moves ran to the end";
+  EXPECT_NEAR(robot.odometry_pose().x_m, truth.x_m, kSamePose_m);
 }
 
 TEST(B12, BumpInTheSimulatorReachesTheDriverThroughTheStatusReport) {
