@@ -70,24 +70,27 @@ void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& wa
   cv::remap(image2, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
 }
 
-/// Σ over 4-neighbour edges of ψ(‖w_i − w_j‖²), ψ(s²) = 2ε²(√(1 + s²/ε²) − 1).
-double RobustEdgeSum(const cv::Mat& u, const cv::Mat& v, double epsilon) {
-  const double e2 = epsilon * epsilon;
+/// Σ over 4-neighbour edges of g_ij ψ(‖w_i − w_j‖²): ψ(s²) = 2ε²(√(1 + s²/ε²) − 1) for ε > 0,
+/// s² for ε = 0; g_ij = 1 for empty weights.
+double EdgeSum(const cv::Mat& u, const cv::Mat& v, double epsilon, const EdgeWeights& g) {
+  using Row = Eigen::Map<const Eigen::ArrayXf>;
+  const int w = u.cols, h = u.rows;
+  const float e2 = static_cast<float>(epsilon * epsilon);
+  const auto psi = [&](const Eigen::ArrayXf& d2) -> Eigen::ArrayXf {
+    if (epsilon <= 0.0) return d2;
+    return 2.0f * e2 * ((1.0f + d2 / e2).sqrt() - 1.0f);
+  };
   double sum = 0.0;
-  for (int l = 0; l < u.rows; ++l) {
-    const float* pu = u.ptr<float>(l);
-    const float* pv = v.ptr<float>(l);
-    const float* bu = l + 1 < u.rows ? u.ptr<float>(l + 1) : nullptr;
-    const float* bv = l + 1 < u.rows ? v.ptr<float>(l + 1) : nullptr;
-    for (int k = 0; k < u.cols; ++k) {
-      if (k + 1 < u.cols) {
-        const double du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
-        sum += 2.0 * e2 * (std::sqrt(1.0 + (du * du + dv * dv) / e2) - 1.0);
-      }
-      if (bu != nullptr) {
-        const double du = bu[k] - pu[k], dv = bv[k] - pv[k];
-        sum += 2.0 * e2 * (std::sqrt(1.0 + (du * du + dv * dv) / e2) - 1.0);
-      }
+  for (int l = 0; l < h; ++l) {
+    const Row pu(u.ptr<float>(l), w), pv(v.ptr<float>(l), w);
+    const Eigen::ArrayXf dr = psi((pu.tail(w - 1) - pu.head(w - 1)).square() +
+                                  (pv.tail(w - 1) - pv.head(w - 1)).square());
+    sum +=
+        static_cast<double>(g.empty() ? dr.sum() : (dr * Row(g.right.ptr<float>(l), w - 1)).sum());
+    if (l + 1 < h) {
+      const Row bu(u.ptr<float>(l + 1), w), bv(v.ptr<float>(l + 1), w);
+      const Eigen::ArrayXf dd = psi((bu - pu).square() + (bv - pv).square());
+      sum += static_cast<double>(g.empty() ? dd.sum() : (dd * Row(g.down.ptr<float>(l), w)).sum());
     }
   }
   return sum;
@@ -132,9 +135,10 @@ void AddLaplacian(const float* x, float* out, int w, int h, float alpha, const f
 const float* EdgeWeightsOrNull(const cv::Mat& m) { return m.empty() ? nullptr : m.ptr<float>(); }
 
 /// Robust-smoothness edge weights ψ'(d²) = ε/√(d² + ε²) of the flow (u, v), d² = ‖w_i − w_j‖²,
-/// for the edge to the right (0 in the last column) and the edge below (0 in the last row).
-void SmoothnessWeights(const cv::Mat& u, const cv::Mat& v, double epsilon, cv::Mat& right,
-                       cv::Mat& down) {
+/// for the edge to the right (0 in the last column) and the edge below (0 in the last row),
+/// times the image weights g (none if empty).
+void SmoothnessWeights(const cv::Mat& u, const cv::Mat& v, double epsilon, const EdgeWeights& g,
+                       cv::Mat& right, cv::Mat& down) {
   const int w = u.cols, h = u.rows;
   right = cv::Mat::zeros(h, w, CV_32FC1);
   down = cv::Mat::zeros(h, w, CV_32FC1);
@@ -146,14 +150,16 @@ void SmoothnessWeights(const cv::Mat& u, const cv::Mat& v, double epsilon, cv::M
     const float* bv = l + 1 < h ? v.ptr<float>(l + 1) : nullptr;
     float* r = right.ptr<float>(l);
     float* d = down.ptr<float>(l);
+    const float* gr = g.empty() ? nullptr : g.right.ptr<float>(l);
+    const float* gd = g.empty() ? nullptr : g.down.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
       if (k + 1 < w) {
         const float du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
-        r[k] = e / std::sqrt(du * du + dv * dv + e2);
+        r[k] = (gr != nullptr ? gr[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
       }
       if (bu != nullptr) {
         const float du = bu[k] - pu[k], dv = bv[k] - pv[k];
-        d[k] = e / std::sqrt(du * du + dv * dv + e2);
+        d[k] = (gd != nullptr ? gd[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
       }
     }
   }
@@ -330,6 +336,12 @@ std::string LkHsFlowOptions::Problems() const {
   if (!(smoothness_epsilon >= 0.0) || !std::isfinite(smoothness_epsilon)) {
     out << "smoothness_epsilon must be finite and >= 0, is " << smoothness_epsilon << "\n";
   }
+  if (!(image_edge_contrast >= 0.0) || !std::isfinite(image_edge_contrast)) {
+    out << "image_edge_contrast must be finite and >= 0, is " << image_edge_contrast << "\n";
+  }
+  if (!(image_edge_min_weight > 0.0 && image_edge_min_weight <= 1.0)) {
+    out << "image_edge_min_weight must be in (0, 1], is " << image_edge_min_weight << "\n";
+  }
   if (warps_per_level < 1) out << "warps_per_level must be >= 1, is " << warps_per_level << "\n";
   if (!(cg_tolerance > 0.0 && cg_tolerance < 1.0)) {
     out << "cg_tolerance must be in (0, 1), is " << cg_tolerance << "\n";
@@ -357,7 +369,7 @@ void LkHsFlowOptions::Validate() const {
 
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
                          const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
-                         double smoothness_epsilon) {
+                         double smoothness_epsilon, const EdgeWeights& image_weights) {
   const int w = image1.cols, h = image1.rows;
   cv::Mat mean;
   cv::addWeighted(image1, 0.5, image2_warped, 0.5, 0.0, mean);
@@ -397,8 +409,12 @@ ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, co
   s.u = u.isContinuous() ? u : u.clone();
   s.v = v.isContinuous() ? v : v.clone();
   s.alpha = alpha;
-  if (smoothness_epsilon > 0.0)
-    SmoothnessWeights(s.u, s.v, smoothness_epsilon, s.edge_right, s.edge_down);
+  if (smoothness_epsilon > 0.0) {
+    SmoothnessWeights(s.u, s.v, smoothness_epsilon, image_weights, s.edge_right, s.edge_down);
+  } else if (!image_weights.empty()) {
+    s.edge_right = image_weights.right;
+    s.edge_down = image_weights.down;
+  }
   return s;
 }
 
@@ -592,11 +608,12 @@ namespace {
 
 /// FlowEnergy of the flow (u, v) given image 2 already warped by it (Warp), in one pass.
 double WarpedFlowEnergy(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
-                        const cv::Mat& u, const cv::Mat& v, double alpha,
-                        double smoothness_epsilon) {
+                        const cv::Mat& u, const cv::Mat& v, double alpha, double smoothness_epsilon,
+                        const EdgeWeights& image_weights) {
   using Row = Eigen::Map<const Eigen::ArrayXf>;
   const int w = image1.cols, h = image1.rows;
   std::vector<float> diff(static_cast<std::size_t>(w));
+  const bool plain = smoothness_epsilon <= 0.0 && image_weights.empty();
   double data = 0.0, smooth = 0.0;
   for (int l = 0; l < h; ++l) {
     const float* i1 = image1.ptr<float>(l);
@@ -605,7 +622,7 @@ double WarpedFlowEnergy(const cv::Mat& image1, const cv::Mat& image2_warped, con
     for (int k = 0; k < w; ++k)
       diff[static_cast<std::size_t>(k)] = ok[k] != 0 ? i2[k] - i1[k] : 0.0f;
     data += static_cast<double>(Row(diff.data(), w).square().sum());
-    if (smoothness_epsilon > 0.0) continue;
+    if (!plain) continue;
     for (const cv::Mat* m : {&u, &v}) {
       const Row row(m->ptr<float>(l), w);
       smooth += static_cast<double>((row.tail(w - 1) - row.head(w - 1)).square().sum());
@@ -613,19 +630,42 @@ double WarpedFlowEnergy(const cv::Mat& image1, const cv::Mat& image2_warped, con
         smooth += static_cast<double>((Row(m->ptr<float>(l + 1), w) - row).square().sum());
     }
   }
-  if (smoothness_epsilon > 0.0) smooth = RobustEdgeSum(u, v, smoothness_epsilon);
+  if (!plain) smooth = EdgeSum(u, v, smoothness_epsilon, image_weights);
   return data + alpha * smooth;
 }
 
 }  // namespace
 
 double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha,
-                  double smoothness_epsilon) {
+                  double smoothness_epsilon, const EdgeWeights& image_weights) {
   cv::Mat uv[2];
   cv::split(flow, uv);
   cv::Mat warped, valid;
   Warp(image2, uv[0], uv[1], warped, valid);
-  return WarpedFlowEnergy(image1, warped, valid, uv[0], uv[1], alpha, smoothness_epsilon);
+  return WarpedFlowEnergy(image1, warped, valid, uv[0], uv[1], alpha, smoothness_epsilon,
+                          image_weights);
+}
+
+EdgeWeights ImageEdgeWeights(const cv::Mat& image, double contrast, double min_weight) {
+  using Row = Eigen::Map<const Eigen::ArrayXf>;
+  using OutRow = Eigen::Map<Eigen::ArrayXf>;
+  EdgeWeights g;
+  if (contrast <= 0.0) return g;
+  const int w = image.cols, h = image.rows;
+  g.right = cv::Mat::zeros(h, w, CV_32FC1);
+  g.down = cv::Mat::zeros(h, w, CV_32FC1);
+  const float scale = static_cast<float>(-1.0 / (contrast * contrast));
+  const float least = static_cast<float>(min_weight);
+  for (int l = 0; l < h; ++l) {
+    const Row row(image.ptr<float>(l), w);
+    OutRow(g.right.ptr<float>(l), w - 1) =
+        ((row.tail(w - 1) - row.head(w - 1)).square() * scale).exp().max(least);
+    if (l + 1 < h) {
+      OutRow(g.down.ptr<float>(l), w) =
+          ((Row(image.ptr<float>(l + 1), w) - row).square() * scale).exp().max(least);
+    }
+  }
+  return g;
 }
 
 LkHsFlow::LkHsFlow(const LkHsFlowOptions& options) : options_(options) { options_.Validate(); }
@@ -672,9 +712,12 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
     const cv::Mat& i2 = pyr2[static_cast<std::size_t>(level)];
     if (u.size() != i1.size()) ResizeFlow(u, v, i1.size());
     // Image 2 warped by the current flow: the next linearisation's and the energy's.
+    const EdgeWeights image_weights =
+        ImageEdgeWeights(i1, o.image_edge_contrast, o.image_edge_min_weight);
     cv::Mat warped, valid;
     Warp(i2, u, v, warped, valid);
-    double energy = WarpedFlowEnergy(i1, warped, valid, u, v, o.smoothness, o.smoothness_epsilon);
+    double energy = WarpedFlowEnergy(i1, warped, valid, u, v, o.smoothness, o.smoothness_epsilon,
+                                     image_weights);
     for (int warp = 0; warp < o.warps_per_level; ++warp) {
       WarpReport rep;
       rep.level = level;
@@ -683,7 +726,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       rep.height_px = i1.rows;
       rep.energy_before = energy;
       const ClgSystem system = BuildClgSystem(i1, warped, valid, u, v, o.window_sigma_px,
-                                              o.smoothness, o.smoothness_epsilon);
+                                              o.smoothness, o.smoothness_epsilon, image_weights);
       cv::Mat du, dv;
       const CgResult cg = SolveClgIncrement(
           system, o.cg_tolerance,
@@ -703,8 +746,8 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
         }
         cv::Mat c_warped, c_valid;
         Warp(i2, cu, cv, c_warped, c_valid);
-        const double e =
-            WarpedFlowEnergy(i1, c_warped, c_valid, cu, cv, o.smoothness, o.smoothness_epsilon);
+        const double e = WarpedFlowEnergy(i1, c_warped, c_valid, cu, cv, o.smoothness,
+                                          o.smoothness_epsilon, image_weights);
         if (e <= energy) {
           u = cu;
           v = cv;

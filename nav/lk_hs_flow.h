@@ -56,6 +56,19 @@ struct LkHsFlowOptions {
   /// paper's Horn–Schunck. With ε > 0 the edges are reweighted each warp (lagged IRLS), so flow
   /// edges at motion boundaries cost less.
   double smoothness_epsilon = 0.0;
+  /// c: contrast of the image-driven (anisotropic, joint-bilateral) smoothness weights, on the
+  /// 0…1 intensity scale; 0: off (every edge weighs 1). With c > 0 the smoothness term of the
+  /// edge (i, j) on each level is multiplied by the fixed weight
+  ///
+  ///     g_ij = max(image_edge_min_weight, exp(−(|I₁,i − I₁,j| / c)²))
+  ///
+  /// of that level's first image (pre-smoothed, as the pyramid holds it), so flow, and the depth
+  /// made from it, does not diffuse across intensity edges, which is where obstacle outlines
+  /// lie. The system stays SPD (weights > 0); the energy (FlowEnergy) carries the same g_ij.
+  double image_edge_contrast = 0.0;
+  /// The least weight g_ij, in (0, 1]: keeps every region coupled to its surroundings (a
+  /// textureless face gets its flow from its outline) and bounds the multigrid's conditioning.
+  double image_edge_min_weight = 0.05;
   /// Linearise–solve–update rounds per level (each re-warps image 2 by the current flow).
   int warps_per_level = 1;
   /// CG stops when ‖b − A·dw‖ ≤ cg_tolerance·‖b‖ (relative residual) or after
@@ -142,15 +155,27 @@ struct ClgSystem {
   cv::Mat edge_right, edge_down;
 };
 
+/// Fixed weights of the 4-neighbour edges: to the right of / below each pixel (0 in the last
+/// column / row), CV_32FC1; both empty: all 1.
+struct EdgeWeights {
+  cv::Mat right, down;
+  bool empty() const { return right.empty(); }
+};
+
+/// The image-driven weights g_ij = max(min_weight, exp(−(|I_i − I_j| / contrast)²)) of image
+/// (CV_32FC1, 0…1 scale) for contrast > 0 (LkHsFlowOptions::image_edge_contrast); empty for
+/// contrast = 0.
+EdgeWeights ImageEdgeWeights(const cv::Mat& image, double contrast, double min_weight);
+
 /// Builds the system for images on a 0…1 scale (CV_32FC1): image2_warped = I₂(x + w), valid
 /// (CV_8UC1) non-zero where x + w lies inside image 2; the data term is dropped elsewhere.
 /// Derivatives: the 5-point stencil (−1, 8, 0, −8, 1)/12 on the mean of I₁ and the warped I₂;
 /// K_ρ is truncated at 3ρ. With smoothness_epsilon = ε > 0 the edges get the lagged IRLS weights
 /// ψ'(‖w_i − w_j‖²) = ε/√(‖w_i − w_j‖² + ε²) of the current flow (Charbonnier smoothness,
-/// FlowEnergy).
+/// FlowEnergy); non-empty image_weights g multiply every edge's weight (g_ij alone for ε = 0).
 ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, const cv::Mat& valid,
                          const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
-                         double smoothness_epsilon = 0.0);
+                         double smoothness_epsilon = 0.0, const EdgeWeights& image_weights = {});
 
 /// A·(du, dv) = (J_ρ + α L)(du, dv), into out_u, out_v (allocated CV_32FC1).
 void ApplyClgOperator(const ClgSystem& system, const cv::Mat& du, const cv::Mat& dv, cv::Mat& out_u,
@@ -174,11 +199,13 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
                            ClgPreconditioner preconditioner = ClgPreconditioner::kBlockJacobi);
 
 /// The nonlinear energy of flow (CV_32FC2) on images on a 0…1 scale: Σ (I₂(x + w) − I₁)² over
-/// pixels whose x + w lies inside image 2, plus α Σ_edges ‖w_i − w_j‖².
-/// With smoothness_epsilon = ε > 0 the smoothness is α Σ_edges ψ(‖w_i − w_j‖²) with the
+/// pixels whose x + w lies inside image 2, plus α Σ_edges g_ij ‖w_i − w_j‖² (g_ij = 1 for empty
+/// image_weights, else those of ImageEdgeWeights).
+/// With smoothness_epsilon = ε > 0 the smoothness is α Σ_edges g_ij ψ(‖w_i − w_j‖²) with the
 /// Charbonnier ψ(s²) = 2ε²(√(1 + s²/ε²) − 1) (≈ s² for s ≪ ε, ≈ 2ε·s beyond).
+/// This is what LkHsFlow's safeguard evaluates per level (WarpReport) on the level's images.
 double FlowEnergy(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat& flow, double alpha,
-                  double smoothness_epsilon = 0.0);
+                  double smoothness_epsilon = 0.0, const EdgeWeights& image_weights = {});
 /// @}
 
 }  // namespace fbn::nav

@@ -25,6 +25,10 @@ constexpr double kCgTolerance = 1e-4;
 constexpr double kResidualSlack = 3.0;
 /// Relative slack on energy comparisons (float sums).
 constexpr double kEnergyRelTol = 1e-6;
+/// Image-edge weights of the tests: contrast c, least weight, and a step far above c (0…1 scale).
+constexpr double kEdgeContrast = 0.04;
+constexpr double kEdgeMinWeight = 0.05;
+constexpr double kStepContrast = 0.2;
 /// The multigrid preconditioner must cut CG's iterations at least this much (the reason for it).
 constexpr int kMinMultigridIterationRatio = 3;
 
@@ -80,6 +84,29 @@ TEST(LkHsFlow, ZeroMotionGivesZeroFlow) {
   EXPECT_LE(e.mean_epe_px, kMaxTranslationEpe_px);
 }
 
+/// ‖rhs − A·dw‖ / ‖rhs‖, recomputed independently of CG's recursion.
+double TrueRelativeResidual(const ClgSystem& system, const cv::Mat& du, const cv::Mat& dv) {
+  cv::Mat au, av, bu, bv;
+  ApplyClgOperator(system, du, dv, au, av);
+  ClgRightHandSide(system, bu, bv);
+  const double r = std::sqrt(cv::norm(bu - au, cv::NORM_L2SQR) + cv::norm(bv - av, cv::NORM_L2SQR));
+  const double b = std::sqrt(cv::norm(bu, cv::NORM_L2SQR) + cv::norm(bv, cv::NORM_L2SQR));
+  return r / b;
+}
+
+/// No warp raises its level's energy, and each warp starts from the energy the last one left.
+void ExpectEnergyNeverRises(const std::vector<WarpReport>& warps) {
+  ASSERT_FALSE(warps.empty());
+  for (std::size_t i = 0; i < warps.size(); ++i) {
+    const WarpReport& w = warps[i];
+    EXPECT_LE(w.energy_after, w.energy_before * (1.0 + kEnergyRelTol))
+        << "level " << w.level << " warp " << w.warp;
+    if (i > 0 && warps[i - 1].level == w.level) {
+      EXPECT_NEAR(w.energy_before, warps[i - 1].energy_after, kEnergyRelTol * w.energy_before);
+    }
+  }
+}
+
 ClgSystem SystemAtZeroFlow(double dx, double dy, double alpha) {
   const cv::Mat i1 = Texture(0, 0) / 255.0, i2 = Texture(dx, dy) / 255.0;
   const cv::Mat zero = cv::Mat::zeros(i1.size(), CV_32FC1);
@@ -97,13 +124,7 @@ TEST_P(ClgCg, ReachesStatedResidual) {
       SolveClgIncrement(system, kCgTolerance, 5000, du, dv, false, nullptr, GetParam());
   EXPECT_LE(cg.relative_residual, kCgTolerance);
   EXPECT_GT(cg.iterations, 0);
-  // The true residual, recomputed independently of CG's recursion.
-  cv::Mat au, av, bu, bv;
-  ApplyClgOperator(system, du, dv, au, av);
-  ClgRightHandSide(system, bu, bv);
-  const double r = std::sqrt(cv::norm(bu - au, cv::NORM_L2SQR) + cv::norm(bv - av, cv::NORM_L2SQR));
-  const double b = std::sqrt(cv::norm(bu, cv::NORM_L2SQR) + cv::norm(bv, cv::NORM_L2SQR));
-  EXPECT_LE(r / b, kResidualSlack * kCgTolerance);
+  EXPECT_LE(TrueRelativeResidual(system, du, dv), kResidualSlack * kCgTolerance);
 }
 
 TEST_P(ClgCg, ModelEnergyDecreasesEveryIteration) {
@@ -125,16 +146,7 @@ TEST(LkHsFlow, EnergyDoesNotIncreaseAcrossWarps) {
   options.warps_per_level = 4;
   LkHsFlow flow(options);
   flow.Compute(Texture(0, 0), Texture(2.3, -1.4));
-  const std::vector<WarpReport>& warps = flow.last_report().warps;
-  ASSERT_FALSE(warps.empty());
-  for (std::size_t i = 0; i < warps.size(); ++i) {
-    const WarpReport& w = warps[i];
-    EXPECT_LE(w.energy_after, w.energy_before * (1.0 + kEnergyRelTol))
-        << "level " << w.level << " warp " << w.warp;
-    if (i > 0 && warps[i - 1].level == w.level) {
-      EXPECT_NEAR(w.energy_before, warps[i - 1].energy_after, kEnergyRelTol * w.energy_before);
-    }
-  }
+  ExpectEnergyNeverRises(flow.last_report().warps);
 }
 
 TEST(LkHsFlow, RobustSmoothnessRecoversTranslationWithoutRaisingEnergy) {
@@ -165,17 +177,97 @@ TEST_P(ClgCg, WeightedSmoothnessReachesStatedResidual) {
   const CgResult cg =
       SolveClgIncrement(system, kCgTolerance, 5000, du, dv, false, nullptr, GetParam());
   EXPECT_LE(cg.relative_residual, kCgTolerance);
-  cv::Mat au, av, bu, bv;
-  ApplyClgOperator(system, du, dv, au, av);
-  ClgRightHandSide(system, bu, bv);
-  const double r = std::sqrt(cv::norm(bu - au, cv::NORM_L2SQR) + cv::norm(bv - av, cv::NORM_L2SQR));
-  const double b = std::sqrt(cv::norm(bu, cv::NORM_L2SQR) + cv::norm(bv, cv::NORM_L2SQR));
-  EXPECT_LE(r / b, kResidualSlack * kCgTolerance);
+  EXPECT_LE(TrueRelativeResidual(system, du, dv), kResidualSlack * kCgTolerance);
+}
+
+TEST_P(ClgCg, ImageWeightedSmoothnessReachesStatedResidual) {
+  // A bright square on the texture: its outline gets the least image weight.
+  cv::Mat i1 = Texture(0, 0) / 255.0, i2 = Texture(0.6, 0.3) / 255.0;
+  i1(cv::Rect(32, 32, 64, 64)) += kStepContrast;
+  i2(cv::Rect(32, 32, 64, 64)) += kStepContrast;
+  const cv::Mat zero = cv::Mat::zeros(i1.size(), CV_32FC1);
+  const cv::Mat valid = cv::Mat::ones(i1.size(), CV_8UC1);
+  const EdgeWeights g = ImageEdgeWeights(i1, kEdgeContrast, kEdgeMinWeight);
+  const ClgSystem system =
+      BuildClgSystem(i1, i2, valid, zero, zero, 1.0, LkHsFlowOptions{}.smoothness, 0.0, g);
+  ASSERT_FALSE(system.edge_right.empty());
+  cv::Mat du, dv;
+  const CgResult cg =
+      SolveClgIncrement(system, kCgTolerance, 5000, du, dv, true, nullptr, GetParam());
+  EXPECT_LE(cg.relative_residual, kCgTolerance);
+  for (std::size_t i = 1; i < cg.model_energy.size(); ++i) {
+    EXPECT_LE(cg.model_energy[i],
+              cg.model_energy[i - 1] + kEnergyRelTol * std::abs(cg.model_energy[i - 1]))
+        << "iteration " << i;
+  }
+  EXPECT_LE(TrueRelativeResidual(system, du, dv), kResidualSlack * kCgTolerance);
 }
 
 INSTANTIATE_TEST_SUITE_P(Preconditioners, ClgCg,
                          ::testing::Values(ClgPreconditioner::kBlockJacobi,
                                            ClgPreconditioner::kMultigrid));
+
+TEST(ImageEdgeWeights, CutAcrossIntensityEdgesOnly) {
+  cv::Mat image(16, 16, CV_32FC1, cv::Scalar(0.5));
+  image(cv::Rect(8, 0, 8, 16)) += kStepContrast;  // a vertical edge between columns 7 and 8
+  const EdgeWeights g = ImageEdgeWeights(image, kEdgeContrast, kEdgeMinWeight);
+  ASSERT_EQ(g.right.size(), image.size());
+  ASSERT_EQ(g.down.size(), image.size());
+  for (int l = 0; l < 16; ++l) {
+    for (int k = 0; k < 16; ++k) {
+      const float right = g.right.at<float>(l, k), down = g.down.at<float>(l, k);
+      if (k == 15) {
+        EXPECT_EQ(right, 0.0f);
+      } else if (k == 7) {
+        // exp(−(0.2/0.04)²) = exp(−25) lies below the least weight.
+        EXPECT_FLOAT_EQ(right, static_cast<float>(kEdgeMinWeight));
+      } else {
+        EXPECT_FLOAT_EQ(right, 1.0f);
+      }
+      EXPECT_FLOAT_EQ(down, l == 15 ? 0.0f : 1.0f);
+    }
+  }
+  // One contrast away the weight is exp(−1).
+  cv::Mat ramp(2, 2, CV_32FC1, cv::Scalar(0.0));
+  ramp.at<float>(0, 1) = static_cast<float>(kEdgeContrast);
+  EXPECT_NEAR(ImageEdgeWeights(ramp, kEdgeContrast, kEdgeMinWeight).right.at<float>(0, 0),
+              std::exp(-1.0), 1e-6);
+  EXPECT_TRUE(ImageEdgeWeights(image, 0.0, kEdgeMinWeight).empty());
+}
+
+TEST(LkHsFlow, ImageEdgeWeightsRecoverTranslationWithoutRaisingEnergy) {
+  constexpr double kDx = 2.3, kDy = -1.4;
+  LkHsFlowOptions options;
+  options.image_edge_contrast = kEdgeContrast;
+  options.warps_per_level = 2;
+  LkHsFlow flow(options);
+  const cv::Mat result = flow.Compute(Texture(0, 0), Texture(kDx, kDy));
+  EXPECT_LE(CompareFlow(UniformFlow(kDx, kDy), result, InteriorMask()).mean_epe_px,
+            kMaxTranslationEpe_px);
+  ExpectEnergyNeverRises(flow.last_report().warps);
+}
+
+// The safeguard's energy is FlowEnergy with the image weights: on one level, with no
+// pre-smoothing and no median, the reported energy is FlowEnergy of the returned flow.
+TEST(LkHsFlow, ReportedEnergyIsFlowEnergyWithImageWeights) {
+  LkHsFlowOptions options;
+  options.pyramid_levels = 1;
+  options.presmoothing_sigma_px = 0.0;
+  options.image_edge_contrast = kEdgeContrast;
+  options.smoothness_epsilon = 0.05;
+  LkHsFlow flow(options);
+  const cv::Mat i1 = Texture(0, 0), i2 = Texture(0.6, 0.3);
+  const cv::Mat result = flow.Compute(i1, i2);
+  ASSERT_EQ(flow.last_report().warps.size(), 1u);
+  const cv::Mat u1 = i1 / 255.0, u2 = i2 / 255.0;
+  const double e = FlowEnergy(u1, u2, result, options.smoothness, options.smoothness_epsilon,
+                              ImageEdgeWeights(u1, kEdgeContrast, options.image_edge_min_weight));
+  EXPECT_NEAR(flow.last_report().warps[0].energy_after, e, kEnergyRelTol * e);
+  // Without the weights the energy differs: the test can tell them apart.
+  EXPECT_GT(
+      std::abs(FlowEnergy(u1, u2, result, options.smoothness, options.smoothness_epsilon) - e),
+      kEnergyRelTol * e);
+}
 
 TEST(ClgCgMultigrid, NeedsFarFewerIterationsThanBlockJacobi) {
   const ClgSystem system = SystemAtZeroFlow(0.6, 0.3, LkHsFlowOptions{}.smoothness);
@@ -198,7 +290,11 @@ TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
   o.smoothness_epsilon = -0.1;
   o.finest_level = -1;
   o.cg_max_iterations_finest = 0;
+  o.image_edge_contrast = -0.01;
+  o.image_edge_min_weight = 0.0;
   const std::string problems = o.Problems();
+  EXPECT_NE(problems.find("image_edge_contrast"), std::string::npos);
+  EXPECT_NE(problems.find("image_edge_min_weight"), std::string::npos);
   EXPECT_NE(problems.find("smoothness"), std::string::npos);
   EXPECT_NE(problems.find("scale_factor"), std::string::npos);
   EXPECT_NE(problems.find("median_filter_px"), std::string::npos);
