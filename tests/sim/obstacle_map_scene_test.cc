@@ -21,6 +21,7 @@
 
 #include "nav/obstacle_map.h"
 #include "obstacle_test_pairs.h"
+#include "sim/ground_truth.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
 
@@ -154,8 +155,23 @@ TEST_P(ObstacleMapOnScene, GroundTruthDepthWithTheDefaultsMeetsPrecisionAndRecal
   EXPECT_GE(s.recall(), kMinRecall);
 }
 
+// Depth from the exact flow (FlowFromDepth) through eq. 2.4 and the default map: the precision
+// the flow would give if it were exact, so that a shortfall from estimated depth is the flow's.
+// Recall is not asserted: eq. 2.4 leaves textureless faces unknown (single_box's walls, which
+// the filling then misses).
+TEST_P(ObstacleMapOnScene, DepthFromExactFlowMeetsPrecision) {
+  const ObstaclePair& pair = Pair(GetParam());
+  const cv::Mat flow =
+      FlowFromDepth(pair.before.depth_m, pair.camera, pair.before.X_WC, pair.after.X_WC);
+  const nav::DepthMap depth = nav::DepthFromFlow(flow, pair.before.image, pair.camera, pair.X_C2C1);
+  const cv::Mat map = nav::BasicObstacleMap(depth.depth_m, pair.camera, pair.floor());
+  const Score s = ScoreAndReport(map, pair, GetParam(), "exact_flow_depth");
+  ASSERT_GE(s.obstacle_pixels(), kMinScoredObstaclePixels);
+  EXPECT_GE(s.precision(), kMinPrecision);
+}
+
 // From estimated depth the recall meets the 0.95 and is asserted; the precision falls
-// short (0.72–0.85, docs/obstacles.md has the figures and why), so it is printed and recorded,
+// short (0.75–0.87, docs/obstacles.md has the figures and why), so it is printed and recorded,
 // not asserted, and no weaker bound is put in its place.
 TEST_P(ObstacleMapOnScene, EstimatedDepthMeetsRecall) {
   const ObstaclePair& pair = Pair(GetParam());
