@@ -1,7 +1,8 @@
 // Our flow against its peers (OpenCV DIS fast and medium, Farneback) on rendered pairs of the
 // paper's room (scenes/paper_room.yaml, the 5 cm sideways move, sensor noise on), one thread,
 // at 320×240 and 640×480: time per pair, and accuracy against the exact flow as counters (mean
-// and median EPE over visible pixels, median EPE on the floor). docs/flow.md records a run.
+// and median EPE over visible pixels, median EPE on the floor, the textureless walls' share of
+// the mean). docs/flow.md records a run.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -26,7 +27,7 @@ namespace fbn::sim {
 namespace {
 
 struct Pair {
-  cv::Mat image1, image2, flow_gt, visible, floor, prior;
+  cv::Mat image1, image2, flow_gt, visible, floor, wall, prior;
 };
 
 const Pair& RenderedPair(int width_px, int height_px) {
@@ -51,6 +52,7 @@ const Pair& RenderedPair(int width_px, int height_px) {
                                          renderer.camera(), before.X_WC, after.X_WC);
   p.visible = occluded == kVisible;
   p.floor = p.visible & (before.labels == kLabelFloor);
+  p.wall = p.visible & (before.labels == kLabelWall);
   p.prior = nav::FloorPriorFlow(renderer.camera(), nav::FloorPlane::FromCameraPose(X_WC1_odometry),
                                 X_WC2_odometry.inverse() * X_WC1_odometry);
   return cache.emplace(key, std::move(p)).first->second;
@@ -74,9 +76,13 @@ void BM_Flow(benchmark::State& state) {
   }
   const nav::FlowError all = nav::CompareFlow(pair.flow_gt, flow, pair.visible);
   const nav::FlowError floor = nav::CompareFlow(pair.flow_gt, flow, pair.floor);
+  const nav::FlowError wall = nav::CompareFlow(pair.flow_gt, flow, pair.wall);
   state.counters["mean_epe_px"] = all.mean_epe_px;
   state.counters["median_epe_px"] = all.median_epe_px;
   state.counters["floor_median_epe_px"] = floor.median_epe_px;
+  // The textureless walls' share of mean_epe_px (their flow is all smoothness fill-in).
+  state.counters["wall_share_epe_px"] = wall.mean_epe_px * static_cast<double>(wall.pixel_count) /
+                                        static_cast<double>(all.pixel_count);
 }
 
 BENCHMARK(BM_Flow)
