@@ -17,7 +17,9 @@
 ///
 ///     (J_ρ + α L) dw = −b_ρ − α L w                                   (per component pair)
 ///
-/// with L the graph Laplacian of the pixel grid (Neumann boundary): (L x)_i = Σ_j∈N(i) (x_i − x_j).
+/// with L the graph Laplacian of the pixel grid (Neumann boundary): (L x)_i = Σ_j∈N(i) (x_i − x_j);
+/// with robust or image-driven smoothness (smoothness_epsilon, image_edge_contrast) each edge
+/// carries a weight g_ij > 0 and L is the weighted Laplacian Σ_j g_ij (x_i − x_j), still SPD.
 /// It is solved by conjugate gradients preconditioned by one multigrid V-cycle (ClgMultigrid,
 /// nav/clg_multigrid.h) or by the 2×2 diagonal block of each pixel.
 /// Intensities are used on a 0…1 scale (grey level / 255), so α is in (1/255 grey levels)².
