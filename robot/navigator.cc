@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -38,6 +37,11 @@ constexpr double kBumpContactOffset_m = 0.01;
 constexpr double kSweptMargin_m = 0.02;
 /// Rows at the image's bottom edge not searched (the derivatives' border).
 constexpr int kMemoryBorder_px = 3;
+/// A baseline move without room for baseline_m is shortened in steps of this, metres.
+constexpr double kBaselineStep_m = 0.01;
+/// An obstacle base point enters the floor memory when the next searched column on either side
+/// has one within this distance, metres.
+constexpr double kMemoryNeighbour_m = 0.08;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -71,29 +75,16 @@ cv::Mat MinPool(const cv::Mat& rho, int factor) {
 // distance to where the robot wants to go); nullopt when the source does not conduct.
 std::optional<nav::GridCell> NearestReachable(const cv::Mat& grid, nav::GridCell source,
                                               const std::function<double(nav::GridCell)>& d2) {
-  if (!nav::IsConducting(grid, source)) return std::nullopt;
-  cv::Mat seen(grid.size(), CV_8UC1, cv::Scalar(0));
-  std::deque<nav::GridCell> queue{source};
-  seen.at<std::uint8_t>(source.y, source.x) = 1;
-  nav::GridCell best = source;
-  double best_d2 = d2(source);
-  while (!queue.empty()) {
-    const nav::GridCell c = queue.front();
-    queue.pop_front();
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const nav::GridCell n{c.x + dx, c.y + dy};
-        if ((dx == 0 && dy == 0) || !nav::IsConducting(grid, n)) continue;
-        if (seen.at<std::uint8_t>(n.y, n.x) || !nav::IsValidStep(grid, c, n)) continue;
-        seen.at<std::uint8_t>(n.y, n.x) = 1;
-        queue.push_back(n);
-        if (d2(n) < best_d2) {
-          best_d2 = d2(n);
-          best = n;
-        }
-      }
+  std::optional<nav::GridCell> best;
+  double best_d2 = 0.0;
+  ForEachReachable(grid, source, [&](nav::GridCell c) {
+    const double d = d2(c);
+    if (!best || d < best_d2) {
+      best = c;
+      best_d2 = d;
     }
-  }
+    return true;
+  });
   return best;
 }
 
@@ -101,17 +92,6 @@ template <typename Options>
 void AppendProblems(std::ostringstream& out, const std::string& prefix, const Options& options) {
   std::istringstream lines(options.Problems());
   for (std::string line; std::getline(lines, line);) out << prefix << line << "\n";
-}
-
-// The source: the conducting cell nearest the bottom middle within the band of the grid's
-// bottom rows and middle columns (fractions of the grid's height and width).
-// Squared distance of q from the segment a–b.
-double SegmentDistance2(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                        const Eigen::Vector2d& q) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - q).squaredNorm();
 }
 
 // Cells whose centre pixel sees the floor farther than range_m (or not at all) insulate: depth
@@ -127,6 +107,19 @@ void BlockBeyondRange(cv::Mat& grid, const nav::PinholeCamera& camera, const nav
       if (z == nav::kInvalidDepth_m || z > range_m) row[x] = 0.0;
     }
   }
+}
+
+// Whether every cell of the straight line a → b (sampled at a quarter cell) conducts.
+bool LineOfSight(const cv::Mat& grid, nav::GridCell a, nav::GridCell b) {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const int steps = static_cast<int>(std::ceil(4.0 * std::max(std::abs(dx), std::abs(dy))));
+  for (int i = 0; i <= steps; ++i) {
+    const double t = steps > 0 ? double(i) / steps : 0.0;
+    const nav::GridCell c{static_cast<int>(std::lround(a.x + t * dx)),
+                          static_cast<int>(std::lround(a.y + t * dy))};
+    if (!nav::IsConducting(grid, c)) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -188,6 +181,9 @@ std::string NavigatorOptions::Problems() const {
     if (!(v > 0.0) || !std::isfinite(v)) p << name << " must be finite and > 0, is " << v << "\n";
   };
   positive(baseline_m, "baseline_m");
+  if (!(min_baseline_m > 0.0 && min_baseline_m <= baseline_m)) {
+    p << "min_baseline_m must lie in (0, baseline_m], is " << min_baseline_m << "\n";
+  }
   positive(goal_radius_m, "goal_radius_m");
   positive(max_drive_per_cycle_m, "max_drive_per_cycle_m");
   positive(look_ahead_m, "look_ahead_m");
@@ -224,8 +220,35 @@ std::string NavigatorOptions::Problems() const {
     p << "plan_range_m must be finite and >= look_ahead_m, is " << plan_range_m << "\n";
   }
   if (no_path_cycles < 1) p << "no_path_cycles must be >= 1, is " << no_path_cycles << "\n";
+  if (!(memory_unknown_conductivity >= nav::kBlockedConductivity &&
+        memory_unknown_conductivity <= 1.0)) {
+    p << "memory_unknown_conductivity must lie in [" << nav::kBlockedConductivity << ", 1], is "
+      << memory_unknown_conductivity << "\n";
+  }
+  if (!(memory_margin_m >= 0.0) || !std::isfinite(memory_margin_m)) {
+    p << "memory_margin_m must be finite and >= 0, is " << memory_margin_m << "\n";
+  }
+  if (!(memory_range_m > 0.0 && memory_range_m <= plan_range_m)) {
+    p << "memory_range_m must lie in (0, plan_range_m], is " << memory_range_m << "\n";
+  }
+  if (memory_stall_cycles < 1) {
+    p << "memory_stall_cycles must be >= 1, is " << memory_stall_cycles << "\n";
+  }
+  if (!(memory_progress_m >= 0.0) || !std::isfinite(memory_progress_m)) {
+    p << "memory_progress_m must be finite and >= 0, is " << memory_progress_m << "\n";
+  }
+  if (!(memory_min_aim_m >= 0.0) || !std::isfinite(memory_min_aim_m)) {
+    p << "memory_min_aim_m must be finite and >= 0, is " << memory_min_aim_m << "\n";
+  }
+  if (memory_no_path_cycles < 1) {
+    p << "memory_no_path_cycles must be >= 1, is " << memory_no_path_cycles << "\n";
+  }
   if (!MakePlannerByName(planner)) {
     p << "planner must be df, potential, harmonic or astar, is \"" << planner << "\"\n";
+  }
+  if (!MakePlannerByName(memory_planner)) {
+    p << "memory_planner must be df, potential, harmonic or astar, is \"" << memory_planner
+      << "\"\n";
   }
   AppendProblems(p, "flow.", flow);
   AppendProblems(p, "floor_motion.", floor_motion);
@@ -233,6 +256,7 @@ std::string NavigatorOptions::Problems() const {
   AppendProblems(p, "obstacles.", obstacles);
   AppendProblems(p, "enlargement.", enlargement);
   AppendProblems(p, "rcm.", rcm);
+  AppendProblems(p, "floor_memory.", floor_memory);
   return p.str();
 }
 
@@ -304,6 +328,7 @@ struct Navigator::Impl {
   NavigatorOptions options;
   nav::LkHsFlow flow;
   std::unique_ptr<nav::Planner> planner;
+  std::unique_ptr<nav::Planner> memory_planner;  ///< on the floor memory's grid
   nav::FloorPlane floor_C;  ///< the floor z = 0 of B seen from C (the mount is rigid)
   std::vector<std::optional<Eigen::Vector2d>> cell_floor_B;  ///< TabulateCellFloor
   int plan_cols = 0;
@@ -318,7 +343,12 @@ struct Navigator::Impl {
   std::unordered_set<std::int64_t> memory_cells;
   /// Where bump switches closed, odometry W.
   std::vector<Eigen::Vector2d> bumps_W;
-  HalStatus record_status;  ///< the fault of the last failed motion
+  /// What the views, the bumps and the drives said about the floor, odometry W.
+  FloorMemory floor_map;
+  int memory_updates = 0;     ///< imaging cycles the floor memory has taken in
+  int enclosed_streak = 0;    ///< of which the last ones showed the goal enclosed
+  int enclosed_seen_at = -1;  ///< memory_updates at the last enclosed verdict
+  HalStatus record_status;    ///< the fault of the last failed motion
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
   // (left when the record has no grid). False when the HAL failed (record_status says why).
@@ -349,7 +379,9 @@ struct Navigator::Impl {
         options(o),
         flow(o.flow),
         planner(MakePlannerByName(o.planner)),
-        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)) {
+        memory_planner(MakePlannerByName(o.memory_planner)),
+        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)),
+        floor_map(o.floor_memory) {
     TabulateCellFloor();
   }
 
@@ -364,6 +396,8 @@ struct Navigator::Impl {
     if (result.outcome == MotionOutcome::kDone) {
       const nav::Pose2 after = robot.odometry_pose();
       Forget({before.x_m, before.y_m}, {after.x_m, after.y_m});
+      floor_map.MarkSwept({before.x_m, before.y_m}, {after.x_m, after.y_m},
+                          setup.robot_radius_m - kSweptMargin_m);
     }
     if (result.outcome == MotionOutcome::kBumped) {
       ++bumps;
@@ -406,46 +440,157 @@ struct Navigator::Impl {
     }
   }
 
-  // Adds the floor contacts of this cycle's obstacles to the memory: in every second column,
-  // the lowest pixel of the lowest run of kMemoryMinRun_px obstacle pixels (specks of noise are
-  // not obstacles), above a border of kMemoryBorder_px, mapped to the floor (eq. 2.3) and W.
+  // Adds the floor contacts of this cycle's obstacles to the contact memory: in every second
+  // column, the lowest pixel of the lowest run of kMemoryMinRun_px obstacle pixels (specks of
+  // noise are not obstacles), above a border of kMemoryBorder_px, mapped to the floor (eq. 2.3)
+  // and W. The floor memory takes the same columns within memory_range_m: the free pixels below
+  // that contact (every second row) are free floor at their floor point, and the contact an
+  // obstacle if a neighbouring column has one within kMemoryNeighbour_m (an obstacle's edge is
+  // a line, a speck of noise a point). Above the contact the column shows the obstacle's face,
+  // whose pixels the obstacle map may call free: their floor points lie behind it, unseen.
   void Remember(const CycleRecord& record, const nav::Pose2& pose1) {
     const nav::PinholeCamera& model = camera.model();
     const cv::Mat& o = record.basic_obstacles;
     const Eigen::Isometry3d X_WC = sim::RobotInWorld(pose1) * setup.X_BC;
+    std::vector<Eigen::Vector2d> free_W;
+    std::vector<std::vector<Eigen::Vector2d>> base_W((o.cols + 1) / 2);  // per searched column
+    auto floor_point = [&](int k, int l, double range_m) -> std::optional<Eigen::Vector2d> {
+      const Eigen::Vector3d p = model.Normalized(k, l);
+      const double z = floor_C.Depth(p);
+      if (z == nav::kInvalidDepth_m || z > range_m) return std::nullopt;
+      return (X_WC * (z * p)).head<2>();
+    };
     for (int k = 0; k < o.cols; k += 2) {
       int run = 0;
       for (int l = o.rows - 1 - kMemoryBorder_px; l >= 0; --l) {
         const float v = o.at<float>(l, k);
-        run = std::isfinite(v) && v >= nav::kDefaultObstacleThreshold ? run + 1 : 0;
+        const bool obstacle = std::isfinite(v) && v >= nav::kDefaultObstacleThreshold;
+        run = obstacle ? run + 1 : 0;
+        if (std::isfinite(v) && !obstacle && l % 2 == 0) {
+          if (const auto p = floor_point(k, l, options.memory_range_m)) free_W.push_back(*p);
+        }
         if (run < kMemoryMinRun_px) continue;
         const int contact_l = l + kMemoryMinRun_px - 1;  // the run's lowest pixel
-        const Eigen::Vector3d p = model.Normalized(k, contact_l);
-        const double z = floor_C.Depth(p);
-        if (z != nav::kInvalidDepth_m && z <= options.plan_range_m) {
-          AddContact((X_WC * (z * p)).head<2>());
+        if (const auto p = floor_point(k, contact_l, options.plan_range_m)) AddContact(*p);
+        if (const auto p = floor_point(k, contact_l, options.memory_range_m)) {
+          base_W[k / 2].push_back(*p);
         }
-        break;
+        break;  // above: the obstacle's face
       }
     }
+    if (!options.use_floor_memory) return;
+    std::vector<Eigen::Vector2d> obstacle_W;
+    constexpr double kNeighbour2_m2 = kMemoryNeighbour_m * kMemoryNeighbour_m;
+    for (std::size_t i = 0; i < base_W.size(); ++i) {
+      for (const Eigen::Vector2d& p : base_W[i]) {
+        bool supported = false;
+        for (std::size_t j = i == 0 ? 1 : i - 1; j <= i + 1 && j < base_W.size() && !supported;
+             j += 2) {
+          for (const Eigen::Vector2d& q : base_W[j]) {
+            if ((q - p).squaredNorm() <= kNeighbour2_m2) {
+              supported = true;
+              break;
+            }
+          }
+        }
+        if (supported) obstacle_W.push_back(p);
+      }
+    }
+    floor_map.Observe(free_W, obstacle_W);
+    ++memory_updates;
   }
 
-  // The side of the next baseline move: the preferred one (alternating) if its sideways leg
-  // keeps clear of the remembered contacts, else the other; with neither clear the robot first
-  // backs off retreat_m along its heading (the way it came).
-  void ChooseBaselineSide(CycleRecord& record) {
+  // The memory's window for a clearance, with the robot's and the goal's cells moved to the
+  // nearest conducting cell (the robot may stand within the clearance of a remembered obstacle:
+  // drives end on enlarged edges; the goal may lie beside one, within goal_radius_m); nullopt
+  // for either when there is none.
+  struct MemoryGrid {
+    FloorWindow window;
+    std::optional<nav::GridCell> start, goal;
+  };
+  MemoryGrid MemoryWindow(const Eigen::Vector2d& here_W, const Eigen::Vector2d& goal_W,
+                          double clearance_m) const {
+    MemoryGrid g{floor_map.ConductivityWindow(here_W, goal_W, options.memory_margin_m, clearance_m,
+                                              options.memory_unknown_conductivity),
+                 std::nullopt, std::nullopt};
+    const FloorWindow& w = g.window;
+    const int reach = static_cast<int>(std::ceil(std::max(clearance_m, 0.0) / w.cell_m)) + 1;
+    g.start = NearestConducting(w.conductivity, w.CellOf(here_W), reach);
+    g.goal = NearestConducting(w.conductivity, w.CellOf(goal_W),
+                               static_cast<int>(std::ceil(options.goal_radius_m / w.cell_m)));
+    return g;
+  }
+
+  // Where to aim this cycle: the goal, unless `steer` is set and the floor memory's plan from
+  // `here` to the goal bends around something the memory holds; then the farthest point of that
+  // plan in a straight line of sight (through the memory's conducting cells) from the robot, or
+  // the plan's point memory_min_aim_m along it when that is nearer. The plan keeps the robot's
+  // radius plus clearance_margin_m from the memory's obstacles. Sets the record's aim_W,
+  // aim_is_goal and memory_path_W. False when the memory shows the goal enclosed: no way to it even
+  // through unknown floor, for a robot a cell narrower than it is (the memory's cells lie up to
+  // half a cell off the obstacles' faces on either side of a gap).
+  bool AimFromMemory(const nav::Pose2& here, const Eigen::Vector2d& goal_W, bool steer,
+                     CycleRecord& record) {
+    record.aim_W = goal_W;
+    record.aim_is_goal = true;
+    if (!options.use_floor_memory || floor_map.Empty()) return true;
+    const Eigen::Vector2d here_W(here.x_m, here.y_m);
+    const double cell_m = floor_map.options().cell_m;
+    const MemoryGrid enclosure = MemoryWindow(here_W, goal_W, setup.robot_radius_m - cell_m);
+    if (enclosure.start && enclosure.goal &&
+        !Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal)) {
+      return false;
+    }
+    if (!steer) return true;
+    const MemoryGrid g =
+        MemoryWindow(here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m);
+    const FloorWindow& w = g.window;
+    const std::optional<nav::GridCell> start = g.start, goal = g.goal;
+    if (!start || !goal || *start == *goal) return true;  // no judgement
+    if (LineOfSight(w.conductivity, *start, *goal)) return true;
+    const nav::PlanResult plan = memory_planner->Plan(w.conductivity, *start, *goal);
+    if (plan.status != nav::PlanStatus::kOk) return true;
+    for (const nav::GridCell& c : plan.turning_points)
+      record.memory_path_W.push_back(w.CentreOf(c));
+    nav::GridCell aim = *start;
+    bool in_sight = true;
+    double along_m = 0.0;
+    for (std::size_t i = 1; i < plan.points.size(); ++i) {
+      const nav::GridCell c = plan.points[i];
+      along_m += w.cell_m * std::hypot(c.x - plan.points[i - 1].x, c.y - plan.points[i - 1].y);
+      in_sight = in_sight && LineOfSight(w.conductivity, *start, c);
+      if (!in_sight && along_m > options.memory_min_aim_m) break;
+      aim = c;
+    }
+    if (aim == *goal) return true;
+    record.aim_W = w.CentreOf(aim);
+    record.aim_is_goal = false;
+    return true;
+  }
+
+  // The side and length of the next baseline move: the preferred side (alternating) if its
+  // sideways leg keeps clear of the remembered contacts, else the other; where neither side has
+  // room for baseline_m (a passage barely wider than the robot), the longest leg, in steps of
+  // kBaselineStep_m down to min_baseline_m, that one side has room for (the depth is computed
+  // from the motion measured, whatever its length). With no room at all the robot first backs
+  // off retreat_m along its heading (the way it came) and moves baseline_m.
+  double ChooseBaseline(CycleRecord& record) {
     const nav::Pose2 at = robot.odometry_pose();
     const Eigen::Vector2d here(at.x_m, at.y_m);
-    auto clear = [&](int s) {
+    auto clear = [&](int s, double length_m) {
       const double a = at.yaw_rad + s * M_PI / 2.0;
-      return LegClear(here, here + options.baseline_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
+      return LegClear(here, here + length_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
     };
-    if (clear(side)) return;
-    if (clear(-side)) {
-      side = -side;
-      return;
+    for (double length_m = options.baseline_m; length_m >= options.min_baseline_m - 1e-9;
+         length_m -= kBaselineStep_m) {
+      if (clear(side, length_m)) return length_m;
+      if (clear(-side, length_m)) {
+        side = -side;
+        return length_m;
+      }
     }
     Drive({nav::MotionCommand::Kind::kTranslate, -options.retreat_m}, record);
+    return options.baseline_m;
   }
 
   // A closed bump switch is an obstacle touching the robot's edge in that switch's direction.
@@ -457,6 +602,7 @@ struct Navigator::Impl {
                                   at.y_m + reach * std::sin(angle));
     AddContact(contact);
     bumps_W.push_back(contact);
+    floor_map.MarkBump(contact);
   }
 
   void AddContact(const Eigen::Vector2d& p_W) {
@@ -556,6 +702,8 @@ struct Navigator::Impl {
                        const std::function<void(const CycleRecord&)>& on_cycle) {
     NavigationResult result;
     int no_path_streak = 0;
+    double best_goal_distance_m = std::numeric_limits<double>::infinity();
+    int last_progress_cycle = 0;
     auto finish = [&](NavigationOutcome outcome, int cycles) {
       result.outcome = outcome;
       result.cycles = cycles;
@@ -566,13 +714,36 @@ struct Navigator::Impl {
       CycleRecord record;
       record.index = cycle;
       record.odometry_start_W = robot.odometry_pose();
-      const Eigen::Vector2d goal_B = WorldToBase(record.odometry_start_W, goal_W);
-      if (goal_B.norm() <= options.goal_radius_m) {
+      if (WorldToBase(record.odometry_start_W, goal_W).norm() <= options.goal_radius_m) {
         return finish(NavigationOutcome::kGoalReached, cycle);
       }
       auto emit = [&] {
         if (on_cycle) on_cycle(record);
       };
+      // Progress: the run is stalled after memory_stall_cycles cycles that came no
+      // memory_progress_m nearer the goal than it has ever been.
+      const double goal_distance_m = WorldToBase(record.odometry_start_W, goal_W).norm();
+      if (goal_distance_m < best_goal_distance_m - options.memory_progress_m) {
+        best_goal_distance_m = goal_distance_m;
+        last_progress_cycle = cycle;
+      }
+      const bool stalled = cycle - last_progress_cycle >= options.memory_stall_cycles;
+      // The floor memory: where to aim when stalled, and whether the goal is enclosed. Only new
+      // views count toward enclosure (a turn adds no evidence).
+      if (!AimFromMemory(record.odometry_start_W, goal_W, stalled, record)) {
+        if (enclosed_seen_at != memory_updates) {
+          enclosed_seen_at = memory_updates;
+          if (++enclosed_streak >= options.memory_no_path_cycles) {
+            record.kind = CycleKind::kNoPath;
+            emit();
+            return finish(NavigationOutcome::kNoPath, cycle + 1);
+          }
+        }
+      } else {
+        enclosed_streak = 0;
+      }
+      const Eigen::Vector2d aim_W = record.aim_W;
+      const Eigen::Vector2d goal_B = WorldToBase(record.odometry_start_W, aim_W);
       auto fail = [&](const MotionResult& m) {
         record.kind = CycleKind::kMotionFailed;
         emit();
@@ -610,7 +781,7 @@ struct Navigator::Impl {
 
       // Image one, the baseline move, image two.
       Clock::time_point t = Clock::now();
-      ChooseBaselineSide(record);
+      const double baseline_m = ChooseBaseline(record);
       GrabResult g1 = camera.Grab();
       if (!g1.status.ok()) {
         result.status = g1.status;
@@ -621,7 +792,7 @@ struct Navigator::Impl {
       const nav::Pose2 pose1 = robot.odometry_pose();
       const nav::MotionCommand baseline[] = {
           {nav::MotionCommand::Kind::kRotate, side * M_PI / 2.0},
-          {nav::MotionCommand::Kind::kTranslate, options.baseline_m},
+          {nav::MotionCommand::Kind::kTranslate, baseline_m},
           {nav::MotionCommand::Kind::kRotate, -side * M_PI / 2.0}};
       side = -side;
       for (int step = 0; step < 3; ++step) {
@@ -673,10 +844,11 @@ struct Navigator::Impl {
                 sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
             return LegClear(Eigen::Vector2d(here.x_m, here.y_m), p_W.head<2>());
           });
-      const Eigen::Vector2d goal_B1 = WorldToBase(pose1, goal_W);
+      const Eigen::Vector2d goal_B1 = WorldToBase(pose1, aim_W);
       const double goal_distance = goal_B1.norm();
       const auto [goal_cell, goal_in_view] = FloorToCell(goal_B1, grid);
-      record.goal_is_final = goal_in_view && goal_distance <= options.look_ahead_m &&
+      record.goal_is_final = record.aim_is_goal && goal_in_view &&
+                             goal_distance <= options.look_ahead_m &&
                              !Occluded(record, goal_B1, goal_cell);
       nav::GridCell target = goal_cell;
       if (!record.goal_is_final) {
@@ -794,5 +966,7 @@ NavigationResult Navigator::Run(const Eigen::Vector2d& goal_W,
                                 const std::function<void(const CycleRecord&)>& on_cycle) {
   return impl_->Run(goal_W, on_cycle);
 }
+
+const FloorMemory& Navigator::floor_memory() const { return impl_->floor_map; }
 
 }  // namespace fbn::robot

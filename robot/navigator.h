@@ -16,7 +16,12 @@
 /// cycle's goal is a stand-in: the reachable cell whose floor point is nearest the goal.
 /// The robot never translates without a plan, except to back off retreat_m along the way it
 /// came after a bump. Outcomes are typed (NavigationOutcome); nothing here reads ground truth.
-/// docs/run.md describes the whole policy (sources, search turns, obstacle memory).
+///
+/// A floor memory (robot/floor_memory.h) accumulates the views' free floor and obstacle contacts
+/// in W. It steers only when the run stalls (the way round lies outside the view): the cycle then
+/// aims at a point of the memory's plan instead of the goal, and the per-view plan drives there.
+/// When the memory shows no way to the goal, even through unknown floor, the run reports no path.
+/// docs/run.md describes the whole policy (sources, search turns, obstacle and floor memory).
 
 #include <functional>
 #include <map>
@@ -38,6 +43,7 @@
 #include "nav/path_search.h"
 #include "nav/planner.h"
 #include "nav/rcm.h"
+#include "robot/floor_memory.h"
 #include "robot/hal.h"
 
 namespace fbn::robot {
@@ -45,12 +51,16 @@ namespace fbn::robot {
 struct NavigatorOptions {
   /// The sideways move between image one and image two (the paper's baseline), metres.
   double baseline_m = 0.05;
+  /// Where neither side has room for baseline_m, the move is shortened down to this, metres.
+  double min_baseline_m = 0.02;
   /// The goal counts as reached within this distance of the odometry's position, metres.
   double goal_radius_m = 0.25;
   /// Cycles before giving up (a turn toward the goal counts as one).
   int max_cycles = 20;
   /// Obstacles are enlarged by the robot's radius plus this, metres: the clearance the next
-  /// cycle's sideways baseline move needs wherever a drive ends.
+  /// cycle's sideways baseline move needs wherever a drive ends, and room for the enlargement's
+  /// rounding of box corners. (2 cm opens the 0.44 m corridor and the 0.45 m gap of scenes/,
+  /// but the paper's scene then brushes a box corner on its way through the first pair.)
   double clearance_margin_m = 0.06;
   /// Most translation driven per cycle before looking again, metres ...
   double max_drive_per_cycle_m = 1.0;
@@ -93,6 +103,34 @@ struct NavigatorOptions {
   double motion_timeout_s = 60.0;
   /// "df", "potential", "harmonic" or "astar".
   std::string planner = "df";
+  /// Plan on the floor memory too (below); false: the paper's per-view cycle alone.
+  bool use_floor_memory = true;
+  /// The floor memory's unknown cells conduct this (known free floor conducts 1), so the
+  /// memory's plans prefer floor that was seen free.
+  double memory_unknown_conductivity = 0.6;
+  /// The memory's planning window holds the robot, the goal and every observed cell, and this
+  /// much unknown floor around them, metres.
+  double memory_margin_m = 1.0;
+  /// The planner on the floor memory's grid, which only chooses where to aim: the shortest way
+  /// ("astar") keeps the side of an obstacle it chose from one cycle to the next, where a field
+  /// line from a source standing at an obstacle's corner may leave either way.
+  std::string memory_planner = "astar";
+  /// The per-view cycle alone aims at the goal; the floor memory's plan chooses the aim once
+  /// the run stalls: after this many cycles (turns included) that came no memory_progress_m
+  /// nearer the goal than it has ever been (the way round lies outside the view) ...
+  int memory_stall_cycles = 4;
+  /// ... metres; then it aims at the farthest point of the memory's plan in a straight line
+  /// of sight, or at the plan's point this far along it when that is nearer, metres.
+  double memory_progress_m = 0.25;
+  double memory_min_aim_m = 0.8;
+  /// The floor memory takes floor seen within this distance, metres (≤ plan_range_m): farther,
+  /// the obstacle map's specks outnumber its obstacles.
+  double memory_range_m = 2.5;
+  /// Imaging cycles in a row in which the floor memory shows the goal enclosed (no way to it
+  /// even through unknown floor) before reporting no path.
+  int memory_no_path_cycles = 2;
+
+  FloorMemoryOptions floor_memory;
 
   nav::LkHsFlowOptions flow;
   nav::FloorMotionOptions floor_motion;
@@ -121,7 +159,8 @@ enum class CycleKind {
   kPlanned,       ///< imaged, planned and drove (part of) the path
   kTurnToGoal,    ///< the goal was outside the view: turned toward it
   kSearchTurn,    ///< nothing conducts at the source: turned to look elsewhere
-  kNoPath,        ///< the visible goal is not reachable in this view
+  kNoPath,        ///< the visible goal is not reachable in this view, or the floor memory shows it
+                  ///< enclosed
   kMotionFailed,  ///< the baseline move or a path motion ended in a timeout or a fault
 };
 const char* ToString(CycleKind kind);
@@ -143,6 +182,12 @@ struct CycleRecord {
   bool goal_is_final = false;                   ///< the cycle's goal is the real goal
   std::optional<nav::PlanResult> plan;
   std::vector<Eigen::Vector2d> waypoints_W;  ///< the turning points on the floor, odometry W
+  /// Where the cycle aimed, odometry W: the goal, or the point the floor memory's plan steers
+  /// toward when its way to the goal bends out of the straight line.
+  Eigen::Vector2d aim_W = Eigen::Vector2d::Zero();
+  bool aim_is_goal = true;
+  /// The floor memory's plan from the robot toward the goal, odometry W (empty when none).
+  std::vector<Eigen::Vector2d> memory_path_W;
   std::vector<nav::MotionCommand> commands;  ///< the plan's commands
   int commands_driven = 0;  ///< of which this many were driven (the last maybe in part)
   std::optional<BumpReport> bump;
@@ -151,7 +196,8 @@ struct CycleRecord {
 
 enum class NavigationOutcome {
   kGoalReached,
-  kNoPath,       ///< the goal was seen and could not be reached (no_path_cycles in a row)
+  kNoPath,  ///< the goal was seen and could not be reached (no_path_cycles in a row), or the floor
+            ///< memory shows it enclosed
   kCycleBudget,  ///< max_cycles spent
   kFault,        ///< the HAL failed (status says more)
 };
@@ -177,6 +223,9 @@ class Navigator {
   /// ends the run. on_cycle sees each cycle's record when the cycle ends.
   NavigationResult Run(const Eigen::Vector2d& goal_W,
                        const std::function<void(const CycleRecord&)>& on_cycle = {});
+
+  /// What the runs so far accumulated about the floor (odometry W).
+  const FloorMemory& floor_memory() const;
 
  private:
   struct Impl;

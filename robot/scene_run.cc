@@ -36,6 +36,38 @@ constexpr int kPanelColumns = 4;
 const cv::Scalar kGroundTruthColour(0, 160, 0);
 const cv::Scalar kOdometryColour(0, 0, 220);
 const cv::Scalar kPlanColour(0, 140, 255);
+const cv::Scalar kAimColour(200, 0, 200);
+/// The floor memory's cells over the top-down map: free floor tinted green, obstacles red.
+const cv::Vec3b kMemoryFreeColour(150, 230, 150);
+const cv::Vec3b kMemoryObstacleColour(60, 60, 230);
+constexpr double kMemoryTint = 0.5;
+
+// Tints the top-down picture (grid's frame, pixels_per_m) with the floor memory's states; the
+// memory is in the odometry frame, which starts at the scene's start pose (drift shows as an
+// offset from the true obstacles).
+void DrawFloorMemory(cv::Mat& topdown, const sim::OccupancyGrid& grid, const FloorMemory& memory,
+                     double pixels_per_m) {
+  const cv::Mat& states = memory.states();
+  for (int y = 0; y < states.rows; ++y) {
+    for (int x = 0; x < states.cols; ++x) {
+      const auto state = static_cast<FloorCellState>(states.at<std::uint8_t>(y, x));
+      if (state == FloorCellState::kUnknown) continue;
+      const Eigen::Vector2d lo = memory.CentreOf({x, y}).array() - 0.5 * memory.options().cell_m;
+      const Eigen::Vector2d hi = lo.array() + memory.options().cell_m;
+      const cv::Rect r(cv::Point(static_cast<int>((lo.x() - grid.x_min_m) * pixels_per_m),
+                                 static_cast<int>((grid.y_max_m - hi.y()) * pixels_per_m)),
+                       cv::Point(static_cast<int>((hi.x() - grid.x_min_m) * pixels_per_m),
+                                 static_cast<int>((grid.y_max_m - lo.y()) * pixels_per_m)));
+      const cv::Rect cell = r & cv::Rect(0, 0, topdown.cols, topdown.rows);
+      if (cell.empty()) continue;
+      const cv::Vec3b tint =
+          state == FloorCellState::kFree ? kMemoryFreeColour : kMemoryObstacleColour;
+      cv::Mat roi = topdown(cell);
+      cv::addWeighted(roi, 1.0 - kMemoryTint, cv::Mat(roi.size(), roi.type(), cv::Scalar(tint)),
+                      kMemoryTint, 0.0, roi);
+    }
+  }
+}
 
 /// The camera, keeping the ground truth of every frame it hands out.
 class RecordingCamera final : public Camera {
@@ -337,7 +369,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
   nlohmann::json cycles = nlohmann::json::array();
   std::map<std::string, std::vector<double>> stage_samples;
   std::vector<double> epe, depth_error, precision, recall;
-  std::vector<Eigen::Vector2d> planned_W;
+  std::vector<Eigen::Vector2d> planned_W, aims_W;
   const NavigationResult result = navigator.Run(scene.goal_W, [&](const CycleRecord& record) {
     nlohmann::json c = {{"cycle", record.index},
                         {"kind", ToString(record.kind)},
@@ -347,6 +379,9 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
                         {"bump", record.bump ? nlohmann::json(record.bump->switch_name) : nullptr}};
     if (record.plan) c["plan_status"] = std::string(nav::StatusName(record.plan->status));
     c["goal_is_final"] = record.goal_is_final;
+    c["aim_W"] = {record.aim_W.x(), record.aim_W.y()};
+    c["aim_is_goal"] = record.aim_is_goal;
+    if (!record.aim_is_goal) aims_W.push_back(record.aim_W);
     if (!record.frame2.image.empty()) {
       const std::vector<sim::RenderedFrame>& frames = camera.frames();
       c.update(ScoreCycle(record, frames[frames.size() - 2], frames.back(), model));
@@ -400,12 +435,18 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
   const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
-  WriteImage(out.File("topdown.png"),
-             DrawTopDown(scene, grid,
-                         {{robot.truth_W(), kGroundTruthColour, "ground truth", 4},
-                          {robot.odometry_W(), kOdometryColour, "odometry", 2},
-                          {planned_W, kPlanColour, "plan waypoints", 1}},
-                         kTopDownPixelsPerMetre));
+  cv::Mat topdown = DrawTopDown(scene, grid,
+                                {{robot.truth_W(), kGroundTruthColour, "ground truth", 4},
+                                 {robot.odometry_W(), kOdometryColour, "odometry", 2},
+                                 {planned_W, kPlanColour, "plan waypoints", 1}},
+                                kTopDownPixelsPerMetre);
+  DrawFloorMemory(topdown, grid, navigator.floor_memory(), kTopDownPixelsPerMetre);
+  for (const Eigen::Vector2d& a : aims_W) {
+    const cv::Point p(static_cast<int>((a.x() - grid.x_min_m) * kTopDownPixelsPerMetre),
+                      static_cast<int>((grid.y_max_m - a.y()) * kTopDownPixelsPerMetre));
+    cv::drawMarker(topdown, p, kAimColour, cv::MARKER_DIAMOND, 10, 2);
+  }
+  WriteImage(out.File("topdown.png"), topdown);
   nlohmann::json metrics = {
       {"scene", scene.name},
       {"planner", options.planner},
