@@ -498,6 +498,12 @@ struct Navigator::Impl {
     }
     floor_map.Observe(free_W, obstacle_W);
     ++memory_updates;
+    // A remembered contact where the views have since seen free floor more often than an
+    // obstacle was a speck (a tile's grout line seen as an edge from afar): it would keep
+    // blocking the first legs and baseline moves that cross it.
+    std::erase_if(memory_W, [&](const Eigen::Vector2d& q) {
+      return floor_map.State(q) == FloorCellState::kFree;
+    });
   }
 
   // The memory's window for a clearance, with the robot's and the goal's cells moved to the
