@@ -56,6 +56,14 @@ TEST(Run, PaperRoomReachesTheGoalWithoutCollision) {
   const std::string report = ReadText(out / "report.html");
   int imaging_cycles = 0;
   for (const nlohmann::json& c : m["cycle_metrics"]) {
+    // Every cycle says where it aimed: the goal, or a point of the floor memory's plan.
+    ASSERT_TRUE(c["aim_W"].is_array()) << c;
+    EXPECT_EQ(c["aim_W"].size(), 2u);
+    ASSERT_TRUE(c["aim_is_goal"].is_boolean()) << c;
+    if (c["aim_is_goal"].get<bool>()) {
+      EXPECT_NEAR(c["aim_W"][0].get<double>(), scene.goal_W.x(), 1e-9);
+      EXPECT_NEAR(c["aim_W"][1].get<double>(), scene.goal_W.y(), 1e-9);
+    }
     if (!c.contains("panels")) continue;
     ++imaging_cycles;
     const fs::path folder = out / fs::path(c["panels"].get<std::string>()).parent_path();
