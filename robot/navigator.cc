@@ -265,6 +265,24 @@ void NavigatorOptions::Validate() const {
   if (!problems.empty()) throw std::invalid_argument("bad NavigatorOptions:\n" + problems);
 }
 
+NavigatorOptions ScaledToImageWidth(const NavigatorOptions& options, int width_px) {
+  if (width_px == kTunedImageWidth_px) return options;
+  const double s = static_cast<double>(width_px) / kTunedImageWidth_px;
+  const auto count = [s](int n) { return std::max(1, static_cast<int>(std::lround(n * s))); };
+  NavigatorOptions o = options;
+  o.plan_downsample = count(o.plan_downsample);
+  o.depth.min_parallax_px *= s;
+  o.depth.texture_window_sigma_px *= s;
+  o.depth.texture_presmoothing_sigma_px *= s;
+  o.depth.min_texture_eigenvalue /= s * s;
+  o.obstacles.derivative_step_px = count(o.obstacles.derivative_step_px);
+  o.obstacles.unknown_bottom_rows = count(o.obstacles.unknown_bottom_rows);
+  o.floor_motion.sample_stride_px = count(o.floor_motion.sample_stride_px);
+  o.floor_motion.cauchy_scale_px *= s;
+  o.floor_motion.inlier_threshold_px *= s;
+  return o;
+}
+
 std::unique_ptr<nav::Planner> MakePlannerByName(const std::string& name) {
   if (name == "df") return std::make_unique<nav::DynamicFieldPlanner>();
   if (name == "potential") return std::make_unique<nav::PotentialFieldPlanner>();
@@ -376,7 +394,7 @@ struct Navigator::Impl {
       : camera(c),
         robot(r),
         setup(s),
-        options(o),
+        options(o.scale_to_image_width ? ScaledToImageWidth(o, c.model().width_px()) : o),
         flow(o.flow),
         planner(MakePlannerByName(o.planner)),
         memory_planner(MakePlannerByName(o.memory_planner)),

@@ -140,6 +140,10 @@ struct NavigatorOptions {
   /// let drives end within a few centimetres of a corner.
   nav::EnlargementOptions enlargement{.half_disc_moves = 9};
   nav::RcmOptions rcm;
+  /// The settings in pixels above are tuned at kTunedImageWidth_px; with this set the navigator
+  /// scales them to its camera's width (ScaledToImageWidth), so a VGA camera sees the same
+  /// angles and floor areas.
+  bool scale_to_image_width = true;
 
   /// Every invalid field with its value, one per line, the stages' options included (prefixed
   /// with their field name); empty when usable.
@@ -209,6 +213,20 @@ struct NavigationResult {
   int bumps = 0;
   HalStatus status;  ///< for kFault
 };
+
+/// The image width the pixel settings of NavigatorOptions are tuned at (the WAT-902A at 320×240).
+inline constexpr int kTunedImageWidth_px = 320;
+
+/// `options` with its pixel settings scaled from kTunedImageWidth_px to width_px, s = width_px /
+/// kTunedImageWidth_px: lengths in pixels ×s, rounded for counts, at least 1
+/// (plan_downsample, depth.min_parallax_px, depth.texture_window_sigma_px,
+/// depth.texture_presmoothing_sigma_px, obstacles.derivative_step_px,
+/// obstacles.unknown_bottom_rows, floor_motion.sample_stride_px, floor_motion.cauchy_scale_px,
+/// floor_motion.inlier_threshold_px), and depth.min_texture_eigenvalue, a squared derivative
+/// per pixel, ×1/s². At the tuned width it returns `options` unchanged. The flow's options are
+/// not scaled: its pyramid adapts by itself, and its figures at 640×480 (docs/flow.md) are with
+/// its defaults.
+NavigatorOptions ScaledToImageWidth(const NavigatorOptions& options, int width_px);
 
 class Navigator {
  public:

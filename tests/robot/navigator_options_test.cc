@@ -1,0 +1,54 @@
+// NavigatorOptions scaled to the camera's width (robot/navigator.h, ScaledToImageWidth): the
+// pixel settings tuned at 320 px wide keep their angles at other widths.
+#include <gtest/gtest.h>
+
+#include "robot/navigator.h"
+
+namespace fbn::robot {
+namespace {
+
+TEST(ScaledToImageWidth, LeavesTheTunedWidthAlone) {
+  const NavigatorOptions tuned;
+  const NavigatorOptions same = ScaledToImageWidth(tuned, kTunedImageWidth_px);
+  EXPECT_EQ(same.plan_downsample, tuned.plan_downsample);
+  EXPECT_EQ(same.depth.min_texture_eigenvalue, tuned.depth.min_texture_eigenvalue);
+  EXPECT_EQ(same.depth.texture_window_sigma_px, tuned.depth.texture_window_sigma_px);
+  EXPECT_EQ(same.obstacles.unknown_bottom_rows, tuned.obstacles.unknown_bottom_rows);
+  EXPECT_EQ(same.floor_motion.inlier_threshold_px, tuned.floor_motion.inlier_threshold_px);
+}
+
+TEST(ScaledToImageWidth, DoublesPixelLengthsAndQuartersTheSquaredDerivativeAtVga) {
+  constexpr int kVgaWidth_px = 640;  // s = 2
+  const NavigatorOptions tuned;
+  const NavigatorOptions vga = ScaledToImageWidth(tuned, kVgaWidth_px);
+  EXPECT_EQ(vga.plan_downsample, 2 * tuned.plan_downsample);
+  EXPECT_DOUBLE_EQ(vga.depth.min_parallax_px, 2.0 * tuned.depth.min_parallax_px);
+  EXPECT_DOUBLE_EQ(vga.depth.texture_window_sigma_px, 2.0 * tuned.depth.texture_window_sigma_px);
+  EXPECT_DOUBLE_EQ(vga.depth.texture_presmoothing_sigma_px,
+                   2.0 * tuned.depth.texture_presmoothing_sigma_px);
+  // A derivative per pixel halves when the pixels do; its square quarters.
+  EXPECT_DOUBLE_EQ(vga.depth.min_texture_eigenvalue, tuned.depth.min_texture_eigenvalue / 4.0);
+  EXPECT_EQ(vga.obstacles.derivative_step_px, 2 * tuned.obstacles.derivative_step_px);
+  EXPECT_EQ(vga.obstacles.unknown_bottom_rows, 2 * tuned.obstacles.unknown_bottom_rows);
+  EXPECT_EQ(vga.floor_motion.sample_stride_px, 2 * tuned.floor_motion.sample_stride_px);
+  EXPECT_DOUBLE_EQ(vga.floor_motion.cauchy_scale_px, 2.0 * tuned.floor_motion.cauchy_scale_px);
+  EXPECT_DOUBLE_EQ(vga.floor_motion.inlier_threshold_px,
+                   2.0 * tuned.floor_motion.inlier_threshold_px);
+  // Metric settings and the flow's are not pixel settings of the navigator.
+  EXPECT_EQ(vga.baseline_m, tuned.baseline_m);
+  EXPECT_EQ(vga.flow.window_sigma_px, tuned.flow.window_sigma_px);
+  EXPECT_NO_THROW(vga.Validate());
+}
+
+TEST(ScaledToImageWidth, CountsStayAtLeastOneOnSmallImages) {
+  constexpr int kTinyWidth_px = 40;  // s = 1/8
+  const NavigatorOptions tiny = ScaledToImageWidth(NavigatorOptions{}, kTinyWidth_px);
+  EXPECT_EQ(tiny.plan_downsample, 1);
+  EXPECT_EQ(tiny.obstacles.derivative_step_px, 1);
+  EXPECT_EQ(tiny.obstacles.unknown_bottom_rows, 1);
+  EXPECT_EQ(tiny.floor_motion.sample_stride_px, 1);
+  EXPECT_NO_THROW(tiny.Validate());
+}
+
+}  // namespace
+}  // namespace fbn::robot
