@@ -57,33 +57,101 @@ bool StaysInRow(const cv::Vec2f* u, int width) {
   return true;
 }
 
-/// The sweep of a row whose flow stays in it, by a sparse table of maxima (NaN as −∞): the
-/// samples of the 1 px sweep from k to k + u are every pixel between k and ⌊k + ½ + u⌋, so each
-/// pixel's maximum is one O(1) range query instead of |u| samples.
-void SweepAlongRow(const float* row, const cv::Vec2f* u, int width,
-                   std::vector<std::vector<float>>& table, float* out) {
-  constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
-  table.resize(1);
-  table[0].assign(row, row + width);
-  for (float& v : table[0]) {
-    if (std::isnan(v)) v = kMinusInf;
+/// Turns a pixel's swept samples into table runs (ObstacleEnlarger).
+class RunWriter {
+ public:
+  RunWriter(int width_px, int height_px, int row_levels, std::vector<std::int32_t>& first,
+            std::vector<std::uint16_t>& delta)
+      : w_(width_px), h_(height_px), row_levels_(row_levels), first_(first), delta_(delta) {}
+
+  /// Pixels k ∈ [a, b] of row l (a ≤ b).
+  void RowRun(int l, int a, int b) {
+    const int t = Level(b - a + 1);
+    Emit(Flat(t) + l * w_ + a, b - (1 << t) + 1 - a);
   }
-  for (int span = 1; 2 * span <= width; span *= 2) {
-    const std::vector<float>& previous = table.back();
-    std::vector<float> next(width - 2 * span + 1);
-    for (std::size_t k = 0; k < next.size(); ++k) {
-      next[k] = std::max(previous[k], previous[k + span]);
+
+  /// Pixels l ∈ [a, b] of column k (a ≤ b).
+  void ColumnRun(int k, int a, int b) {
+    const int t = Level(b - a + 1);
+    Emit(Flat(row_levels_ + t) + k * h_ + a, b - (1 << t) + 1 - a);
+  }
+
+  /// The pixels of `path` (x = k, y = l), as maximal row intervals or as maximal column
+  /// intervals, whichever are fewer. Each interval grows only by pixels next to it or inside
+  /// it, so the runs cover exactly the path's pixels, in any order.
+  void PathRuns(const std::vector<cv::Point>& path) {
+    if (path.empty()) return;
+    if (Intervals(path, false, nullptr) <= Intervals(path, true, nullptr)) {
+      Intervals(path, false, this);
+    } else {
+      Intervals(path, true, this);
     }
-    table.push_back(std::move(next));
   }
-  for (int k = 0; k < width; ++k) {
-    if (!std::isfinite(u[k][0]) || !std::isfinite(u[k][1]) || u[k][0] == 0.0f) continue;
-    const int end = static_cast<int>(std::floor(k + 0.5 + u[k][0]));
-    const int a = std::max(0, std::min(k, end)), b = std::min(width - 1, std::max(k, end));
-    int level = 0;
-    while ((2 << level) <= b - a + 1) ++level;
-    const float best = std::max(table[level][a], table[level][b - (1 << level) + 1]);
-    out[k] = std::max(out[k], best);
+
+ private:
+  static int Level(int length) {
+    int t = 0;
+    while ((2 << t) <= length) ++t;
+    return t;
+  }
+  std::int64_t Flat(int level) const { return static_cast<std::int64_t>(level) * w_ * h_; }
+  void Emit(std::int64_t first, int delta) {
+    first_.push_back(static_cast<std::int32_t>(first));
+    delta_.push_back(static_cast<std::uint16_t>(delta));
+  }
+
+  /// The number of maximal intervals along rows (by_column false) or columns; emits them to
+  /// `out` when set.
+  static int Intervals(const std::vector<cv::Point>& path, bool by_column, RunWriter* out) {
+    int count = 0;
+    auto line = [&](const cv::Point& p) { return by_column ? p.x : p.y; };
+    auto along = [&](const cv::Point& p) { return by_column ? p.y : p.x; };
+    int current = line(path[0]), lo = along(path[0]), hi = lo;
+    auto flush = [&] {
+      ++count;
+      if (out == nullptr) return;
+      if (by_column) {
+        out->ColumnRun(current, lo, hi);
+      } else {
+        out->RowRun(current, lo, hi);
+      }
+    };
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      const int c = line(path[i]), v = along(path[i]);
+      if (c == current && v >= lo - 1 && v <= hi + 1) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+        continue;
+      }
+      flush();
+      current = c;
+      lo = hi = v;
+    }
+    flush();
+    return count;
+  }
+
+  int w_, h_, row_levels_;
+  std::vector<std::int32_t>& first_;
+  std::vector<std::uint16_t>& delta_;
+};
+
+/// Levels of a sparse table over n entries: 2ᵗ ≤ n.
+int SparseLevels(int n) {
+  int levels = 1;
+  while ((2 << (levels - 1)) <= n) ++levels;
+  return levels;
+}
+
+void CheckMap(const cv::Mat& obstacle_map, int width_px, int height_px) {
+  if (obstacle_map.empty() || obstacle_map.type() != CV_32FC1) {
+    throw std::invalid_argument("EnlargeObstacles: the map must be a non-empty CV_32FC1 image");
+  }
+  if (obstacle_map.cols != width_px || obstacle_map.rows != height_px) {
+    throw std::invalid_argument("EnlargeObstacles: the map is " +
+                                std::to_string(obstacle_map.cols) + "x" +
+                                std::to_string(obstacle_map.rows) + ", the camera " +
+                                std::to_string(width_px) + "x" + std::to_string(height_px));
   }
 }
 
@@ -109,39 +177,51 @@ void EnlargementOptions::Validate() const {
   if (!problems.empty()) throw std::invalid_argument("bad EnlargementOptions:\n" + problems);
 }
 
-cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camera,
-                         const FloorPlane& floor, double robot_radius_m,
-                         const EnlargementOptions& options) {
+ObstacleEnlarger::ObstacleEnlarger(const PinholeCamera& camera, const FloorPlane& floor,
+                                   double robot_radius_m, const EnlargementOptions& options)
+    : width_px_(camera.width_px()),
+      height_px_(camera.height_px()),
+      row_levels_(SparseLevels(camera.width_px())),
+      column_levels_(SparseLevels(camera.height_px())),
+      obstacle_threshold_(options.obstacle_threshold) {
   options.Validate();
-  if (obstacle_map.empty() || obstacle_map.type() != CV_32FC1) {
-    throw std::invalid_argument("EnlargeObstacles: the map must be a non-empty CV_32FC1 image");
-  }
-  if (obstacle_map.cols != camera.width_px() || obstacle_map.rows != camera.height_px()) {
-    throw std::invalid_argument(
-        "EnlargeObstacles: the map is " + std::to_string(obstacle_map.cols) + "x" +
-        std::to_string(obstacle_map.rows) + ", the camera " + std::to_string(camera.width_px()) +
-        "x" + std::to_string(camera.height_px()));
-  }
   if (!std::isfinite(robot_radius_m) || !(robot_radius_m > 0.0)) {
     throw std::invalid_argument("EnlargeObstacles: robot_radius_m must be finite and > 0, is " +
                                 std::to_string(robot_radius_m));
   }
-  const int w = obstacle_map.cols, h = obstacle_map.rows;
-  // The largest known value each pixel sees along any swept move (NaN samples skipped).
-  cv::Mat swept(h, w, CV_32FC1, cv::Scalar(-std::numeric_limits<float>::infinity()));
-  std::vector<std::vector<float>> table;
+  const int w = width_px_, h = height_px_;
+  if (static_cast<std::int64_t>(row_levels_ + column_levels_) * w * h >
+          std::numeric_limits<std::int32_t>::max() ||
+      std::max(w, h) > std::numeric_limits<std::uint16_t>::max()) {
+    throw std::invalid_argument("EnlargeObstacles: the camera is too large for the run tables");
+  }
+  // The moves' floor flows; per move and row, whether the row's sweeps stay in it.
+  std::vector<cv::Mat> flows;
+  std::vector<std::vector<char>> in_row;
   for (const Eigen::Vector3d& d_C : MoveDirections_C(floor, options)) {
     // The map shifted by r·d on the floor is the warp with the floor flow of s = −r·d.
     const Eigen::Isometry3d X_C2C1(Eigen::Translation3d(-robot_radius_m * d_C));
-    const cv::Mat U = FloorPriorFlow(camera, floor, X_C2C1, options.max_floor_depth_m);
+    flows.push_back(FloorPriorFlow(camera, floor, X_C2C1, options.max_floor_depth_m));
+    std::vector<char>& rows = in_row.emplace_back(h);
     for (int l = 0; l < h; ++l) {
-      const cv::Vec2f* u = U.ptr<cv::Vec2f>(l);
-      float* out = swept.ptr<float>(l);
-      if (options.sweep_step_px <= 1.0 && StaysInRow(u, w)) {
-        SweepAlongRow(obstacle_map.ptr<float>(l), u, w, table, out);
-        continue;
-      }
-      for (int k = 0; k < w; ++k) {
+      rows[l] = options.sweep_step_px <= 1.0 && StaysInRow(flows.back().ptr<cv::Vec2f>(l), w);
+    }
+  }
+  RunWriter runs(w, h, row_levels_, first_, delta_);
+  std::vector<cv::Point> path;
+  pixel_begin_.reserve(static_cast<std::size_t>(w) * h + 1);
+  for (int l = 0; l < h; ++l) {
+    for (int k = 0; k < w; ++k) {
+      pixel_begin_.push_back(static_cast<std::int32_t>(first_.size()));
+      for (std::size_t m = 0; m < flows.size(); ++m) {
+        const cv::Vec2f* u = flows[m].ptr<cv::Vec2f>(l);
+        if (in_row[m][l]) {
+          // The 1 px sweep from k to k + u in the row: every pixel between k and ⌊k + ½ + u⌋.
+          if (!std::isfinite(u[k][0]) || !std::isfinite(u[k][1]) || u[k][0] == 0.0f) continue;
+          const int end = static_cast<int>(std::floor(k + 0.5 + u[k][0]));
+          runs.RowRun(l, std::max(0, std::min(k, end)), std::min(w - 1, std::max(k, end)));
+          continue;
+        }
         const double length_px = std::hypot(u[k][0], u[k][1]);
         if (!std::isfinite(length_px)) continue;
         const int samples = static_cast<int>(std::ceil(length_px / options.sweep_step_px));
@@ -149,32 +229,83 @@ cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camer
         // Nearest pixel of (k, l) + λ·U, λ = i/samples: the +½ makes the truncation a rounding.
         const double dk = u[k][0] / samples, dl = u[k][1] / samples;
         double kk = k + 0.5, ll = l + 0.5;
-        float best = out[k];
+        path.clear();
         for (int i = 1; i <= samples; ++i) {
           kk += dk;
           ll += dl;
           if (kk < 0.0 || ll < 0.0 || kk >= w || ll >= h) break;  // the segment left the image
-          const float v = obstacle_map.ptr<float>(static_cast<int>(ll))[static_cast<int>(kk)];
-          if (v > best) best = v;  // false for NaN
+          path.emplace_back(static_cast<int>(kk), static_cast<int>(ll));
         }
-        out[k] = best;
+        runs.PathRuns(path);
       }
     }
   }
-  cv::Mat enlarged(h, w, CV_32FC1);
+  pixel_begin_.push_back(static_cast<std::int32_t>(first_.size()));
+  if (first_.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
+    throw std::invalid_argument("EnlargeObstacles: too many runs for the run tables");
+  }
+}
+
+cv::Mat ObstacleEnlarger::Enlarge(const cv::Mat& obstacle_map) {
+  CheckMap(obstacle_map, width_px_, height_px_);
+  const int w = width_px_, h = height_px_;
+  constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
+  const std::size_t plane = static_cast<std::size_t>(w) * h;
+  table_.resize(plane * (row_levels_ + column_levels_));
+  float* const rows = table_.data();
+  float* const columns = table_.data() + plane * row_levels_;
   for (int l = 0; l < h; ++l) {
     const float* in = obstacle_map.ptr<float>(l);
-    const float* s = swept.ptr<float>(l);
+    for (int k = 0; k < w; ++k) {
+      const float v = std::isnan(in[k]) ? kMinusInf : in[k];
+      rows[static_cast<std::size_t>(l) * w + k] = v;
+      columns[static_cast<std::size_t>(k) * h + l] = v;
+    }
+  }
+  // T[t](i) = max(T[t − 1](i), T[t − 1](i + 2ᵗ⁻¹)) along each row (column), where both exist.
+  auto build = [](float* level0, int lines, int n, int levels) {
+    const std::size_t plane_size = static_cast<std::size_t>(lines) * n;
+    for (int t = 1; t < levels; ++t) {
+      const int half = 1 << (t - 1);
+      for (int line = 0; line < lines; ++line) {
+        const float* prev = level0 + (t - 1) * plane_size + static_cast<std::size_t>(line) * n;
+        float* next = level0 + t * plane_size + static_cast<std::size_t>(line) * n;
+        for (int i = 0; i + 2 * half <= n; ++i) next[i] = std::max(prev[i], prev[i + half]);
+      }
+    }
+  };
+  build(rows, h, w, row_levels_);
+  build(columns, w, h, column_levels_);
+
+  cv::Mat enlarged(h, w, CV_32FC1);
+  const float* const table = table_.data();
+  for (int l = 0; l < h; ++l) {
+    const float* in = obstacle_map.ptr<float>(l);
     float* out = enlarged.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
+      const std::size_t i = static_cast<std::size_t>(l) * w + k;
+      // The largest known value this pixel sees along any swept move.
+      float s = kMinusInf;
+      for (std::int32_t j = pixel_begin_[i]; j < pixel_begin_[i + 1]; ++j) {
+        const float* t = table + first_[j];
+        s = std::max(s, std::max(t[0], t[delta_[j]]));
+      }
       if (std::isnan(in[k])) {
-        out[k] = s[k] >= options.obstacle_threshold ? s[k] : in[k];
+        out[k] = s >= obstacle_threshold_ ? s : in[k];
       } else {
-        out[k] = std::max(in[k], s[k]);
+        out[k] = std::max(in[k], s);
       }
     }
   }
   return enlarged;
+}
+
+cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camera,
+                         const FloorPlane& floor, double robot_radius_m,
+                         const EnlargementOptions& options) {
+  options.Validate();
+  CheckMap(obstacle_map, camera.width_px(), camera.height_px());
+  return ObstacleEnlarger(camera, floor, robot_radius_m, options).Enlarge(obstacle_map);
 }
 
 }  // namespace fbn::nav

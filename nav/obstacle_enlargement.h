@@ -33,7 +33,9 @@
 /// least obstacle_threshold covers it; NaN samples are skipped in the maximum. Pixels whose ray
 /// misses the floor (above the horizon) or meets it beyond max_floor_depth_m are not warped.
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -62,11 +64,51 @@ struct EnlargementOptions {
   void Validate() const;
 };
 
-/// The obstacle map (CV_32FC1, obstacle-likeness, NaN unknown; the camera's size) enlarged by
-/// robot_radius_m on the floor. Same type and conventions. Throws std::invalid_argument on an
-/// empty or mistyped map, a size other than the camera's, a radius that is not positive and
-/// finite, a camera whose optical axis is normal to the floor (no forward direction), or bad
-/// options.
+/// The enlargement for one camera, floor and radius, its sweeps tabulated once.
+///
+/// The moves' floor flows U depend on the camera, the floor and the radius only, so the
+/// constructor computes them and turns every pixel's swept samples (the same samples as above,
+/// the same arithmetic) into runs: maximal intervals of one image row or one image column,
+/// whichever needs fewer for that pixel and move. Enlarge then builds two sparse tables of
+/// maxima over the map (NaN as −∞), along rows, T_r[t](k, l) = max I[k … k + 2ᵗ − 1, l], and
+/// along columns, T_c[t](k, l) = max I[k, l … l + 2ᵗ − 1], and answers each run [a, b] by
+/// max(T[t](a), T[t](b − 2ᵗ + 1)), 2ᵗ ≤ b − a + 1 < 2ᵗ⁺¹. Maxima are exact (no rounding), so
+/// the result is the same map, bit for bit, as sampling every pixel of every sweep (for maps
+/// without −0, whose sign a maximum of equal zeros leaves to the order of the samples); on the
+/// paper's camera (320×240, nine moves, r = 0.23 m) 22.6 M samples become 7.1 M runs.
+///
+/// Memory: six bytes per run (≈ 43 MB for the case above) plus 17 table levels of the map.
+class ObstacleEnlarger {
+ public:
+  /// Throws std::invalid_argument on a radius that is not positive and finite, a camera whose
+  /// optical axis is normal to the floor (no forward direction), or bad options.
+  ObstacleEnlarger(const PinholeCamera& camera, const FloorPlane& floor, double robot_radius_m,
+                   const EnlargementOptions& options = {});
+
+  /// The obstacle map (CV_32FC1, obstacle-likeness, NaN unknown; the camera's size) enlarged
+  /// by the radius on the floor. Same type and conventions. Throws std::invalid_argument on an
+  /// empty or mistyped map or a size other than the camera's. Reuses scratch tables: one call
+  /// at a time per object.
+  cv::Mat Enlarge(const cv::Mat& obstacle_map);
+
+  /// The number of runs every call answers (all pixels, all moves).
+  std::size_t runs() const { return first_.size(); }
+
+ private:
+  int width_px_, height_px_;
+  int row_levels_, column_levels_;  ///< levels of T_r (2ᵗ ≤ width) and T_c (2ᵗ ≤ height)
+  double obstacle_threshold_;
+  /// The runs of pixel i (row-major) are [pixel_begin_[i], pixel_begin_[i + 1]); run j is
+  /// max(T[first_[j]], T[first_[j] + delta_[j]]) in the tables' flat layout (Enlarge).
+  std::vector<std::int32_t> pixel_begin_;
+  std::vector<std::int32_t> first_;
+  std::vector<std::uint16_t> delta_;
+  std::vector<float> table_;  ///< T_r's levels, then T_c's (column-major), each width × height
+};
+
+/// ObstacleEnlarger(camera, floor, robot_radius_m, options).Enlarge(obstacle_map): for one map;
+/// hold an ObstacleEnlarger to enlarge many with the same camera, floor and radius. Throws
+/// std::invalid_argument on anything either refuses.
 cv::Mat EnlargeObstacles(const cv::Mat& obstacle_map, const PinholeCamera& camera,
                          const FloorPlane& floor, double robot_radius_m,
                          const EnlargementOptions& options = {});

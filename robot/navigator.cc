@@ -268,8 +268,8 @@ std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
 }
 
 void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_C,
-                  double enlarge_radius_m, const NavigatorOptions& options, nav::LkHsFlow& flow,
-                  CycleRecord& record) {
+                  const NavigatorOptions& options, nav::LkHsFlow& flow,
+                  nav::ObstacleEnlarger& enlarger, CycleRecord& record) {
   Clock::time_point t = Clock::now();
   record.prior_flow = nav::FloorPriorFlow(model, floor_C, record.X_C2C1_odometry);
   record.flow = flow.Compute(record.frame1.image, record.frame2.image, &record.prior_flow);
@@ -287,8 +287,7 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
       nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
   record.stage_ms["obstacles"] = MillisecondsSince(t);
   t = Clock::now();
-  record.enlarged_obstacles = nav::EnlargeObstacles(record.basic_obstacles, model, floor_C,
-                                                    enlarge_radius_m, options.enlargement);
+  record.enlarged_obstacles = enlarger.Enlarge(record.basic_obstacles);
   record.stage_ms["enlargement"] = MillisecondsSince(t);
   t = Clock::now();
   record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
@@ -305,6 +304,8 @@ struct Navigator::Impl {
   nav::LkHsFlow flow;
   std::unique_ptr<nav::Planner> planner;
   nav::FloorPlane floor_C;  ///< the floor z = 0 of B seen from C (the mount is rigid)
+  /// By the robot's radius plus clearance_margin_m: the sweeps are fixed by the rigid mount.
+  nav::ObstacleEnlarger enlarger;
   std::vector<std::optional<Eigen::Vector2d>> cell_floor_B;  ///< TabulateCellFloor
   int plan_cols = 0;
   int bumps = 0;
@@ -349,7 +350,8 @@ struct Navigator::Impl {
         options(o),
         flow(o.flow),
         planner(MakePlannerByName(o.planner)),
-        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)) {
+        floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)),
+        enlarger(c.model(), floor_C, s.robot_radius_m + o.clearance_margin_m, o.enlargement) {
     TabulateCellFloor();
   }
 
@@ -651,8 +653,7 @@ struct Navigator::Impl {
       const Eigen::Isometry3d X_WC2 = sim::RobotInWorld(pose2) * setup.X_BC;
       record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
 
-      PerceivePair(model, floor_C, setup.robot_radius_m + options.clearance_margin_m, options, flow,
-                   record);
+      PerceivePair(model, floor_C, options, flow, enlarger, record);
 
       // Source and goal cells. Plans are made in view one's robot frame B1.
       t = Clock::now();

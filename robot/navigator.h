@@ -185,11 +185,11 @@ class Navigator {
 
 /// The stages of a cycle between the images and the planner, on the record's frame1/frame2
 /// images and X_C2C1_odometry: flow (floor prior) → motion refined on the floor → depth
-/// (eq. 2.4) → basic obstacle map → enlargement by enlarge_radius_m → RCM → planning grid.
-/// Fills the record's maps, motion and stage_ms.
+/// (eq. 2.4) → basic obstacle map → enlargement (`enlarger`, made for this camera and floor) →
+/// RCM → planning grid. Fills the record's maps, motion and stage_ms.
 void PerceivePair(const nav::PinholeCamera& camera, const nav::FloorPlane& floor_C,
-                  double enlarge_radius_m, const NavigatorOptions& options, nav::LkHsFlow& flow,
-                  CycleRecord& record);
+                  const NavigatorOptions& options, nav::LkHsFlow& flow,
+                  nav::ObstacleEnlarger& enlarger, CycleRecord& record);
 
 /// The source cell: the conducting cell nearest the bottom middle of the planning grid within
 /// `band` of its height (bottom rows) and `width` of its width either side of the middle;

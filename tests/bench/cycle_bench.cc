@@ -1,7 +1,9 @@
 // One full FBN cycle at 320x240 in the paper's room (scenes/paper_room.yaml): the two renders of
 // the simulated WAT-902A and every navigation stage (flow, motion on the floor, depth, obstacle
 // map, enlargement, RCM, planning grid, field and path search). Target: <= 30 ms. Counters give
-// each stage's median share; the physics of the baseline move is not in it (physics_bench).
+// each stage's median wall time within the cycle; the physics of the baseline move is not in it
+// (physics_bench). BM_Stage/* time each stage alone on the same pair (CPU time, robust to a
+// loaded machine): the numbers of docs/run.md's table.
 
 #include <benchmark/benchmark.h>
 
@@ -15,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "nav/floor_plane.h"
+#include "nav/flow_prior.h"
 #include "robot/navigator.h"
 #include "sim/camera_mount.h"
 #include "sim/renderer.h"
@@ -25,14 +28,14 @@ namespace {
 
 constexpr double kBaseline_m = 0.05;
 
-// The conducting cell of the source's region farthest up the image: a goal the planner must
-// cross the visible floor to reach.
+// The conducting cell of the source's 4-connected region (the planner cuts no corners) farthest
+// up the image: a goal the planner must cross the visible floor to reach.
 nav::GridCell FarthestReachable(const cv::Mat& grid, nav::GridCell source) {
   cv::Mat conducting;
   cv::compare(grid, nav::kBlockedConductivity, conducting, cv::CMP_GE);
   cv::Mat mask(grid.rows + 2, grid.cols + 2, CV_8UC1, cv::Scalar(0));
   cv::floodFill(conducting, mask, cv::Point(source.x, source.y), 128, nullptr, 0, 0,
-                8 | cv::FLOODFILL_MASK_ONLY | (1 << 8));
+                4 | cv::FLOODFILL_MASK_ONLY | (1 << 8));
   for (int y = 0; y < grid.rows; ++y) {
     for (int x = 0; x < grid.cols; ++x) {
       if (mask.at<std::uint8_t>(y + 1, x + 1)) return {x, y};
@@ -41,44 +44,61 @@ nav::GridCell FarthestReachable(const cv::Mat& grid, nav::GridCell source) {
   return source;
 }
 
+/// The paper's room, its first pair's poses and the navigator's stages, as the cycle uses them.
+struct Bench {
+  sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
+  sim::Renderer renderer{scene};
+  const nav::PinholeCamera& camera = renderer.camera();
+  nav::FloorPlane floor_C = nav::FloorPlane::FromCameraPose(sim::CameraInRobot(scene.camera));
+  NavigatorOptions options;
+  nav::LkHsFlow flow{options.flow};
+  nav::ObstacleEnlarger enlarger{camera, floor_C, scene.robot.radius_m + options.clearance_margin_m,
+                                 options.enlargement};
+  std::unique_ptr<nav::Planner> planner = MakePlannerByName(options.planner);
+  Eigen::Isometry3d X_WC1 = sim::CameraInWorld(scene.robot.start, scene.camera);
+  Eigen::Isometry3d X_WC2 = sim::CameraInWorld(
+      [&] {
+        sim::Pose2 pose2 = scene.robot.start;
+        pose2.y_m += kBaseline_m;
+        return pose2;
+      }(),
+      scene.camera);
+
+  /// The first pair's record after every stage (the stage benchmarks' inputs).
+  CycleRecord Perceived() {
+    CycleRecord record;
+    record.frame1.image = renderer.Render(X_WC1, {}, 1).image;
+    record.frame2.image = renderer.Render(X_WC2, {}, 2).image;
+    record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
+    PerceivePair(camera, floor_C, options, flow, enlarger, record);
+    return record;
+  }
+};
+
 void BM_FullCycle(benchmark::State& state) {
   cv::setNumThreads(1);
-  const sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
-  sim::Renderer renderer(scene);
-  const nav::PinholeCamera& camera = renderer.camera();
-  const Eigen::Isometry3d X_BC = sim::CameraInRobot(scene.camera);
-  const nav::FloorPlane floor_C = nav::FloorPlane::FromCameraPose(X_BC);
-  const NavigatorOptions options;
-  nav::LkHsFlow flow(options.flow);
-  const std::unique_ptr<nav::Planner> planner = MakePlannerByName(options.planner);
-  sim::Pose2 pose1 = scene.robot.start;
-  sim::Pose2 pose2 = pose1;
-  pose2.y_m += kBaseline_m;
-  const Eigen::Isometry3d X_WC1 = sim::CameraInWorld(pose1, scene.camera);
-  const Eigen::Isometry3d X_WC2 = sim::CameraInWorld(pose2, scene.camera);
-
+  Bench b;
   std::map<std::string, std::vector<double>> stage_ms;
   std::uint64_t seed = 1;
   nav::PlanStatus status = nav::PlanStatus::kOk;
   for (auto _ : state) {
     CycleRecord record;
     const auto t0 = std::chrono::steady_clock::now();
-    record.frame1.image = renderer.Render(X_WC1, {}, seed++).image;
-    record.frame2.image = renderer.Render(X_WC2, {}, seed++).image;
+    record.frame1.image = b.renderer.Render(b.X_WC1, {}, seed++).image;
+    record.frame2.image = b.renderer.Render(b.X_WC2, {}, seed++).image;
     record.stage_ms["render"] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
-    PerceivePair(camera, floor_C, scene.robot.radius_m + options.clearance_margin_m, options, flow,
-                 record);
+    record.X_C2C1_odometry = b.X_WC2.inverse() * b.X_WC1;
+    PerceivePair(b.camera, b.floor_C, b.options, b.flow, b.enlarger, record);
     const auto t1 = std::chrono::steady_clock::now();
     const std::optional<nav::GridCell> source =
-        SourceCell(record.plan_grid, options.source_band, options.source_width);
+        SourceCell(record.plan_grid, b.options.source_band, b.options.source_width);
     if (!source) {
       state.SkipWithError("the source does not conduct in the paper's room");
       break;
     }
     const nav::PlanResult plan =
-        planner->Plan(record.plan_grid, *source, FarthestReachable(record.plan_grid, *source));
+        b.planner->Plan(record.plan_grid, *source, FarthestReachable(record.plan_grid, *source));
     status = plan.status;
     record.stage_ms["plan"] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
@@ -93,6 +113,90 @@ void BM_FullCycle(benchmark::State& state) {
 }
 
 BENCHMARK(BM_FullCycle)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Each stage alone, on the first pair's record. The renders in real time: llvmpipe draws in its
+// own threads.
+void BM_StageRenders(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(b.renderer.Render(b.X_WC1, {}, seed++).image.data);
+    benchmark::DoNotOptimize(b.renderer.Render(b.X_WC2, {}, seed++).image.data);
+  }
+}
+
+void BM_StageFlow(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  CycleRecord r = b.Perceived();
+  for (auto _ : state) {
+    r.prior_flow = nav::FloorPriorFlow(b.camera, b.floor_C, r.X_C2C1_odometry);
+    r.flow = b.flow.Compute(r.frame1.image, r.frame2.image, &r.prior_flow);
+  }
+}
+
+void BM_StageMotionAndDepth(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  CycleRecord r = b.Perceived();
+  for (auto _ : state) {
+    r.motion = nav::RefineMotionOnFloor(r.flow, b.camera, b.floor_C, r.X_C2C1_odometry,
+                                        b.options.floor_motion);
+    r.depth =
+        nav::DepthFromFlow(r.flow, r.frame1.image, b.camera, r.motion.X_C2C1, b.options.depth);
+  }
+}
+
+void BM_StageBasicObstacles(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  CycleRecord r = b.Perceived();
+  for (auto _ : state) {
+    r.basic_obstacles =
+        nav::BasicObstacleMap(r.depth.depth_m, b.camera, b.floor_C, b.options.obstacles);
+  }
+}
+
+void BM_StageEnlargement(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  CycleRecord r = b.Perceived();
+  for (auto _ : state) r.enlarged_obstacles = b.enlarger.Enlarge(r.basic_obstacles);
+}
+
+void BM_StageRcm(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  CycleRecord r = b.Perceived();
+  for (auto _ : state) {
+    r.conductivity = nav::RelativeConductivityMap(r.enlarged_obstacles, b.options.rcm);
+  }
+}
+
+void BM_StagePlan(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  const CycleRecord r = b.Perceived();
+  const std::optional<nav::GridCell> source =
+      SourceCell(r.plan_grid, b.options.source_band, b.options.source_width);
+  if (!source) {
+    state.SkipWithError("the source does not conduct in the paper's room");
+    return;
+  }
+  const nav::GridCell goal = FarthestReachable(r.plan_grid, *source);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(b.planner->Plan(r.plan_grid, *source, goal).points.data());
+  }
+}
+
+BENCHMARK(BM_StageRenders)->Name("BM_Stage/renders")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageFlow)->Name("BM_Stage/flow")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageMotionAndDepth)->Name("BM_Stage/motion_depth")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageBasicObstacles)->Name("BM_Stage/obstacles")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageEnlargement)->Name("BM_Stage/enlargement")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageRcm)->Name("BM_Stage/rcm")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StagePlan)->Name("BM_Stage/plan")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace fbn::robot
