@@ -58,18 +58,30 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
   cv::Mat component;
   const int count = cv::connectedComponents(unknown, component, 8, CV_32S);
   std::vector<long> border(count, 0), obstacle(count, 0);
+  // Whether a row has unknown pixels: a known pixel with none in its own or the adjacent rows
+  // borders no region.
+  std::vector<unsigned char> row_unknown(map.rows);
+  for (int l = 0; l < map.rows; ++l) row_unknown[l] = cv::countNonZero(unknown.row(l)) > 0;
   for (int l = 0; l < map.rows; ++l) {
+    if (!row_unknown[l] && !(l > 0 && row_unknown[l - 1]) &&
+        !(l + 1 < map.rows && row_unknown[l + 1])) {
+      continue;
+    }
+    const float* row = map.ptr<float>(l);
     for (int k = 0; k < map.cols; ++k) {
-      const float v = map.at<float>(l, k);
+      const float v = row[k];
       if (std::isnan(v)) continue;
       // Each unknown region next to this pixel counts it once.
       int seen[8] = {};
       int seen_count = 0;
       for (int dl = -1; dl <= 1; ++dl) {
+        const int ll = l + dl;
+        if (ll < 0 || ll >= map.rows) continue;
+        const int* labels = component.ptr<int>(ll);
         for (int dk = -1; dk <= 1; ++dk) {
-          const int ll = l + dl, kk = k + dk;
-          if (ll < 0 || kk < 0 || ll >= map.rows || kk >= map.cols) continue;
-          const int c = component.at<int>(ll, kk);
+          const int kk = k + dk;
+          if (kk < 0 || kk >= map.cols) continue;
+          const int c = labels[kk];
           if (c == 0 || std::find(seen, seen + seen_count, c) != seen + seen_count) continue;
           seen[seen_count++] = c;
           ++border[c];
@@ -78,12 +90,15 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
       }
     }
   }
+  std::vector<unsigned char> fill(count, 0);
+  for (int c = 1; c < count; ++c)
+    fill[c] = border[c] > 0 && obstacle[c] >= min_fraction * border[c];
   for (int l = 0; l < map.rows; ++l) {
+    if (!row_unknown[l]) continue;
+    const int* labels = component.ptr<int>(l);
+    float* row = map.ptr<float>(l);
     for (int k = 0; k < map.cols; ++k) {
-      const int c = component.at<int>(l, k);
-      if (c != 0 && border[c] > 0 && obstacle[c] >= min_fraction * border[c]) {
-        map.at<float>(l, k) = 1.0f;
-      }
+      if (fill[labels[k]]) row[k] = 1.0f;
     }
   }
 }
@@ -176,44 +191,63 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
                           ? ValidMedian(depth_m, options.depth_median_px, options.max_depth_m)
                           : depth_m;
   const int w = depth_m.cols, h = depth_m.rows;
-  // X = Z·p per pixel; NaN marks unknown.
+  // X = Z·p per pixel; NaN marks unknown, and `known` says which are finite.
   std::vector<Eigen::Vector3d> X(static_cast<std::size_t>(w) * h);
+  std::vector<unsigned char> known(X.size());
+  // p = K⁻¹(k, l, 1) = ((k − c_x)/α_x, (l − c_y)/α_y, 1), its two coordinates per column and row.
+  std::vector<double> x_of_k(w), y_of_l(h);
+  for (int k = 0; k < w; ++k) x_of_k[k] = camera.Normalized(k, 0).x();
+  for (int l = 0; l < h; ++l) y_of_l[l] = camera.Normalized(0, l).y();
   for (int l = 0; l < h; ++l) {
     const float* row = z_m.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
-      X[static_cast<std::size_t>(l) * w + k] =
-          IsValidDepth(row[k], options.max_depth_m)
-              ? Eigen::Vector3d(row[k] * camera.Normalized(k, l))
-              : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+      const std::size_t i = static_cast<std::size_t>(l) * w + k;
+      X[i] = IsValidDepth(row[k], options.max_depth_m)
+                 ? Eigen::Vector3d(row[k] * Eigen::Vector3d(x_of_k[k], y_of_l[l], 1.0))
+                 : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+      known[i] = X[i].allFinite();
     }
   }
-  auto at = [&](int k, int l) -> const Eigen::Vector3d& {
-    return X[static_cast<std::size_t>(l) * w + k];
-  };
   // The shorter of the forward and backward difference along (dk, dl); NaN if neither exists.
+  // Squares within this factor of each other may have equal roots: their roots are compared.
+  constexpr double kCloseSquares = 1.0 - 1e-12;
   const int step = options.derivative_step_px;
   auto derivative = [&](int k, int l, int dk, int dl) {
-    const Eigen::Vector3d& x0 = at(k, l);
+    const Eigen::Vector3d& x0 = X[static_cast<std::size_t>(l) * w + k];
     Eigen::Vector3d best = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-    double best_norm = std::numeric_limits<double>::infinity();
+    double best_squared = std::numeric_limits<double>::infinity();
     for (int sign : {1, -1}) {
       const int kk = k + sign * step * dk, ll = l + sign * step * dl;
-      if (kk < 0 || ll < 0 || kk >= w || ll >= h || !at(kk, ll).allFinite()) continue;
-      const Eigen::Vector3d d = sign * (at(kk, ll) - x0);
-      if (d.norm() < best_norm) {
-        best_norm = d.norm();
-        best = d;
+      if (kk < 0 || ll < 0 || kk >= w || ll >= h) continue;
+      const std::size_t j = static_cast<std::size_t>(ll) * w + kk;
+      if (!known[j]) continue;
+      const Eigen::Vector3d d = sign * (X[j] - x0);
+      // ‖d‖ < best, without the square roots where the squares settle it: √ is monotone, so a
+      // larger square never wins, and a clearly smaller one always does.
+      const double squared = d.squaredNorm();
+      if (!(squared <= best_squared)) continue;
+      if (squared > best_squared * kCloseSquares) {
+        const double norm = std::sqrt(squared);
+        if (!(norm < std::sqrt(best_squared))) continue;
       }
+      best_squared = squared;
+      best = d;
     }
     return best;
   };
+  // acos is monotone: tilts whose cosine lies clearly (kSlopeCosMargin) beyond cos of a ramp's
+  // end have that end's ramp value, 0 or 1, without acos (the ramp clamps them there).
+  constexpr double kSlopeCosMargin = 1e-9;
+  const double cos_free = std::cos(options.slope_free_rad) + kSlopeCosMargin;
+  const double cos_obstacle = std::cos(options.slope_obstacle_rad) - kSlopeCosMargin;
   const Eigen::Vector3d& N = floor.normal_C();
   cv::Mat map(h, w, CV_32FC1, cv::Scalar(kNan));
   for (int l = 0; l < h - options.unknown_bottom_rows; ++l) {
     float* out = map.ptr<float>(l);
     for (int k = 0; k < w; ++k) {
-      const Eigen::Vector3d& x0 = at(k, l);
-      if (!x0.allFinite()) continue;
+      const std::size_t i = static_cast<std::size_t>(l) * w + k;
+      if (!known[i]) continue;
+      const Eigen::Vector3d& x0 = X[i];
       const Eigen::Vector3d dk = derivative(k, l, 1, 0);
       const Eigen::Vector3d dl = derivative(k, l, 0, 1);
       Eigen::Vector3d n = dk.cross(dl);
@@ -221,13 +255,20 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
       if (!std::isfinite(norm) || !(norm > 0.0)) continue;
       n /= norm;
       if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
-      const double slope_rad = std::acos(std::clamp(n.dot(N), -1.0, 1.0));
+      const double cos_slope = std::clamp(n.dot(N), -1.0, 1.0);
+      if (cos_slope < cos_obstacle) {
+        out[k] = 1.0f;  // the slope ramp is 1, and so is the maximum
+        continue;
+      }
+      const double slope_ramp =
+          cos_slope > cos_free
+              ? 0.0
+              : Ramp(std::acos(cos_slope), options.slope_free_rad, options.slope_obstacle_rad);
       const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
       const double tolerance_m = options.height_tolerance_per_m * x0.z();
       out[k] = static_cast<float>(
-          std::max(Ramp(slope_rad, options.slope_free_rad, options.slope_obstacle_rad),
-                   Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
-                        options.height_obstacle_m + tolerance_m)));
+          std::max(slope_ramp, Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
+                                    options.height_obstacle_m + tolerance_m)));
     }
   }
   if (options.fill_unknown_min_obstacle_fraction <= 1.0) {

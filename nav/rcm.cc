@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -97,6 +98,10 @@ double RcmThreshold(const cv::Mat& obstacle_map, const RcmOptions& options) {
 cv::Mat RelativeConductivityMap(const cv::Mat& obstacle_map, const RcmOptions& options) {
   const double tau = RcmThreshold(obstacle_map, options);
   cv::Mat rcm(obstacle_map.size(), CV_64FC1);
+  // Maps are mostly runs of one value (0 on free floor, 1 on obstacles): the last value's ρ is
+  // reused, which leaves every result as it is.
+  float last_o = std::numeric_limits<float>::quiet_NaN();
+  double last_rho = 0.0;
   for (int l = 0; l < obstacle_map.rows; ++l) {
     const float* in = obstacle_map.ptr<float>(l);
     double* out = rcm.ptr<double>(l);
@@ -105,8 +110,12 @@ cv::Mat RelativeConductivityMap(const cv::Mat& obstacle_map, const RcmOptions& o
         out[k] = options.unknown_conductivity;
         continue;
       }
-      const double rho = 0.5 * (1.0 + std::tanh((tau - in[k]) / options.transition_width));
-      out[k] = std::clamp(rho, options.min_conductivity, 1.0);
+      if (in[k] != last_o) {
+        const double rho = 0.5 * (1.0 + std::tanh((tau - in[k]) / options.transition_width));
+        last_o = in[k];
+        last_rho = std::clamp(rho, options.min_conductivity, 1.0);
+      }
+      out[k] = last_rho;
     }
   }
   return rcm;
