@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <opencv2/core/utility.hpp>
 
 #include "nav/flow_prior.h"
 
@@ -143,6 +144,46 @@ int SparseLevels(int n) {
   return levels;
 }
 
+/// Lines [range.start, range.end) of a sparse table of maxima (lines × n entries a level,
+/// level 0 filled): T[t](i) = max(T[t − 1](i), T[t − 1](i + 2ᵗ⁻¹)) wherever both exist.
+void BuildLevels(const cv::Range& range, float* level0, int lines, int n, int levels) {
+  const std::size_t plane_size = static_cast<std::size_t>(lines) * n;
+  for (int line = range.start; line < range.end; ++line) {
+    for (int t = 1; t < levels; ++t) {
+      const int half = 1 << (t - 1);
+      const float* prev = level0 + (t - 1) * plane_size + static_cast<std::size_t>(line) * n;
+      float* next = level0 + t * plane_size + static_cast<std::size_t>(line) * n;
+      for (int i = 0; i + 2 * half <= n; ++i) next[i] = std::max(prev[i], prev[i + half]);
+    }
+  }
+}
+
+/// Rows [range.start, range.end) of ObstacleEnlarger::Enlarge: each pixel's largest run
+/// maximum s, then I′ = max(I, s), or s where I is unknown and s ≥ obstacle_threshold.
+void EnlargeRows(const cv::Range& range, const cv::Mat& obstacle_map, const float* table,
+                 const std::int32_t* pixel_begin, const std::int32_t* first,
+                 const std::uint16_t* delta, double obstacle_threshold, cv::Mat& enlarged) {
+  const int w = obstacle_map.cols;
+  for (int l = range.start; l < range.end; ++l) {
+    const float* in = obstacle_map.ptr<float>(l);
+    float* out = enlarged.ptr<float>(l);
+    const std::int32_t* begin = pixel_begin + static_cast<std::size_t>(l) * w;
+    for (int k = 0; k < w; ++k) {
+      // The largest known value this pixel sees along any swept move.
+      float s = -std::numeric_limits<float>::infinity();
+      for (std::int32_t j = begin[k]; j < begin[k + 1]; ++j) {
+        const float* t = table + first[j];
+        s = std::max(s, std::max(t[0], t[delta[j]]));
+      }
+      if (std::isnan(in[k])) {
+        out[k] = s >= obstacle_threshold ? s : in[k];
+      } else {
+        out[k] = std::max(in[k], s);
+      }
+    }
+  }
+}
+
 void CheckMap(const cv::Mat& obstacle_map, int width_px, int height_px) {
   if (obstacle_map.empty() || obstacle_map.type() != CV_32FC1) {
     throw std::invalid_argument("EnlargeObstacles: the map must be a non-empty CV_32FC1 image");
@@ -262,41 +303,21 @@ cv::Mat ObstacleEnlarger::Enlarge(const cv::Mat& obstacle_map) {
       columns[static_cast<std::size_t>(k) * h + l] = v;
     }
   }
-  // T[t](i) = max(T[t − 1](i), T[t − 1](i + 2ᵗ⁻¹)) along each row (column), where both exist.
+  // Every line of a table on its own, so lines may go to different threads.
   auto build = [](float* level0, int lines, int n, int levels) {
-    const std::size_t plane_size = static_cast<std::size_t>(lines) * n;
-    for (int t = 1; t < levels; ++t) {
-      const int half = 1 << (t - 1);
-      for (int line = 0; line < lines; ++line) {
-        const float* prev = level0 + (t - 1) * plane_size + static_cast<std::size_t>(line) * n;
-        float* next = level0 + t * plane_size + static_cast<std::size_t>(line) * n;
-        for (int i = 0; i + 2 * half <= n; ++i) next[i] = std::max(prev[i], prev[i + half]);
-      }
-    }
+    cv::parallel_for_(cv::Range(0, lines), [&](const cv::Range& range) {
+      BuildLevels(range, level0, lines, n, levels);
+    });
   };
   build(rows, h, w, row_levels_);
   build(columns, w, h, column_levels_);
 
+  // Each pixel reads the tables only, so rows may go to different threads: the same bytes.
   cv::Mat enlarged(h, w, CV_32FC1);
-  const float* const table = table_.data();
-  for (int l = 0; l < h; ++l) {
-    const float* in = obstacle_map.ptr<float>(l);
-    float* out = enlarged.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      const std::size_t i = static_cast<std::size_t>(l) * w + k;
-      // The largest known value this pixel sees along any swept move.
-      float s = kMinusInf;
-      for (std::int32_t j = pixel_begin_[i]; j < pixel_begin_[i + 1]; ++j) {
-        const float* t = table + first_[j];
-        s = std::max(s, std::max(t[0], t[delta_[j]]));
-      }
-      if (std::isnan(in[k])) {
-        out[k] = s >= obstacle_threshold_ ? s : in[k];
-      } else {
-        out[k] = std::max(in[k], s);
-      }
-    }
-  }
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
+    EnlargeRows(range, obstacle_map, table_.data(), pixel_begin_.data(), first_.data(),
+                delta_.data(), obstacle_threshold_, enlarged);
+  });
   return enlarged;
 }
 

@@ -78,6 +78,9 @@ struct EnlargementOptions {
 /// paper's camera (320×240, nine moves, r = 0.23 m) 22.6 M samples become 7.1 M runs.
 ///
 /// Memory: six bytes per run (≈ 43 MB for the case above) plus 17 table levels of the map.
+/// Threads: Enlarge splits the tables' lines and the image rows over cv::parallel_for_ (OpenCV's
+/// thread count, cv::setNumThreads); every pixel is computed alone, so any count gives the same
+/// bytes.
 class ObstacleEnlarger {
  public:
   /// Throws std::invalid_argument on a radius that is not positive and finite, a camera whose

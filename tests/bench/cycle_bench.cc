@@ -75,8 +75,10 @@ struct Bench {
   }
 };
 
+// The argument is OpenCV's thread count (cv::parallel_for_ in the enlargement and OpenCV's own
+// filters); the navigator's stages give the same bytes with any.
 void BM_FullCycle(benchmark::State& state) {
-  cv::setNumThreads(1);
+  cv::setNumThreads(static_cast<int>(state.range(0)));
   Bench b;
   std::map<std::string, std::vector<double>> stage_ms;
   std::uint64_t seed = 1;
@@ -112,7 +114,12 @@ void BM_FullCycle(benchmark::State& state) {
   }
 }
 
-BENCHMARK(BM_FullCycle)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FullCycle)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Each stage alone, on the first pair's record. The renders in real time: llvmpipe draws in its
 // own threads.

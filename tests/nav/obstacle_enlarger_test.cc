@@ -1,7 +1,7 @@
 // ObstacleEnlarger against the sampling it tabulates: the enlargement as it was computed before
 // the runs (every sample of every sweep, per call, kept here verbatim as the reference) must give
 // the same map, bit for bit, on random maps, for cameras with and without roll, every option
-// that changes the sweeps, and repeated calls on one object.
+// that changes the sweeps, repeated calls on one object and any thread count.
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "nav/calibration.h"
 #include "nav/floor_plane.h"
@@ -217,6 +218,21 @@ TEST(ObstacleEnlargerTest, SameBytesAsSamplingEverySweep) {
           << c.name << ", map " << trial;
     }
   }
+}
+
+TEST(ObstacleEnlargerTest, AnyThreadCountGivesTheSameBytes) {
+  const PinholeCamera camera = PinholeCamera::Wat902a();
+  const FloorPlane floor = FloorPlane::FromCameraPose(test::CameraPose());
+  ObstacleEnlarger enlarger(camera, floor, kRadius_m, {.half_disc_moves = 9});
+  std::mt19937_64 rng(kSeed);
+  const cv::Mat map = RandomMap(camera, rng);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const cv::Mat one = enlarger.Enlarge(map);
+  cv::setNumThreads(2);
+  const cv::Mat two = enlarger.Enlarge(map);
+  cv::setNumThreads(threads);
+  EXPECT_TRUE(SameBytes(one, two));
 }
 
 TEST(ObstacleEnlargerTest, FewerRunsThanSamples) {
