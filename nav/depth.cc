@@ -1,9 +1,12 @@
 #include "nav/depth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "nav/floor_plane.h"
@@ -57,14 +60,18 @@ cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
                      cv::BORDER_REPLICATE);
   }
   cv::Mat out(image.size(), CV_32FC1);
-  for (int l = 0; l < out.rows; ++l) {
-    for (int k = 0; k < out.cols; ++k) {
-      const double ja = a.at<float>(l, k), jb = b.at<float>(l, k), jc = c.at<float>(l, k);
-      const double half_trace = 0.5 * (ja + jc);
-      const double disc = std::sqrt(0.25 * (ja - jc) * (ja - jc) + jb * jb);
-      out.at<float>(l, k) = static_cast<float>(std::max(0.0, half_trace - disc));
+  cv::parallel_for_(cv::Range(0, out.rows), [&](const cv::Range& range) {
+    for (int l = range.start; l < range.end; ++l) {
+      const float *ra = a.ptr<float>(l), *rb = b.ptr<float>(l), *rc = c.ptr<float>(l);
+      float* o = out.ptr<float>(l);
+      for (int k = 0; k < out.cols; ++k) {
+        const double ja = ra[k], jb = rb[k], jc = rc[k];
+        const double half_trace = 0.5 * (ja + jc);
+        const double disc = std::sqrt(0.25 * (ja - jc) * (ja - jc) + jb * jb);
+        o[k] = static_cast<float>(std::max(0.0, half_trace - disc));
+      }
     }
-  }
+  });
   return out;
 }
 
@@ -85,28 +92,35 @@ DepthMap DepthFromFlow(const cv::Mat& flow, const cv::Mat& image1, const Pinhole
   out.confidence = TextureEigenvalue(image1, options.texture_window_sigma_px,
                                      options.texture_presmoothing_sigma_px);
   out.depth_m = cv::Mat(size, CV_32FC1, cv::Scalar(kInvalidDepth_m));
-  for (int l = 0; l < size.height; ++l) {
-    const cv::Vec2f* f = flow.ptr<cv::Vec2f>(l);
-    float* z_row = out.depth_m.ptr<float>(l);
-    float* conf = out.confidence.ptr<float>(l);
-    for (int k = 0; k < size.width; ++k) {
-      const bool textured = conf[k] >= options.min_texture_eigenvalue;
-      if (!textured || !std::isfinite(f[k][0]) || !std::isfinite(f[k][1])) {
-        conf[k] = 0.0f;
-        continue;
+  // K⁻¹(k, l, 1) has x from the column and y from the row: tabulated once.
+  std::vector<double> x_of_k(size.width), y_of_l(size.height);
+  for (int k = 0; k < size.width; ++k) x_of_k[k] = camera.Normalized(k, 0).x();
+  for (int l = 0; l < size.height; ++l) y_of_l[l] = camera.Normalized(0, l).y();
+  // Every pixel on its own: rows may go to different threads, the same bytes.
+  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& range) {
+    for (int l = range.start; l < range.end; ++l) {
+      const cv::Vec2f* f = flow.ptr<cv::Vec2f>(l);
+      float* z_row = out.depth_m.ptr<float>(l);
+      float* conf = out.confidence.ptr<float>(l);
+      for (int k = 0; k < size.width; ++k) {
+        const bool textured = conf[k] >= options.min_texture_eigenvalue;
+        if (!textured || !std::isfinite(f[k][0]) || !std::isfinite(f[k][1])) {
+          conf[k] = 0.0f;
+          continue;
+        }
+        const Eigen::Vector3d Rp = R * Eigen::Vector3d(x_of_k[k], y_of_l[l], 1.0);
+        const Eigen::Vector3d p2 = camera.Normalized(k + f[k][0], l + f[k][1]);
+        const Eigen::Vector3d c = p2.cross(Rp);
+        const double parallax_px = camera.alpha_x_px() * c.norm() / (p2.norm() * Rp.norm());
+        const double z = T.cross(p2).dot(c) / c.squaredNorm();
+        if (parallax_px < options.min_parallax_px || !(z > 0.0) || z > options.max_depth_m) {
+          conf[k] = 0.0f;
+          continue;
+        }
+        z_row[k] = static_cast<float>(z);
       }
-      const Eigen::Vector3d Rp = R * camera.Normalized(k, l);
-      const Eigen::Vector3d p2 = camera.Normalized(k + f[k][0], l + f[k][1]);
-      const Eigen::Vector3d c = p2.cross(Rp);
-      const double parallax_px = camera.alpha_x_px() * c.norm() / (p2.norm() * Rp.norm());
-      const double z = T.cross(p2).dot(c) / c.squaredNorm();
-      if (parallax_px < options.min_parallax_px || !(z > 0.0) || z > options.max_depth_m) {
-        conf[k] = 0.0f;
-        continue;
-      }
-      z_row[k] = static_cast<float>(z);
     }
-  }
+  });
   return out;
 }
 

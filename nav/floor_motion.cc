@@ -98,6 +98,8 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
       Eigen::Vector3d RX;
       Eigen::Vector2d r;
       if (!residual(s, RX, r)) continue;
+      const bool polishing = iteration >= options.iterations;
+      if (polishing && r.norm() > options.inlier_threshold_px) continue;
       const Eigen::Vector3d X2 = RX + T;
       const double iz = 1.0 / X2.z();
       Eigen::Matrix<double, 2, 3> dpi_dX;
@@ -108,8 +110,6 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
       Eigen::Matrix<double, 2, 6> J;
       J.leftCols<3>() = -dpi_dX * skew;
       J.rightCols<3>() = dpi_dX;
-      const bool polishing = iteration >= options.iterations;
-      if (polishing && r.norm() > options.inlier_threshold_px) continue;
       const double w = polishing ? 1.0 : 1.0 / (1.0 + r.squaredNorm() / c2);
       H.noalias() += w * J.transpose() * J;
       g.noalias() += w * J.transpose() * r;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace fbn::nav {
@@ -242,35 +243,39 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
   const double cos_obstacle = std::cos(options.slope_obstacle_rad) - kSlopeCosMargin;
   const Eigen::Vector3d& N = floor.normal_C();
   cv::Mat map(h, w, CV_32FC1, cv::Scalar(kNan));
-  for (int l = 0; l < h - options.unknown_bottom_rows; ++l) {
-    float* out = map.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      const std::size_t i = static_cast<std::size_t>(l) * w + k;
-      if (!known[i]) continue;
-      const Eigen::Vector3d& x0 = X[i];
-      const Eigen::Vector3d dk = derivative(k, l, 1, 0);
-      const Eigen::Vector3d dl = derivative(k, l, 0, 1);
-      Eigen::Vector3d n = dk.cross(dl);
-      const double norm = n.norm();
-      if (!std::isfinite(norm) || !(norm > 0.0)) continue;
-      n /= norm;
-      if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
-      const double cos_slope = std::clamp(n.dot(N), -1.0, 1.0);
-      if (cos_slope < cos_obstacle) {
-        out[k] = 1.0f;  // the slope ramp is 1, and so is the maximum
-        continue;
+  // Every pixel on its own: rows may go to different threads, the same bytes.
+  const int rows = std::max(0, h - options.unknown_bottom_rows);
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
+    for (int l = range.start; l < range.end; ++l) {
+      float* out = map.ptr<float>(l);
+      for (int k = 0; k < w; ++k) {
+        const std::size_t i = static_cast<std::size_t>(l) * w + k;
+        if (!known[i]) continue;
+        const Eigen::Vector3d& x0 = X[i];
+        const Eigen::Vector3d dk = derivative(k, l, 1, 0);
+        const Eigen::Vector3d dl = derivative(k, l, 0, 1);
+        Eigen::Vector3d n = dk.cross(dl);
+        const double norm = n.norm();
+        if (!std::isfinite(norm) || !(norm > 0.0)) continue;
+        n /= norm;
+        if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
+        const double cos_slope = std::clamp(n.dot(N), -1.0, 1.0);
+        if (cos_slope < cos_obstacle) {
+          out[k] = 1.0f;  // the slope ramp is 1, and so is the maximum
+          continue;
+        }
+        const double slope_ramp =
+            cos_slope > cos_free
+                ? 0.0
+                : Ramp(std::acos(cos_slope), options.slope_free_rad, options.slope_obstacle_rad);
+        const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
+        const double tolerance_m = options.height_tolerance_per_m * x0.z();
+        out[k] = static_cast<float>(
+            std::max(slope_ramp, Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
+                                      options.height_obstacle_m + tolerance_m)));
       }
-      const double slope_ramp =
-          cos_slope > cos_free
-              ? 0.0
-              : Ramp(std::acos(cos_slope), options.slope_free_rad, options.slope_obstacle_rad);
-      const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
-      const double tolerance_m = options.height_tolerance_per_m * x0.z();
-      out[k] = static_cast<float>(
-          std::max(slope_ramp, Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
-                                    options.height_obstacle_m + tolerance_m)));
     }
-  }
+  });
   if (options.fill_unknown_min_obstacle_fraction <= 1.0) {
     FillEnclosedUnknown(map, options.fill_unknown_min_obstacle_fraction);
   }
