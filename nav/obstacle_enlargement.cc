@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <compare>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -65,16 +66,30 @@ class RunWriter {
             std::vector<std::uint16_t>& delta)
       : w_(width_px), h_(height_px), row_levels_(row_levels), first_(first), delta_(delta) {}
 
-  /// Pixels k ∈ [a, b] of row l (a ≤ b).
-  void RowRun(int l, int a, int b) {
-    const int t = Level(b - a + 1);
-    Emit(Flat(t) + l * w_ + a, b - (1 << t) + 1 - a);
-  }
+  /// Pixels k ∈ [a, b] of row l (a ≤ b), for the current pixel.
+  void RowRun(int l, int a, int b) { pending_.push_back({false, l, a, b}); }
 
-  /// Pixels l ∈ [a, b] of column k (a ≤ b).
-  void ColumnRun(int k, int a, int b) {
-    const int t = Level(b - a + 1);
-    Emit(Flat(row_levels_ + t) + k * h_ + a, b - (1 << t) + 1 - a);
+  /// Pixels l ∈ [a, b] of column k (a ≤ b), for the current pixel.
+  void ColumnRun(int k, int a, int b) { pending_.push_back({true, k, a, b}); }
+
+  /// Writes the current pixel's runs: those of one row (column) that overlap or touch become one,
+  /// which covers the same pixels.
+  void EndPixel() {
+    std::sort(pending_.begin(), pending_.end());
+    for (std::size_t i = 0; i < pending_.size();) {
+      Interval merged = pending_[i];
+      for (++i; i < pending_.size() && pending_[i].column == merged.column &&
+                pending_[i].line == merged.line && pending_[i].a <= merged.b + 1;
+           ++i) {
+        merged.b = std::max(merged.b, pending_[i].b);
+      }
+      const int t = Level(merged.b - merged.a + 1);
+      const std::int64_t line_start =
+          merged.column ? Flat(row_levels_ + t) + static_cast<std::int64_t>(merged.line) * h_
+                        : Flat(t) + static_cast<std::int64_t>(merged.line) * w_;
+      Emit(line_start + merged.a, merged.b - (1 << t) + 1 - merged.a);
+    }
+    pending_.clear();
   }
 
   /// The pixels of `path` (x = k, y = l), as maximal row intervals or as maximal column
@@ -132,7 +147,15 @@ class RunWriter {
     return count;
   }
 
+  struct Interval {
+    bool column;  ///< of a column (else of a row)
+    int line;     ///< the row l or column k
+    int a, b;     ///< first and last pixel along it
+    auto operator<=>(const Interval&) const = default;
+  };
+
   int w_, h_, row_levels_;
+  std::vector<Interval> pending_;
   std::vector<std::int32_t>& first_;
   std::vector<std::uint16_t>& delta_;
 };
@@ -279,6 +302,7 @@ ObstacleEnlarger::ObstacleEnlarger(const PinholeCamera& camera, const FloorPlane
         }
         runs.PathRuns(path);
       }
+      runs.EndPixel();
     }
   }
   pixel_begin_.push_back(static_cast<std::int32_t>(first_.size()));

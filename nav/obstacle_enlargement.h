@@ -69,15 +69,17 @@ struct EnlargementOptions {
 /// The moves' floor flows U depend on the camera, the floor and the radius only, so the
 /// constructor computes them and turns every pixel's swept samples (the same samples as above,
 /// the same arithmetic) into runs: maximal intervals of one image row or one image column,
-/// whichever needs fewer for that pixel and move. Enlarge then builds two sparse tables of
+/// whichever needs fewer for that pixel and move; a pixel's runs of one row (column) that
+/// overlap or touch, from any moves, are merged. Enlarge then builds two sparse tables of
 /// maxima over the map (NaN as −∞), along rows, T_r[t](k, l) = max I[k … k + 2ᵗ − 1, l], and
 /// along columns, T_c[t](k, l) = max I[k, l … l + 2ᵗ − 1], and answers each run [a, b] by
 /// max(T[t](a), T[t](b − 2ᵗ + 1)), 2ᵗ ≤ b − a + 1 < 2ᵗ⁺¹. Maxima are exact (no rounding), so
 /// the result is the same map, bit for bit, as sampling every pixel of every sweep (for maps
 /// without −0, whose sign a maximum of equal zeros leaves to the order of the samples); on the
-/// paper's camera (320×240, nine moves, r = 0.23 m) 22.6 M samples become 7.1 M runs.
+/// paper's camera (320×240, nine moves, r = 0.23 m) 22.6 M samples become 6.4 M runs.
 ///
-/// Memory: six bytes per run (≈ 43 MB for the case above) plus 17 table levels of the map.
+/// Memory: six bytes per run (≈ 38 MB for the case above) plus 17 table levels of the map
+/// (5 MB).
 /// Threads: Enlarge splits the tables' lines and the image rows over cv::parallel_for_ (OpenCV's
 /// thread count, cv::setNumThreads); every pixel is computed alone, so any count gives the same
 /// bytes.

@@ -170,6 +170,7 @@ void BM_StageEnlargement(benchmark::State& state) {
   Bench b;
   CycleRecord r = b.Perceived();
   for (auto _ : state) r.enlarged_obstacles = b.enlarger.Enlarge(r.basic_obstacles);
+  state.counters["runs"] = static_cast<double>(b.enlarger.runs());
 }
 
 void BM_StageRcm(benchmark::State& state) {

@@ -3,6 +3,7 @@
 // the same map, bit for bit, on random maps, for cameras with and without roll, every option
 // that changes the sweeps, repeated calls on one object and any thread count.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <numbers>
@@ -236,7 +237,7 @@ TEST(ObstacleEnlargerTest, AnyThreadCountGivesTheSameBytes) {
 }
 
 TEST(ObstacleEnlargerTest, FewerRunsThanSamples) {
-  // The point of the tables: the navigator's nine moves answer ~7 M runs, not ~22 M samples.
+  // The point of the tables: the navigator's nine moves answer ~6 M runs, not ~23 M samples.
   const PinholeCamera camera = PinholeCamera::Wat902a();
   const FloorPlane floor = FloorPlane::FromCameraPose(test::CameraPose());
   const ObstacleEnlarger enlarger(camera, floor, kRadius_m, {.half_disc_moves = 9});
@@ -250,6 +251,7 @@ TEST(ObstacleEnlargerTest, FewerRunsThanSamples) {
       if (std::isfinite(length_px)) samples += static_cast<std::size_t>(std::ceil(length_px));
     }
   }
+  std::printf("%zu runs for %zu samples\n", enlarger.runs(), samples);
   EXPECT_LT(2 * enlarger.runs(), samples);
 }
 
