@@ -367,7 +367,9 @@ struct Navigator::Impl {
   int memory_updates = 0;     ///< imaging cycles the floor memory has taken in
   int enclosed_streak = 0;    ///< of which the last ones showed the goal enclosed
   int enclosed_seen_at = -1;  ///< memory_updates at the last enclosed verdict
-  HalStatus record_status;    ///< the fault of the last failed motion
+  /// This cycle's floor memory connects the robot to the goal (AimFromMemory).
+  bool memory_shows_way = false;
+  HalStatus record_status;  ///< the fault of the last failed motion
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
   // (left when the record has no grid). False when the HAL failed (record_status says why).
@@ -560,13 +562,15 @@ struct Navigator::Impl {
                      CycleRecord& record) {
     record.aim_W = goal_W;
     record.aim_is_goal = true;
+    memory_shows_way = false;
     if (!options.use_floor_memory || floor_map.Empty()) return true;
     const Eigen::Vector2d here_W(here.x_m, here.y_m);
     const double cell_m = floor_map.options().cell_m;
     const MemoryGrid enclosure = MemoryWindow(here_W, goal_W, setup.robot_radius_m - cell_m);
-    if (enclosure.start && enclosure.goal &&
-        !Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal)) {
-      return false;
+    if (enclosure.start && enclosure.goal) {
+      memory_shows_way =
+          Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal);
+      if (!memory_shows_way) return false;
     }
     if (!steer) return true;
     const MemoryGrid g =
@@ -904,9 +908,10 @@ struct Navigator::Impl {
                         : *NearestReachable(record.plan_grid, record.source, toward_goal);
       nav::PlanResult plan = planner->Plan(record.plan_grid, record.source, record.goal);
       if (plan.status != nav::PlanStatus::kOk && record.goal_is_final) {
-        // The visible goal cannot be reached from here: say so when it persists, meanwhile go
-        // as near as this view allows.
-        if (++no_path_streak >= options.no_path_cycles) {
+        // The visible goal cannot be reached from here: say so when it persists and the floor
+        // memory, which has more than this view, shows no way either (a view's false alarms
+        // on the far floor can wall a goal in); meanwhile go as near as this view allows.
+        if (++no_path_streak >= options.no_path_cycles && !memory_shows_way) {
           record.plan = plan;
           record.kind = CycleKind::kNoPath;
           record.stage_ms["plan"] = MillisecondsSince(t);

@@ -83,7 +83,8 @@ struct NavigatorOptions {
   double source_width = 0.45;
   /// ... whose conductivity is at least this (known free floor, not unknown).
   double source_min_conductivity = 0.9;
-  /// Consecutive cycles in which the visible goal cannot be reached before reporting no path.
+  /// Consecutive cycles in which the visible goal cannot be reached before reporting no path
+  /// (unless the floor memory shows a way to it).
   int no_path_cycles = 2;
   /// Turn made when nothing conducts around the source, radians.
   double search_turn_rad = 0.6;
