@@ -20,44 +20,8 @@ namespace {
 /// Below this length of the optical axis projected on the floor there is no forward direction.
 constexpr double kMinForwardNorm = 1e-6;
 
-/// The floor directions of the moves, in C, unit length.
-std::vector<Eigen::Vector3d> MoveDirections_C(const FloorPlane& floor,
-                                              const EnlargementOptions& options) {
-  const Eigen::Vector3d& N = floor.normal_C();
-  const Eigen::Vector3d axis_C = Eigen::Vector3d::UnitZ();
-  Eigen::Vector3d forward_C = axis_C - axis_C.dot(N) * N;
-  if (forward_C.norm() < kMinForwardNorm) {
-    throw std::invalid_argument(
-        "EnlargeObstacles: the optical axis is normal to the floor, no forward direction");
-  }
-  forward_C.normalize();
-  const Eigen::Vector3d left_C = N.cross(forward_C);
-  std::vector<Eigen::Vector3d> directions;
-  const int n = options.half_disc_moves;
-  for (int j = 0; j < n; ++j) {
-    const double phi = std::numbers::pi * j / (n - 1);
-    directions.push_back(std::cos(phi) * left_C - std::sin(phi) * forward_C);
-    if (options.grow_far_side && j > 0 && j < n - 1) {
-      directions.push_back(std::cos(phi) * left_C + std::sin(phi) * forward_C);
-    }
-  }
-  return directions;
-}
-
 /// Rows whose floor flow moves less than this vertically keep every sample of the sweep in the row.
 constexpr double kMaxInRowDrift_px = 0.49;
-
-/// Whether every finite flow vector of a row stays within its row (|v| < kMaxInRowDrift_px): the
-/// lateral moves of a camera without roll.
-bool StaysInRow(const cv::Vec2f* u, int width) {
-  for (int k = 0; k < width; ++k) {
-    if (std::isfinite(u[k][0]) && std::isfinite(u[k][1]) &&
-        !(std::abs(u[k][1]) < kMaxInRowDrift_px)) {
-      return false;
-    }
-  }
-  return true;
-}
 
 /// Turns a pixel's swept samples into table runs (ObstacleEnlarger).
 class RunWriter {
@@ -221,6 +185,39 @@ void CheckMap(const cv::Mat& obstacle_map, int width_px, int height_px) {
 
 }  // namespace
 
+std::vector<Eigen::Vector3d> EnlargementMoveDirections_C(const FloorPlane& floor,
+                                                         const EnlargementOptions& options) {
+  const Eigen::Vector3d& N = floor.normal_C();
+  const Eigen::Vector3d axis_C = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d forward_C = axis_C - axis_C.dot(N) * N;
+  if (forward_C.norm() < kMinForwardNorm) {
+    throw std::invalid_argument(
+        "EnlargeObstacles: the optical axis is normal to the floor, no forward direction");
+  }
+  forward_C.normalize();
+  const Eigen::Vector3d left_C = N.cross(forward_C);
+  std::vector<Eigen::Vector3d> directions;
+  const int n = options.half_disc_moves;
+  for (int j = 0; j < n; ++j) {
+    const double phi = std::numbers::pi * j / (n - 1);
+    directions.push_back(std::cos(phi) * left_C - std::sin(phi) * forward_C);
+    if (options.grow_far_side && j > 0 && j < n - 1) {
+      directions.push_back(std::cos(phi) * left_C + std::sin(phi) * forward_C);
+    }
+  }
+  return directions;
+}
+
+bool FlowStaysInRow(const cv::Vec2f* u, int width) {
+  for (int k = 0; k < width; ++k) {
+    if (std::isfinite(u[k][0]) && std::isfinite(u[k][1]) &&
+        !(std::abs(u[k][1]) < kMaxInRowDrift_px)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 std::string EnlargementOptions::Problems() const {
   std::ostringstream out;
   if (half_disc_moves < 3) out << "half_disc_moves must be >= 3, is " << half_disc_moves << "\n";
@@ -262,13 +259,13 @@ ObstacleEnlarger::ObstacleEnlarger(const PinholeCamera& camera, const FloorPlane
   // The moves' floor flows; per move and row, whether the row's sweeps stay in it.
   std::vector<cv::Mat> flows;
   std::vector<std::vector<char>> in_row;
-  for (const Eigen::Vector3d& d_C : MoveDirections_C(floor, options)) {
+  for (const Eigen::Vector3d& d_C : EnlargementMoveDirections_C(floor, options)) {
     // The map shifted by r·d on the floor is the warp with the floor flow of s = −r·d.
     const Eigen::Isometry3d X_C2C1(Eigen::Translation3d(-robot_radius_m * d_C));
     flows.push_back(FloorPriorFlow(camera, floor, X_C2C1, options.max_floor_depth_m));
     std::vector<char>& rows = in_row.emplace_back(h);
     for (int l = 0; l < h; ++l) {
-      rows[l] = options.sweep_step_px <= 1.0 && StaysInRow(flows.back().ptr<cv::Vec2f>(l), w);
+      rows[l] = options.sweep_step_px <= 1.0 && FlowStaysInRow(flows.back().ptr<cv::Vec2f>(l), w);
     }
   }
   RunWriter runs(w, h, row_levels_, first_, delta_);

@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "nav/calibration.h"
@@ -63,6 +64,16 @@ struct EnlargementOptions {
   /// Throws std::invalid_argument with Problems() unless it is empty.
   void Validate() const;
 };
+
+/// The floor directions of the moves, in C, unit length: d(φ) = cos φ·left − sin φ·forward,
+/// φ = π·j/(n − 1), n = half_disc_moves, plus the mirrored moves with grow_far_side. Throws
+/// std::invalid_argument when the optical axis is normal to the floor (no forward direction).
+std::vector<Eigen::Vector3d> EnlargementMoveDirections_C(const FloorPlane& floor,
+                                                         const EnlargementOptions& options);
+
+/// Whether every finite flow vector of an image row of `width` vectors stays within the row
+/// (|v| < 0.49 px: the lateral moves of a camera without roll), so its sweeps are row runs.
+bool FlowStaysInRow(const cv::Vec2f* u, int width);
 
 /// The enlargement for one camera, floor and radius, its sweeps tabulated once.
 ///

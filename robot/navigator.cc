@@ -338,6 +338,9 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
   record.stage_ms["rcm"] = MillisecondsSince(t);
 }
 
+/// What the floor memory says of the way from the robot to the goal.
+enum class MemoryVerdict { kWay, kEnclosed, kNoJudgement };
+
 struct Navigator::Impl {
   Camera& camera;
   Robot& robot;
@@ -367,9 +370,7 @@ struct Navigator::Impl {
   int memory_updates = 0;     ///< imaging cycles the floor memory has taken in
   int enclosed_streak = 0;    ///< of which the last ones showed the goal enclosed
   int enclosed_seen_at = -1;  ///< memory_updates at the last enclosed verdict
-  /// This cycle's floor memory connects the robot to the goal (AimFromMemory).
-  bool memory_shows_way = false;
-  HalStatus record_status;  ///< the fault of the last failed motion
+  HalStatus record_status;    ///< the fault of the last failed motion
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
   // (left when the record has no grid). False when the HAL failed (record_status says why).
@@ -555,32 +556,34 @@ struct Navigator::Impl {
   // plan in a straight line of sight (through the memory's conducting cells) from the robot, or
   // the plan's point memory_min_aim_m along it when that is nearer. The plan keeps the robot's
   // radius plus clearance_margin_m from the memory's obstacles. Sets the record's aim_W,
-  // aim_is_goal and memory_path_W. False when the memory shows the goal enclosed: no way to it even
-  // through unknown floor, for a robot a cell narrower than it is (the memory's cells lie up to
-  // half a cell off the obstacles' faces on either side of a gap).
-  bool AimFromMemory(const nav::Pose2& here, const Eigen::Vector2d& goal_W, bool steer,
-                     CycleRecord& record) {
+  // aim_is_goal and memory_path_W. The verdict: kEnclosed when the memory shows no way to the goal
+  // even through unknown floor, for a robot a cell narrower than it is (the memory's cells lie up
+  // to half a cell off the obstacles' faces on either side of a gap); kWay when it shows one;
+  // kNoJudgement without a memory, or with the robot or the goal in no conducting cell.
+  MemoryVerdict AimFromMemory(const nav::Pose2& here, const Eigen::Vector2d& goal_W, bool steer,
+                              CycleRecord& record) {
     record.aim_W = goal_W;
     record.aim_is_goal = true;
-    memory_shows_way = false;
-    if (!options.use_floor_memory || floor_map.Empty()) return true;
+    if (!options.use_floor_memory || floor_map.Empty()) return MemoryVerdict::kNoJudgement;
     const Eigen::Vector2d here_W(here.x_m, here.y_m);
     const double cell_m = floor_map.options().cell_m;
     const MemoryGrid enclosure = MemoryWindow(here_W, goal_W, setup.robot_radius_m - cell_m);
+    MemoryVerdict verdict = MemoryVerdict::kNoJudgement;
     if (enclosure.start && enclosure.goal) {
-      memory_shows_way =
-          Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal);
-      if (!memory_shows_way) return false;
+      if (!Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal)) {
+        return MemoryVerdict::kEnclosed;
+      }
+      verdict = MemoryVerdict::kWay;
     }
-    if (!steer) return true;
+    if (!steer) return verdict;
     const MemoryGrid g =
         MemoryWindow(here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m);
     const FloorWindow& w = g.window;
     const std::optional<nav::GridCell> start = g.start, goal = g.goal;
-    if (!start || !goal || *start == *goal) return true;  // no judgement
-    if (LineOfSight(w.conductivity, *start, *goal)) return true;
+    if (!start || !goal || *start == *goal) return verdict;  // no steering
+    if (LineOfSight(w.conductivity, *start, *goal)) return verdict;
     const nav::PlanResult plan = memory_planner->Plan(w.conductivity, *start, *goal);
-    if (plan.status != nav::PlanStatus::kOk) return true;
+    if (plan.status != nav::PlanStatus::kOk) return verdict;
     for (const nav::GridCell& c : plan.turning_points)
       record.memory_path_W.push_back(w.CentreOf(c));
     nav::GridCell aim = *start;
@@ -593,10 +596,10 @@ struct Navigator::Impl {
       if (!in_sight && along_m > options.memory_min_aim_m) break;
       aim = c;
     }
-    if (aim == *goal) return true;
+    if (aim == *goal) return verdict;
     record.aim_W = w.CentreOf(aim);
     record.aim_is_goal = false;
-    return true;
+    return verdict;
   }
 
   // The side and length of the next baseline move: the preferred side (alternating) if its
@@ -761,7 +764,8 @@ struct Navigator::Impl {
       const bool stalled = cycle - last_progress_cycle >= options.memory_stall_cycles;
       // The floor memory: where to aim when stalled, and whether the goal is enclosed. Only new
       // views count toward enclosure (a turn adds no evidence).
-      if (!AimFromMemory(record.odometry_start_W, goal_W, stalled, record)) {
+      const MemoryVerdict memory = AimFromMemory(record.odometry_start_W, goal_W, stalled, record);
+      if (memory == MemoryVerdict::kEnclosed) {
         if (enclosed_seen_at != memory_updates) {
           enclosed_seen_at = memory_updates;
           if (++enclosed_streak >= options.memory_no_path_cycles) {
@@ -911,7 +915,7 @@ struct Navigator::Impl {
         // The visible goal cannot be reached from here: say so when it persists and the floor
         // memory, which has more than this view, shows no way either (a view's false alarms
         // on the far floor can wall a goal in); meanwhile go as near as this view allows.
-        if (++no_path_streak >= options.no_path_cycles && !memory_shows_way) {
+        if (++no_path_streak >= options.no_path_cycles && memory != MemoryVerdict::kWay) {
           record.plan = plan;
           record.kind = CycleKind::kNoPath;
           record.stage_ms["plan"] = MillisecondsSince(t);

@@ -25,48 +25,6 @@
 namespace fbn::nav {
 namespace {
 
-/// Below this length of the optical axis projected on the floor there is no forward direction.
-constexpr double kMinForwardNorm = 1e-6;
-
-/// The floor directions of the moves, in C, unit length.
-std::vector<Eigen::Vector3d> MoveDirections_C(const FloorPlane& floor,
-                                              const EnlargementOptions& options) {
-  const Eigen::Vector3d& N = floor.normal_C();
-  const Eigen::Vector3d axis_C = Eigen::Vector3d::UnitZ();
-  Eigen::Vector3d forward_C = axis_C - axis_C.dot(N) * N;
-  if (forward_C.norm() < kMinForwardNorm) {
-    throw std::invalid_argument(
-        "EnlargeObstacles: the optical axis is normal to the floor, no forward direction");
-  }
-  forward_C.normalize();
-  const Eigen::Vector3d left_C = N.cross(forward_C);
-  std::vector<Eigen::Vector3d> directions;
-  const int n = options.half_disc_moves;
-  for (int j = 0; j < n; ++j) {
-    const double phi = std::numbers::pi * j / (n - 1);
-    directions.push_back(std::cos(phi) * left_C - std::sin(phi) * forward_C);
-    if (options.grow_far_side && j > 0 && j < n - 1) {
-      directions.push_back(std::cos(phi) * left_C + std::sin(phi) * forward_C);
-    }
-  }
-  return directions;
-}
-
-/// Rows whose floor flow moves less than this vertically keep every sample of the sweep in the row.
-constexpr double kMaxInRowDrift_px = 0.49;
-
-/// Whether every finite flow vector of a row stays within its row (|v| < kMaxInRowDrift_px): the
-/// lateral moves of a camera without roll.
-bool StaysInRow(const cv::Vec2f* u, int width) {
-  for (int k = 0; k < width; ++k) {
-    if (std::isfinite(u[k][0]) && std::isfinite(u[k][1]) &&
-        !(std::abs(u[k][1]) < kMaxInRowDrift_px)) {
-      return false;
-    }
-  }
-  return true;
-}
-
 /// The sweep of a row whose flow stays in it, by a sparse table of maxima (NaN as −∞): the
 /// samples of the 1 px sweep from k to k + u are every pixel between k and ⌊k + ½ + u⌋, so each
 /// pixel's maximum is one O(1) range query instead of |u| samples.
@@ -105,14 +63,14 @@ cv::Mat ReferenceEnlarge(const cv::Mat& obstacle_map, const PinholeCamera& camer
   // The largest known value each pixel sees along any swept move (NaN samples skipped).
   cv::Mat swept(h, w, CV_32FC1, cv::Scalar(-std::numeric_limits<float>::infinity()));
   std::vector<std::vector<float>> table;
-  for (const Eigen::Vector3d& d_C : MoveDirections_C(floor, options)) {
+  for (const Eigen::Vector3d& d_C : EnlargementMoveDirections_C(floor, options)) {
     // The map shifted by r·d on the floor is the warp with the floor flow of s = −r·d.
     const Eigen::Isometry3d X_C2C1(Eigen::Translation3d(-robot_radius_m * d_C));
     const cv::Mat U = FloorPriorFlow(camera, floor, X_C2C1, options.max_floor_depth_m);
     for (int l = 0; l < h; ++l) {
       const cv::Vec2f* u = U.ptr<cv::Vec2f>(l);
       float* out = swept.ptr<float>(l);
-      if (options.sweep_step_px <= 1.0 && StaysInRow(u, w)) {
+      if (options.sweep_step_px <= 1.0 && FlowStaysInRow(u, w)) {
         SweepAlongRow(obstacle_map.ptr<float>(l), u, w, table, out);
         continue;
       }
@@ -243,7 +201,7 @@ TEST(ObstacleEnlargerTest, FewerRunsThanSamples) {
   const ObstacleEnlarger enlarger(camera, floor, kRadius_m, {.half_disc_moves = 9});
   EXPECT_GT(enlarger.runs(), 0u);
   std::size_t samples = 0;
-  for (const Eigen::Vector3d& d_C : MoveDirections_C(floor, {.half_disc_moves = 9})) {
+  for (const Eigen::Vector3d& d_C : EnlargementMoveDirections_C(floor, {.half_disc_moves = 9})) {
     const cv::Mat U =
         FloorPriorFlow(camera, floor, Eigen::Isometry3d(Eigen::Translation3d(-kRadius_m * d_C)));
     for (auto it = U.begin<cv::Vec2f>(); it != U.end<cv::Vec2f>(); ++it) {
