@@ -1,10 +1,12 @@
 #include "nav/floor_motion.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
+#include <opencv2/core/utility.hpp>
 
 namespace fbn::nav {
 namespace {
@@ -90,16 +92,36 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
 
   // Cauchy-weighted iterations, then kPolishIterations of plain least squares on the inliers
   // (Cauchy weights still let far outliers pull a little).
+  //
+  // Each sample's terms of the normal equations are computed on their own (samples may go to
+  // different threads) into `terms`, and summed afterwards in sample order, one sum per entry:
+  // the additions of a single sequential loop over the samples, so the same bits with any thread
+  // count. Only H's lower triangle is summed: the LDLT reads no other entry.
   constexpr int kPolishIterations = 3;
+  constexpr int kHTerms = 21, kTerms = kHTerms + 6;
+  const std::size_t n = samples.size();
+  std::vector<double> terms(n * kTerms);
+  std::vector<unsigned char> used(n);
+  // Samples a parallel task takes at least: the per-task overhead stays small against the work.
+  constexpr int kMinSamplesPerTask = 256;
+  const double stripes = std::max(1.0, static_cast<double>(n) / kMinSamplesPerTask);
+  auto for_samples = [&](auto body) {
+    cv::parallel_for_(
+        cv::Range(0, static_cast<int>(n)),
+        [&](const cv::Range& range) {
+          for (int i = range.start; i < range.end; ++i) body(static_cast<std::size_t>(i));
+        },
+        stripes);
+  };
   for (int iteration = 0; iteration < options.iterations + kPolishIterations; ++iteration) {
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-    for (const FloorSample& s : samples) {
+    const bool polishing = iteration >= options.iterations;
+    for_samples([&](std::size_t i) {
+      const FloorSample& s = samples[i];
+      used[i] = 0;
       Eigen::Vector3d RX;
       Eigen::Vector2d r;
-      if (!residual(s, RX, r)) continue;
-      const bool polishing = iteration >= options.iterations;
-      if (polishing && r.norm() > options.inlier_threshold_px) continue;
+      if (!residual(s, RX, r)) return;
+      if (polishing && r.norm() > options.inlier_threshold_px) return;
       const Eigen::Vector3d X2 = RX + T;
       const double iz = 1.0 / X2.z();
       Eigen::Matrix<double, 2, 3> dpi_dX;
@@ -111,9 +133,32 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
       J.leftCols<3>() = -dpi_dX * skew;
       J.rightCols<3>() = dpi_dX;
       const double w = polishing ? 1.0 : 1.0 / (1.0 + r.squaredNorm() / c2);
-      H.noalias() += w * J.transpose() * J;
-      g.noalias() += w * J.transpose() * r;
+      // (w·Jᵀ)·J and (w·Jᵀ)·r entry by entry, each the two-term sum of the matrix products.
+      double wj0[6], wj1[6];
+      for (int e = 0; e < 6; ++e) {
+        wj0[e] = w * J(0, e);
+        wj1[e] = w * J(1, e);
+      }
+      double* out = terms.data() + i * kTerms;
+      for (int c = 0; c < 6; ++c) {
+        for (int rr = c; rr < 6; ++rr) *out++ = wj0[rr] * J(0, c) + wj1[rr] * J(1, c);
+      }
+      for (int rr = 0; rr < 6; ++rr) *out++ = wj0[rr] * r(0) + wj1[rr] * r(1);
+      used[i] = 1;
+    });
+    double sums[kTerms] = {};
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!used[i]) continue;
+      const double* t = terms.data() + i * kTerms;
+      for (int e = 0; e < kTerms; ++e) sums[e] += t[e];
     }
+    Eigen::Matrix<double, 6, 6> H;
+    Eigen::Matrix<double, 6, 1> g;
+    const double* sum = sums;
+    for (int c = 0; c < 6; ++c) {
+      for (int rr = c; rr < 6; ++rr) H(rr, c) = H(c, rr) = *sum++;
+    }
+    for (int rr = 0; rr < 6; ++rr) g(rr) = *sum++;
     const Eigen::Matrix<double, 6, 1> delta = -H.ldlt().solve(g);
     if (!delta.allFinite()) return result;
     const Eigen::Vector3d omega = delta.head<3>();
@@ -125,14 +170,20 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
     }
   }
 
+  // The inliers' squared residuals, per sample on its own, then summed in sample order.
+  std::vector<double> squared(n);
+  for_samples([&](std::size_t i) {
+    Eigen::Vector3d RX;
+    Eigen::Vector2d r = Eigen::Vector2d::Zero();
+    used[i] = residual(samples[i], RX, r) && !(r.norm() > options.inlier_threshold_px);
+    squared[i] = r.squaredNorm();
+  });
   int inliers = 0;
   double sum_sq = 0.0;
-  for (const FloorSample& s : samples) {
-    Eigen::Vector3d RX;
-    Eigen::Vector2d r;
-    if (!residual(s, RX, r) || r.norm() > options.inlier_threshold_px) continue;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!used[i]) continue;
     ++inliers;
-    sum_sq += r.squaredNorm();
+    sum_sq += squared[i];
   }
   result.inliers = inliers;
   result.inlier_rms_px = inliers > 0 ? std::sqrt(sum_sq / inliers) : 0.0;

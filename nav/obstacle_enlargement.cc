@@ -1,6 +1,7 @@
 #include "nav/obstacle_enlargement.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <compare>
 #include <limits>
@@ -146,22 +147,38 @@ void BuildLevels(const cv::Range& range, float* level0, int lines, int n, int le
 }
 
 /// Rows [range.start, range.end) of ObstacleEnlarger::Enlarge: each pixel's largest run
-/// maximum s, then I′ = max(I, s), or s where I is unknown and s ≥ obstacle_threshold.
+/// maximum s, then I′ = max(I, s), or s where I is unknown and s ≥ obstacle_threshold. With
+/// `in_order`, the runs' maxima are taken one after the other in run order, which fixes the sign
+/// of a zero maximum when +0 and −0 tie; without, in two interleaved chains (twice the
+/// throughput), which gives the same bits when the table holds no −0.
 void EnlargeRows(const cv::Range& range, const cv::Mat& obstacle_map, const float* table,
                  const std::int32_t* pixel_begin, const std::int32_t* first,
-                 const std::uint16_t* delta, double obstacle_threshold, cv::Mat& enlarged) {
+                 const std::uint16_t* delta, double obstacle_threshold, bool in_order,
+                 cv::Mat& enlarged) {
   const int w = obstacle_map.cols;
+  constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
+  auto run = [&](std::int32_t j) {
+    const float* t = table + first[j];
+    return std::max(t[0], t[delta[j]]);
+  };
   for (int l = range.start; l < range.end; ++l) {
     const float* in = obstacle_map.ptr<float>(l);
     float* out = enlarged.ptr<float>(l);
     const std::int32_t* begin = pixel_begin + static_cast<std::size_t>(l) * w;
     for (int k = 0; k < w; ++k) {
       // The largest known value this pixel sees along any swept move.
-      float s = -std::numeric_limits<float>::infinity();
-      for (std::int32_t j = begin[k]; j < begin[k + 1]; ++j) {
-        const float* t = table + first[j];
-        s = std::max(s, std::max(t[0], t[delta[j]]));
+      float s = kMinusInf;
+      std::int32_t j = begin[k];
+      const std::int32_t end = begin[k + 1];
+      if (!in_order) {
+        float s1 = kMinusInf;
+        for (; j + 1 < end; j += 2) {
+          s = std::max(s, run(j));
+          s1 = std::max(s1, run(j + 1));
+        }
+        s = std::max(s, s1);
       }
+      for (; j < end; ++j) s = std::max(s, run(j));
       if (std::isnan(in[k])) {
         out[k] = s >= obstacle_threshold ? s : in[k];
       } else {
@@ -316,14 +333,27 @@ cv::Mat ObstacleEnlarger::Enlarge(const cv::Mat& obstacle_map) {
   table_.resize(plane * (row_levels_ + column_levels_));
   float* const rows = table_.data();
   float* const columns = table_.data() + plane * row_levels_;
-  for (int l = 0; l < h; ++l) {
-    const float* in = obstacle_map.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      const float v = std::isnan(in[k]) ? kMinusInf : in[k];
-      rows[static_cast<std::size_t>(l) * w + k] = v;
-      columns[static_cast<std::size_t>(k) * h + l] = v;
+  // Level 0 of both tables, each line on its own (lines may go to different threads), and
+  // whether the map holds a −0 (EnlargeRows).
+  std::atomic<bool> negative_zero = false;
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
+    bool found = false;
+    for (int l = range.start; l < range.end; ++l) {
+      const float* in = obstacle_map.ptr<float>(l);
+      float* out = rows + static_cast<std::size_t>(l) * w;
+      for (int k = 0; k < w; ++k) {
+        out[k] = std::isnan(in[k]) ? kMinusInf : in[k];
+        found |= in[k] == 0.0f && std::signbit(in[k]);
+      }
     }
-  }
+    if (found) negative_zero = true;
+  });
+  cv::parallel_for_(cv::Range(0, w), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k) {
+      float* out = columns + static_cast<std::size_t>(k) * h;
+      for (int l = 0; l < h; ++l) out[l] = rows[static_cast<std::size_t>(l) * w + k];
+    }
+  });
   // Every line of a table on its own, so lines may go to different threads.
   auto build = [](float* level0, int lines, int n, int levels) {
     cv::parallel_for_(cv::Range(0, lines), [&](const cv::Range& range) {
@@ -337,7 +367,7 @@ cv::Mat ObstacleEnlarger::Enlarge(const cv::Mat& obstacle_map) {
   cv::Mat enlarged(h, w, CV_32FC1);
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
     EnlargeRows(range, obstacle_map, table_.data(), pixel_begin_.data(), first_.data(),
-                delta_.data(), obstacle_threshold_, enlarged);
+                delta_.data(), obstacle_threshold_, negative_zero, enlarged);
   });
   return enlarged;
 }

@@ -199,16 +199,19 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
   std::vector<double> x_of_k(w), y_of_l(h);
   for (int k = 0; k < w; ++k) x_of_k[k] = camera.Normalized(k, 0).x();
   for (int l = 0; l < h; ++l) y_of_l[l] = camera.Normalized(0, l).y();
-  for (int l = 0; l < h; ++l) {
-    const float* row = z_m.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      const std::size_t i = static_cast<std::size_t>(l) * w + k;
-      X[i] = IsValidDepth(row[k], options.max_depth_m)
-                 ? Eigen::Vector3d(row[k] * Eigen::Vector3d(x_of_k[k], y_of_l[l], 1.0))
-                 : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-      known[i] = X[i].allFinite();
+  // Every pixel on its own: rows may go to different threads, the same bytes.
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
+    for (int l = range.start; l < range.end; ++l) {
+      const float* row = z_m.ptr<float>(l);
+      for (int k = 0; k < w; ++k) {
+        const std::size_t i = static_cast<std::size_t>(l) * w + k;
+        X[i] = IsValidDepth(row[k], options.max_depth_m)
+                   ? Eigen::Vector3d(row[k] * Eigen::Vector3d(x_of_k[k], y_of_l[l], 1.0))
+                   : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+        known[i] = X[i].allFinite();
+      }
     }
-  }
+  });
   // The shorter of the forward and backward difference along (dk, dl); NaN if neither exists.
   // Squares within this factor of each other may have equal roots: their roots are compared.
   constexpr double kCloseSquares = 1.0 - 1e-12;

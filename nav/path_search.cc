@@ -141,10 +141,30 @@ std::vector<GridCell> DigitalSegment(GridCell a, GridCell b) {
 }
 
 bool LineOfSightFree(const cv::Mat& conductivity, GridCell a, GridCell b) {
-  const std::vector<GridCell> cells = DigitalSegment(a, b);
-  if (!IsConducting(conductivity, cells.front())) return false;
-  for (size_t i = 1; i < cells.size(); ++i) {
-    if (!IsValidStep(conductivity, cells[i - 1], cells[i])) return false;
+  // DigitalSegment's walk, each step tested as it is taken (no cell list). Consecutive cells are
+  // 8-adjacent and the previous one conducts, so IsValidStep reduces to the new cell conducting
+  // and, for a diagonal step, both orthogonal neighbours conducting.
+  if (!IsConducting(conductivity, a)) return false;
+  const int dx = std::abs(b.x - a.x), dy = -std::abs(b.y - a.y);
+  const int sx = a.x < b.x ? 1 : -1, sy = a.y < b.y ? 1 : -1;
+  int err = dx + dy;
+  GridCell c = a;
+  while (!(c == b)) {
+    const int e2 = 2 * err;
+    const GridCell from = c;
+    if (e2 >= dy) {
+      err += dy;
+      c.x += sx;
+    }
+    if (e2 <= dx) {
+      err += dx;
+      c.y += sy;
+    }
+    if (!IsConducting(conductivity, c)) return false;
+    if (c.x != from.x && c.y != from.y &&
+        !(IsConducting(conductivity, {c.x, from.y}) && IsConducting(conductivity, {from.x, c.y}))) {
+      return false;
+    }
   }
   return true;
 }

@@ -1,10 +1,14 @@
 // The floor prior (paper 2.2, eq. 2.3) and eq. 2.4 against the simulator's exact flow: the prior
 // is the exact flow of the floor; eq. 2.4 fed the exact flow gives back the rendered depth; the
 // invalid rules fire where they should.
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "nav/depth.h"
 #include "nav/floor_plane.h"
@@ -125,6 +129,42 @@ TEST(DepthFromFlow, ForwardMoveInvalidatesTheEpipoleAndUnknownFlow) {
   EXPECT_EQ(depth.confidence.at<float>(cy, cx), 0.0f);
   // Far from the epipole the parallax is ample and the depth exact.
   EXPECT_NEAR(depth.depth_m.at<float>(5, 5), kWall_m, kExactFlowDepthRelTol * kWall_m);
+}
+
+TEST(TextureEigenvalue, AnyThreadCountGivesTheWholeImageFiltersBytes) {
+  // The filters run over bands of rows, one a thread: the bytes of the whole-image filters.
+  const Scene scene = PaperRoomScene();
+  Renderer renderer(scene);
+  const cv::Mat image =
+      renderer.Render(CameraInWorld(scene.robot.start, scene.camera), {}, 1).image;
+  const double window = 2.0, presmoothing = 0.8;
+  cv::Mat i;
+  image.convertTo(i, CV_32F, 1.0 / 255.0);
+  cv::GaussianBlur(i, i, cv::Size(0, 0), presmoothing, presmoothing, cv::BORDER_REPLICATE);
+  const cv::Mat kx = (cv::Mat_<float>(1, 5) << 1.0f / 12, -8.0f / 12, 0.0f, 8.0f / 12, -1.0f / 12);
+  cv::Mat ix, iy;
+  cv::filter2D(i, ix, CV_32F, kx, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  cv::filter2D(i, iy, CV_32F, kx.t(), cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  cv::Mat a = ix.mul(ix), b = ix.mul(iy), c = iy.mul(iy);
+  for (cv::Mat* m : {&a, &b, &c}) {
+    cv::GaussianBlur(*m, *m, cv::Size(0, 0), window, window, cv::BORDER_REPLICATE);
+  }
+  cv::Mat expected(image.size(), CV_32FC1);
+  for (int l = 0; l < image.rows; ++l) {
+    for (int k = 0; k < image.cols; ++k) {
+      const double ja = a.at<float>(l, k), jb = b.at<float>(l, k), jc = c.at<float>(l, k);
+      expected.at<float>(l, k) = static_cast<float>(
+          std::max(0.0, 0.5 * (ja + jc) - std::sqrt(0.25 * (ja - jc) * (ja - jc) + jb * jb)));
+    }
+  }
+  const int threads = cv::getNumThreads();
+  for (int n : {1, 2, 5}) {
+    cv::setNumThreads(n);
+    const cv::Mat got = nav::TextureEigenvalue(image, window, presmoothing);
+    EXPECT_EQ(std::memcmp(got.data, expected.data, expected.total() * sizeof(float)), 0)
+        << n << " threads";
+  }
+  cv::setNumThreads(threads);
 }
 
 TEST(DepthOptions, ValidatorNamesBadFields) {

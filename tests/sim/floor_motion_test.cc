@@ -1,8 +1,10 @@
 // The floor-homography motion refinement on a rendered sideways pair of the paper's room: from an
 // odometry motion that is wrong by a known amount back to the simulator's true motion.
 #include <cmath>
+#include <cstring>
 
 #include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
 
 #include "nav/floor_motion.h"
 #include "nav/flow_prior.h"
@@ -118,6 +120,25 @@ TEST_F(FloorMotionTest, EstimatedFlowBringsTheMotionCloseToTheTruth) {
       fit.inlier_rms_px);
   EXPECT_LT(RotationAngle(fit.X_C2C1, *truth_), kEstimatedRotationTol_rad);
   EXPECT_LT((fit.X_C2C1.translation() - truth_->translation()).norm(), kEstimatedTranslationTol_m);
+}
+
+TEST_F(FloorMotionTest, AnyThreadCountGivesTheSameBits) {
+  // The samples' terms go to different threads and are summed in sample order afterwards.
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const nav::FloorMotion one =
+      nav::RefineMotionOnFloor(*estimated_flow_, *camera_, *floor_, *odometry_);
+  cv::setNumThreads(2);
+  const nav::FloorMotion two =
+      nav::RefineMotionOnFloor(*estimated_flow_, *camera_, *floor_, *odometry_);
+  cv::setNumThreads(threads);
+  ASSERT_TRUE(one.refined);
+  EXPECT_EQ(two.refined, one.refined);
+  EXPECT_EQ(two.samples, one.samples);
+  EXPECT_EQ(two.inliers, one.inliers);
+  EXPECT_EQ(std::memcmp(&two.inlier_rms_px, &one.inlier_rms_px, sizeof(double)), 0);
+  EXPECT_EQ(
+      std::memcmp(two.X_C2C1.matrix().data(), one.X_C2C1.matrix().data(), sizeof(double) * 16), 0);
 }
 
 TEST_F(FloorMotionTest, TooFewFloorPixelsKeepTheOdometry) {
