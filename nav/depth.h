@@ -51,7 +51,8 @@ struct DepthMap {
 };
 
 /// The smaller eigenvalue of K_ρ * (∇I ∇Iᵀ) of a single-channel 8-bit or float (0…255) image,
-/// per pixel, CV_32FC1.
+/// per pixel, CV_32FC1. Threads: every filter runs over bands of rows (OpenCV's thread count), each
+/// band reading the rows around it from the whole image, so any count gives the whole-image bytes.
 cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
                           double presmoothing_sigma_px);
 

@@ -59,7 +59,9 @@ struct FloorMotion {
 
 /// Refines the odometry's X_C2C1 from the flow (CV_32FC2, view 1 → view 2, NaN = unknown) of
 /// the floor seen by `camera` from view 1 (`floor`). Throws std::invalid_argument when the flow
-/// is not CV_32FC2 of the camera's size or the options are invalid.
+/// is not CV_32FC2 of the camera's size or the options are invalid. Threads: each pass's samples
+/// are split over cv::parallel_for_ (OpenCV's thread count) and their terms summed in sample
+/// order, so any count gives the same bits.
 FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera,
                                 const FloorPlane& floor, const Eigen::Isometry3d& X_C2C1_odometry,
                                 const FloorMotionOptions& options = {});
