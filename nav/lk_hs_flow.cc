@@ -320,10 +320,29 @@ void BlockInverse(const float* __restrict i11, const float* __restrict i12,
 
 }  // namespace
 
+LkHsFlowOptions LkHsFlowOptions::ForNavigation() {
+  LkHsFlowOptions o;
+  o.pyramid_levels = 5;
+  o.guided_min_level_width_px = 0;
+  o.window_sigma_px = 2.0;
+  o.smoothness = 0.001;
+  o.smoothness_epsilon = 0.0;
+  o.image_edge_contrast = 0.0;
+  o.warps_per_level = 1;
+  o.cg_max_iterations = 4;
+  o.cg_max_iterations_finest = 3;
+  o.median_filter_px = 5;
+  o.median_on_finest_level = false;
+  return o;
+}
+
 std::string LkHsFlowOptions::Problems() const {
   std::ostringstream out;
   if (pyramid_levels < 1) out << "pyramid_levels must be >= 1, is " << pyramid_levels << "\n";
   if (finest_level < 0) out << "finest_level must be >= 0, is " << finest_level << "\n";
+  if (guided_min_level_width_px < 0) {
+    out << "guided_min_level_width_px must be >= 0, is " << guided_min_level_width_px << "\n";
+  }
   if (!(scale_factor > 0.0 && scale_factor < 1.0)) {
     out << "scale_factor must be in (0, 1), is " << scale_factor << "\n";
   }
@@ -683,6 +702,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
     const cv::Size size(static_cast<int>(std::lround(pyr1.back().cols * o.scale_factor)),
                         static_cast<int>(std::lround(pyr1.back().rows * o.scale_factor)));
     if (std::min(size.width, size.height) < kMinPyramidSide_px) break;
+    if (initial_flow != nullptr && size.width < o.guided_min_level_width_px) break;
     for (std::vector<cv::Mat>* pyr : {&pyr1, &pyr2}) {
       cv::Mat blurred = pyr->back().clone();
       GaussianIfAny(blurred, blur_px);

@@ -44,6 +44,12 @@ struct LkHsFlowOptions {
   /// Most pyramid levels (1: no pyramid). Levels whose shorter side would fall below
   /// kMinPyramidSide_px are not built.
   int pyramid_levels = 5;
+  /// With an initial guess (a prior), no level narrower than this is built, px (0: no such
+  /// limit). The coarse levels exist for displacements larger than a level's reach; a guess has
+  /// taken those out already (the floor prior leaves the obstacles' parallax, a few pixels), and
+  /// on coarse levels the smoothness blends textureless surfaces with whatever stands in front of
+  /// them. At 320×240 this leaves 3 levels (320, 160, 80 px wide), at 640×480 4.
+  int guided_min_level_width_px = 80;
   /// The finest level solved (0: full resolution); the flow of that level is upsampled to the
   /// image size (bilinear), as DIS does with its finest scale.
   int finest_level = 0;
@@ -51,13 +57,14 @@ struct LkHsFlowOptions {
   double scale_factor = 0.5;
   /// ρ: σ of the Gaussian window K_ρ of eq. 2.2 (the structure tensor's integration scale), px.
   /// 0 gives the pure Horn–Schunck data term.
-  double window_sigma_px = 2.0;
+  double window_sigma_px = 1.0;
   /// α: weight of the Horn–Schunck smoothness, in (grey/255)². Must be positive.
-  double smoothness = 0.001;
+  double smoothness = 0.006;
   /// ε of a robust (Charbonnier) smoothness penalty on flow differences, px; 0: quadratic, the
   /// paper's Horn–Schunck. With ε > 0 the edges are reweighted each warp (lagged IRLS), so flow
-  /// edges at motion boundaries cost less.
-  double smoothness_epsilon = 0.0;
+  /// edges at motion boundaries cost less. The default, 0.01 px, is close to total variation:
+  /// the flow of a textureless wall is not dragged up to that of the box in front of it.
+  double smoothness_epsilon = 0.01;
   /// c: contrast of the image-driven (anisotropic, joint-bilateral) smoothness weights, on the
   /// 0…1 intensity scale; 0: off (every edge weighs 1). With c > 0 the smoothness term of the
   /// edge (i, j) on each level is multiplied by the fixed weight
@@ -78,18 +85,29 @@ struct LkHsFlowOptions {
   /// levels have already found the smooth part of the flow).
   double cg_tolerance = 1e-3;
   int cg_max_iterations = 4;
-  int cg_max_iterations_finest = 3;
+  int cg_max_iterations_finest = 2;
   /// The CG's preconditioner.
   ClgPreconditioner cg_preconditioner = ClgPreconditioner::kMultigrid;
   /// σ of the Gaussian applied to both images before the pyramid is built, px (0: none).
   double presmoothing_sigma_px = 0.5;
   /// Side of a median filter applied to the flow after each level's last warp (Sun, Roth and
   /// Black, CVPR 2010; a heuristic that removes outliers the quadratic model lets through).
-  /// 0 or 1: none; else 3 or 5 (OpenCV's float median takes no more).
-  int median_filter_px = 5;
+  /// 0 or 1: none; else 3 or 5 (OpenCV's float median takes no more). Off by default: the
+  /// robust smoothness keeps the outliers out that the median was for (docs/flow.md).
+  int median_filter_px = 0;
   /// Whether the median also runs on the finest level solved (false: the coarser levels have
-  /// removed the outliers; at 320×240 it would cost 10 % of the time for 0.003 px of mean EPE).
+  /// removed the outliers; with the former quadratic defaults at 320×240 it cost 10 % of the
+  /// time for 0.003 px of mean EPE).
   bool median_on_finest_level = false;
+
+  /// The settings the navigation's later stages were tuned with and run on (NavigatorOptions,
+  /// the obstacle-map tests): the former defaults — quadratic Horn–Schunck smoothness
+  /// α = 0.001, window ρ = 2 px, 5 levels whether or not a guess is given
+  /// (guided_min_level_width_px = 0), CG 4 / 3 iterations, a 5×5 median on the coarser levels.
+  /// The obstacle map's filling of textureless walls and the floor memory's thresholds lean on
+  /// this flow's errors: with the defaults single_box's walls are left unknown (recall 0.58) and
+  /// the closed loop met 8 rather than 10 of the suite's 14 scenes (docs/flow.md).
+  static LkHsFlowOptions ForNavigation();
 
   /// Every invalid field with its value, one per line; empty when the options are usable.
   std::string Problems() const;

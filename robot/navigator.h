@@ -133,7 +133,9 @@ struct NavigatorOptions {
 
   FloorMemoryOptions floor_memory;
 
-  nav::LkHsFlowOptions flow;
+  /// The flow the closed loop was tuned with (LkHsFlowOptions::ForNavigation), not the flow's
+  /// own defaults.
+  nav::LkHsFlowOptions flow = nav::LkHsFlowOptions::ForNavigation();
   nav::FloorMotionOptions floor_motion;
   nav::DepthOptions depth;
   nav::ObstacleMapOptions obstacles;

@@ -84,6 +84,38 @@ TEST(LkHsFlow, ZeroMotionGivesZeroFlow) {
   EXPECT_LE(e.mean_epe_px, kMaxTranslationEpe_px);
 }
 
+/// The widths of the levels a flow solved, coarsest first, one entry per level.
+std::vector<int> SolvedLevelWidths(const LkHsFlow& flow) {
+  std::vector<int> widths;
+  for (const WarpReport& w : flow.last_report().warps) {
+    if (widths.empty() || widths.back() != w.width_px) widths.push_back(w.width_px);
+  }
+  return widths;
+}
+
+// With a guess the pyramid stops at guided_min_level_width_px; without one it goes on down to
+// kMinPyramidSide_px (or pyramid_levels). Either way a translation of 2.3, −1.4 px is recovered:
+// from a guess 1 px off in each component, and from zero.
+TEST(LkHsFlow, GuessLimitsThePyramidToGuidedWidth) {
+  constexpr double kDx = 2.3, kDy = -1.4;
+  constexpr int kGuidedWidth_px = kSize_px / 4;
+  LkHsFlowOptions options;
+  options.guided_min_level_width_px = kGuidedWidth_px;
+  LkHsFlow flow(options);
+  const cv::Mat guess = UniformFlow(kDx - 1.0, kDy + 1.0);
+  const cv::Mat guided = flow.Compute(Texture(0, 0), Texture(kDx, kDy), &guess);
+  EXPECT_EQ(SolvedLevelWidths(flow), (std::vector<int>{kSize_px / 4, kSize_px / 2, kSize_px}));
+  EXPECT_LE(CompareFlow(UniformFlow(kDx, kDy), guided, InteriorMask()).mean_epe_px,
+            kMaxTranslationEpe_px);
+  const cv::Mat unguided = flow.Compute(Texture(0, 0), Texture(kDx, kDy));
+  const std::vector<int> widths = SolvedLevelWidths(flow);
+  EXPECT_GT(widths.size(), 3u);
+  EXPECT_LT(widths.front(), kGuidedWidth_px);
+  EXPECT_GE(widths.front(), kMinPyramidSide_px);
+  EXPECT_LE(CompareFlow(UniformFlow(kDx, kDy), unguided, InteriorMask()).mean_epe_px,
+            kMaxTranslationEpe_px);
+}
+
 /// ‖rhs − A·dw‖ / ‖rhs‖, recomputed independently of CG's recursion.
 double TrueRelativeResidual(const ClgSystem& system, const cv::Mat& du, const cv::Mat& dv) {
   cv::Mat au, av, bu, bv;
@@ -292,7 +324,9 @@ TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
   o.cg_max_iterations_finest = 0;
   o.image_edge_contrast = -0.01;
   o.image_edge_min_weight = 0.0;
+  o.guided_min_level_width_px = -1;
   const std::string problems = o.Problems();
+  EXPECT_NE(problems.find("guided_min_level_width_px"), std::string::npos);
   EXPECT_NE(problems.find("image_edge_contrast"), std::string::npos);
   EXPECT_NE(problems.find("image_edge_min_weight"), std::string::npos);
   EXPECT_NE(problems.find("smoothness"), std::string::npos);

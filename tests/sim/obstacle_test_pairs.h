@@ -33,15 +33,16 @@ struct ObstaclePair {
   RenderedFrame before, after;
   Eigen::Isometry3d X_C2C1;  ///< ground-truth motion of the camera between the views
   cv::Mat prior;             ///< the floor-prior flow under the odometry's motion
-  nav::DepthMap estimated;   ///< from our flow with default options
+  nav::DepthMap estimated;   ///< from our flow as the navigator runs it
 
   /// The floor seen from view 1.
   nav::FloorPlane floor() const { return nav::FloorPlane::FromCameraPose(before.X_WC); }
 };
 
-/// Depth from our flow (with the given options) on the pair.
-inline nav::DepthMap EstimateDepth(const ObstaclePair& pair,
-                                   const nav::LkHsFlowOptions& options = {}) {
+/// Depth from our flow (with the given options; by default those the navigator runs) on the pair.
+inline nav::DepthMap EstimateDepth(
+    const ObstaclePair& pair,
+    const nav::LkHsFlowOptions& options = nav::LkHsFlowOptions::ForNavigation()) {
   nav::LkHsFlow flow(options);
   const cv::Mat f = flow.Compute(pair.before.image, pair.after.image, &pair.prior);
   return nav::DepthFromFlow(f, pair.before.image, pair.camera, pair.X_C2C1);
