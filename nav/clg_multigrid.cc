@@ -78,6 +78,12 @@ std::size_t At(std::ptrdiff_t pw, int l, int k) {
   return static_cast<std::size_t>((l + 1) * pw + k + 1);
 }
 
+/// The pixels of a grid (the size of its passes, for ForRanges).
+template <typename Grid>
+std::size_t Pixels(const Grid& g) {
+  return static_cast<std::size_t>(g.w) * static_cast<std::size_t>(g.h);
+}
+
 /// v holds size zeros the first time; later calls of the same size keep its contents (whose
 /// ghosts are still 0: no pass writes them).
 void FitZeros(std::vector<float>& v, std::size_t size) {
@@ -109,21 +115,23 @@ void ClgMultigrid::Build(int w, int h, const float* d11, const float* d12, const
     FitZeros(lv.s12, lv.plane);
     FitZeros(lv.s22, lv.plane);
     // Ghost blocks are 0 (det 0) and keep a zero smoother; A is SPD, so no other det is.
-    for (int l = 0; l < lv.h; ++l) {
-      const std::size_t i0 = At(lv.pw, l, 0);
-      const float* __restrict a = lv.op.d11 + i0;
-      const float* __restrict b = lv.op.d12 + i0;
-      const float* __restrict c = lv.op.d22 + i0;
-      float* __restrict s11 = lv.s11.data() + i0;
-      float* __restrict s12 = lv.s12.data() + i0;
-      float* __restrict s22 = lv.s22.data() + i0;
-      for (int k = 0; k < lv.w; ++k) {
-        const float f = kSmootherDamping / (a[k] * c[k] - b[k] * b[k]);
-        s11[k] = f * c[k];
-        s12[k] = -f * b[k];
-        s22[k] = f * a[k];
+    ForRanges(lv.h, Pixels(lv), [&lv](int l_begin, int l_end) {
+      for (int l = l_begin; l < l_end; ++l) {
+        const std::size_t i0 = At(lv.pw, l, 0);
+        const float* __restrict a = lv.op.d11 + i0;
+        const float* __restrict b = lv.op.d12 + i0;
+        const float* __restrict c = lv.op.d22 + i0;
+        float* __restrict s11 = lv.s11.data() + i0;
+        float* __restrict s12 = lv.s12.data() + i0;
+        float* __restrict s22 = lv.s22.data() + i0;
+        for (int k = 0; k < lv.w; ++k) {
+          const float f = kSmootherDamping / (a[k] * c[k] - b[k] * b[k]);
+          s11[k] = f * c[k];
+          s12[k] = -f * b[k];
+          s22[k] = f * a[k];
+        }
       }
-    }
+    });
     FitZeros(lv.t, 2 * lv.plane);
     if (&lv != &fine) {
       FitZeros(lv.r, 2 * lv.plane);
@@ -148,23 +156,25 @@ void ClgMultigrid::Coarsen(const Level& f, Level& c) {
   // odd, the second row or column is the ghost one, whose blocks and weights are 0, and the
   // weights of the last fine column (to the right) and row (below) are 0 too: so the sums
   // below need no branches.
-  for (int L = 0; L < c.h; ++L) {
-    const std::size_t r0 = At(f.pw, 2 * L, 0), r1 = r0 + static_cast<std::size_t>(f.pw);
-    const std::size_t R = At(c.pw, L, 0);
-    for (int K = 0; K < c.w; ++K) {
-      const std::size_t a0 = r0 + 2 * static_cast<std::size_t>(K), a1 = a0 + 1;
-      const std::size_t b0 = r1 + 2 * static_cast<std::size_t>(K), b1 = b0 + 1;
-      const std::size_t I = R + static_cast<std::size_t>(K);
-      // Inner edges of the aggregate leave its diagonal (−2g for the ordered pairs); edges
-      // between aggregates add to the coarse edge weights.
-      const float inner = g * (f.op.er[a0] + f.op.er[b0] + f.op.ed[a0] + f.op.ed[a1]);
-      c.own_d11[I] = f.op.d11[a0] + f.op.d11[a1] + f.op.d11[b0] + f.op.d11[b1] - 2.0f * inner;
-      c.own_d22[I] = f.op.d22[a0] + f.op.d22[a1] + f.op.d22[b0] + f.op.d22[b1] - 2.0f * inner;
-      c.own_d12[I] = f.op.d12[a0] + f.op.d12[a1] + f.op.d12[b0] + f.op.d12[b1];
-      c.own_er[I] = g * (f.op.er[a1] + f.op.er[b1]);
-      c.own_ed[I] = g * (f.op.ed[b0] + f.op.ed[b1]);
+  ForRanges(c.h, Pixels(f), [&f, &c, g](int l_begin, int l_end) {
+    for (int L = l_begin; L < l_end; ++L) {
+      const std::size_t r0 = At(f.pw, 2 * L, 0), r1 = r0 + static_cast<std::size_t>(f.pw);
+      const std::size_t R = At(c.pw, L, 0);
+      for (int K = 0; K < c.w; ++K) {
+        const std::size_t a0 = r0 + 2 * static_cast<std::size_t>(K), a1 = a0 + 1;
+        const std::size_t b0 = r1 + 2 * static_cast<std::size_t>(K), b1 = b0 + 1;
+        const std::size_t I = R + static_cast<std::size_t>(K);
+        // Inner edges of the aggregate leave its diagonal (−2g for the ordered pairs); edges
+        // between aggregates add to the coarse edge weights.
+        const float inner = g * (f.op.er[a0] + f.op.er[b0] + f.op.ed[a0] + f.op.ed[a1]);
+        c.own_d11[I] = f.op.d11[a0] + f.op.d11[a1] + f.op.d11[b0] + f.op.d11[b1] - 2.0f * inner;
+        c.own_d22[I] = f.op.d22[a0] + f.op.d22[a1] + f.op.d22[b0] + f.op.d22[b1] - 2.0f * inner;
+        c.own_d12[I] = f.op.d12[a0] + f.op.d12[a1] + f.op.d12[b0] + f.op.d12[b1];
+        c.own_er[I] = g * (f.op.er[a1] + f.op.er[b1]);
+        c.own_ed[I] = g * (f.op.ed[b0] + f.op.ed[b1]);
+      }
     }
-  }
+  });
 }
 
 void ClgMultigrid::Apply(const float* r, float* z) { Cycle(0, r, z); }
@@ -172,6 +182,7 @@ void ClgMultigrid::Apply(const float* r, float* z) { Cycle(0, r, z); }
 void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
   Level& lv = levels_[k];
   const std::size_t n = lv.plane;
+  const std::size_t pixels = Pixels(lv);
   const float* ru = r;
   const float* rv = r + n;
   float* eu = e;
@@ -180,53 +191,76 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
   float* tv = lv.t.data() + n;
   // t = r − A·e over the interior (the ghosts of t stay 0).
   const auto residual = [&]() {
-    for (int l = 0; l < lv.h; ++l) {
-      const std::size_t i0 = At(lv.pw, l, 0);
-      if (lv.op.unit_weights) {
-        UnitResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
-                        lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0, tv + i0);
-      } else {
-        ResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0, lv.op.er + i0,
-                    lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0,
-                    tv + i0);
+    ForRanges(lv.h, pixels, [&](int l_begin, int l_end) {
+      for (int l = l_begin; l < l_end; ++l) {
+        const std::size_t i0 = At(lv.pw, l, 0);
+        if (lv.op.unit_weights) {
+          UnitResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
+                          lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0, tv + i0);
+        } else {
+          ResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
+                      lv.op.er + i0, lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, lv.pw,
+                      lv.w, tu + i0, tv + i0);
+        }
       }
-    }
+    });
   };
-  SmoothSet(lv.s11.data(), lv.s12.data(), lv.s22.data(), ru, rv, n, eu, ev);
+  // e = S·r (set) or e += S·t (add) over the whole plane, ghosts included (S is 0 there), in
+  // ranges of padded rows.
+  const auto smooth = [&](bool set) {
+    ForRanges(lv.h + 2, pixels, [&](int l_begin, int l_end) {
+      const std::size_t i = static_cast<std::size_t>(l_begin) * static_cast<std::size_t>(lv.pw);
+      const std::size_t len =
+          static_cast<std::size_t>(l_end - l_begin) * static_cast<std::size_t>(lv.pw);
+      const float* s11 = lv.s11.data() + i;
+      const float* s12 = lv.s12.data() + i;
+      const float* s22 = lv.s22.data() + i;
+      if (set) {
+        SmoothSet(s11, s12, s22, ru + i, rv + i, len, eu + i, ev + i);
+      } else {
+        SmoothAdd(s11, s12, s22, tu + i, tv + i, len, eu + i, ev + i);
+      }
+    });
+  };
+  smooth(true);
   if (k + 1 == levels_.size()) {
     for (int sweep = 1; sweep < kCoarsestSweeps; ++sweep) {
       residual();
-      SmoothAdd(lv.s11.data(), lv.s12.data(), lv.s22.data(), tu, tv, n, eu, ev);
+      smooth(false);
     }
     return;
   }
   residual();
   Level& c = levels_[k + 1];
   // Restriction Pᵀ: each coarse pixel sums its aggregate (1 to 4 fine pixels).
-  for (int L = 0; L < c.h; ++L) {
-    const int l0 = 2 * L, l1 = std::min(2 * L + 1, lv.h - 1);
-    const float row_factor = l1 == l0 ? 0.0f : 1.0f;
-    for (std::size_t o : {std::size_t{0}, n}) {
-      const float* t0 = lv.t.data() + o + At(lv.pw, l0, 0);
-      const float* t1 = lv.t.data() + o + At(lv.pw, l1, 0);
-      float* rc = c.r.data() + (o == 0 ? 0 : c.plane) + At(c.pw, L, 0);
-      for (int K = 0; K < c.w; ++K) {
-        // t of the ghost column right of the grid is 0, so an odd width needs no branch.
-        rc[K] = t0[2 * K] + t0[2 * K + 1] + row_factor * (t1[2 * K] + t1[2 * K + 1]);
+  ForRanges(c.h, pixels, [&](int l_begin, int l_end) {
+    for (int L = l_begin; L < l_end; ++L) {
+      const int l0 = 2 * L, l1 = std::min(2 * L + 1, lv.h - 1);
+      const float row_factor = l1 == l0 ? 0.0f : 1.0f;
+      for (std::size_t o : {std::size_t{0}, n}) {
+        const float* t0 = lv.t.data() + o + At(lv.pw, l0, 0);
+        const float* t1 = lv.t.data() + o + At(lv.pw, l1, 0);
+        float* rc = c.r.data() + (o == 0 ? 0 : c.plane) + At(c.pw, L, 0);
+        for (int K = 0; K < c.w; ++K) {
+          // t of the ghost column right of the grid is 0, so an odd width needs no branch.
+          rc[K] = t0[2 * K] + t0[2 * K + 1] + row_factor * (t1[2 * K] + t1[2 * K + 1]);
+        }
       }
     }
-  }
+  });
   Cycle(k + 1, c.r.data(), c.e.data());
   // Prolongation P: each fine pixel adds its aggregate's correction.
-  for (int l = 0; l < lv.h; ++l) {
-    for (std::size_t o : {std::size_t{0}, n}) {
-      float* ef = e + o + At(lv.pw, l, 0);
-      const float* ec = c.e.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l / 2, 0);
-      ProlongRow(ec, lv.w, ef);
+  ForRanges(lv.h, pixels, [&](int l_begin, int l_end) {
+    for (int l = l_begin; l < l_end; ++l) {
+      for (std::size_t o : {std::size_t{0}, n}) {
+        float* ef = e + o + At(lv.pw, l, 0);
+        const float* ec = c.e.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l / 2, 0);
+        ProlongRow(ec, lv.w, ef);
+      }
     }
-  }
+  });
   residual();
-  SmoothAdd(lv.s11.data(), lv.s12.data(), lv.s22.data(), tu, tv, n, eu, ev);
+  smooth(false);
 }
 
 }  // namespace fbn::nav

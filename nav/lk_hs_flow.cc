@@ -29,21 +29,46 @@ cv::Mat DerivativeKernelX() {
   return (cv::Mat_<float>(1, 5) << 1.0f / 12, -8.0f / 12, 0.0f, 8.0f / 12, -1.0f / 12);
 }
 
+/// Calls op(rows) on ranges of the rows of a rows × cols image on OpenCV's threads (ForRanges).
+/// Also for OpenCV's filters applied to a range of rows (an ROI): they read the rows beyond the
+/// range from the whole image and replicate only its true border, so each row comes out as the
+/// filter gives it on the whole image.
+template <typename Op>
+void ForRowRanges(int rows, int cols, const Op& op) {
+  ForRanges(rows, static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols),
+            [&op](int l_begin, int l_end) { op(cv::Range(l_begin, l_end)); });
+}
+
 void Derivatives(const cv::Mat& image, cv::Mat& dx, cv::Mat& dy) {
   const cv::Mat kx = DerivativeKernelX();
+  const cv::Mat ky = kx.t();
+  dx.create(image.size(), CV_32F);
+  dy.create(image.size(), CV_32F);
   // filter2D correlates: out(k) = Σ kernel(j)·in(k + j − 2), so this is (I(k−2) − 8 I(k−1) +
   // 8 I(k+1) − I(k+2))/12.
-  cv::filter2D(image, dx, CV_32F, kx, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
-  cv::filter2D(image, dy, CV_32F, kx.t(), cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  ForRowRanges(image.rows, image.cols, [&](const cv::Range& rows) {
+    cv::Mat dx_rows = dx.rowRange(rows), dy_rows = dy.rowRange(rows);
+    cv::filter2D(image.rowRange(rows), dx_rows, CV_32F, kx, cv::Point(-1, -1), 0.0,
+                 cv::BORDER_REPLICATE);
+    cv::filter2D(image.rowRange(rows), dy_rows, CV_32F, ky, cv::Point(-1, -1), 0.0,
+                 cv::BORDER_REPLICATE);
+  });
 }
 
 /// Gaussian kernels are truncated at this many σ (OpenCV's default for float images is 4).
 constexpr double kGaussianSupport_sigma = 3.0;
 
-void GaussianIfAny(cv::Mat& m, double sigma_px) {
-  if (sigma_px <= 0.0) return;
+/// m smoothed by a Gaussian of σ = sigma_px (a new matrix), or m itself for sigma_px ≤ 0.
+cv::Mat Gaussian(const cv::Mat& m, double sigma_px) {
+  if (sigma_px <= 0.0) return m;
   const int side = 2 * static_cast<int>(std::ceil(kGaussianSupport_sigma * sigma_px)) + 1;
-  cv::GaussianBlur(m, m, cv::Size(side, side), sigma_px, sigma_px, cv::BORDER_REPLICATE);
+  cv::Mat out(m.size(), m.type());
+  ForRowRanges(m.rows, m.cols * m.channels(), [&](const cv::Range& rows) {
+    cv::Mat out_rows = out.rowRange(rows);
+    cv::GaussianBlur(m.rowRange(rows), out_rows, cv::Size(side, side), sigma_px, sigma_px,
+                     cv::BORDER_REPLICATE);
+  });
+  return out;
 }
 
 /// Image 2 sampled at x + w (bilinear) and the mask of pixels whose x + w lies inside.
@@ -52,22 +77,27 @@ void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& wa
   const int w = image2.cols, h = image2.rows;
   cv::Mat map_x(h, w, CV_32FC1), map_y(h, w, CV_32FC1);
   valid.create(h, w, CV_8UC1);
-  for (int l = 0; l < h; ++l) {
-    const float* pu = u.ptr<float>(l);
-    const float* pv = v.ptr<float>(l);
-    float* mx = map_x.ptr<float>(l);
-    float* my = map_y.ptr<float>(l);
-    unsigned char* ok = valid.ptr<unsigned char>(l);
-    for (int k = 0; k < w; ++k) {
-      mx[k] = static_cast<float>(k) + pu[k];
-      my[k] = static_cast<float>(l) + pv[k];
-      ok[k] = (mx[k] >= 0.0f && mx[k] <= static_cast<float>(w - 1) && my[k] >= 0.0f &&
-               my[k] <= static_cast<float>(h - 1))
-                  ? 1
-                  : 0;
+  warped.create(h, w, image2.type());
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    for (int l = rows.start; l < rows.end; ++l) {
+      const float* pu = u.ptr<float>(l);
+      const float* pv = v.ptr<float>(l);
+      float* mx = map_x.ptr<float>(l);
+      float* my = map_y.ptr<float>(l);
+      unsigned char* ok = valid.ptr<unsigned char>(l);
+      for (int k = 0; k < w; ++k) {
+        mx[k] = static_cast<float>(k) + pu[k];
+        my[k] = static_cast<float>(l) + pv[k];
+        ok[k] = (mx[k] >= 0.0f && mx[k] <= static_cast<float>(w - 1) && my[k] >= 0.0f &&
+                 my[k] <= static_cast<float>(h - 1))
+                    ? 1
+                    : 0;
+      }
     }
-  }
-  cv::remap(image2, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::Mat warped_rows = warped.rowRange(rows);
+    cv::remap(image2, warped_rows, map_x.rowRange(rows), map_y.rowRange(rows), cv::INTER_LINEAR,
+              cv::BORDER_REPLICATE);
+  });
 }
 
 /// Σ over 4-neighbour edges of g_ij ψ(‖w_i − w_j‖²): ψ(s²) = 2ε²(√(1 + s²/ε²) − 1) for ε > 0,
@@ -80,18 +110,26 @@ double EdgeSum(const cv::Mat& u, const cv::Mat& v, double epsilon, const EdgeWei
     if (epsilon <= 0.0) return d2;
     return 2.0f * e2 * ((1.0f + d2 / e2).sqrt() - 1.0f);
   };
+  // Per row the float sums across and down, added into a double in row order below.
+  std::vector<float> sums(2 * static_cast<std::size_t>(h), 0.0f);
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    for (int l = rows.start; l < rows.end; ++l) {
+      float* row_sums = sums.data() + 2 * static_cast<std::size_t>(l);
+      const Row pu(u.ptr<float>(l), w), pv(v.ptr<float>(l), w);
+      const Eigen::ArrayXf dr = psi((pu.tail(w - 1) - pu.head(w - 1)).square() +
+                                    (pv.tail(w - 1) - pv.head(w - 1)).square());
+      row_sums[0] = g.empty() ? dr.sum() : (dr * Row(g.right.ptr<float>(l), w - 1)).sum();
+      if (l + 1 < h) {
+        const Row bu(u.ptr<float>(l + 1), w), bv(v.ptr<float>(l + 1), w);
+        const Eigen::ArrayXf dd = psi((bu - pu).square() + (bv - pv).square());
+        row_sums[1] = g.empty() ? dd.sum() : (dd * Row(g.down.ptr<float>(l), w)).sum();
+      }
+    }
+  });
   double sum = 0.0;
   for (int l = 0; l < h; ++l) {
-    const Row pu(u.ptr<float>(l), w), pv(v.ptr<float>(l), w);
-    const Eigen::ArrayXf dr = psi((pu.tail(w - 1) - pu.head(w - 1)).square() +
-                                  (pv.tail(w - 1) - pv.head(w - 1)).square());
-    sum +=
-        static_cast<double>(g.empty() ? dr.sum() : (dr * Row(g.right.ptr<float>(l), w - 1)).sum());
-    if (l + 1 < h) {
-      const Row bu(u.ptr<float>(l + 1), w), bv(v.ptr<float>(l + 1), w);
-      const Eigen::ArrayXf dd = psi((bu - pu).square() + (bv - pv).square());
-      sum += static_cast<double>(g.empty() ? dd.sum() : (dd * Row(g.down.ptr<float>(l), w)).sum());
-    }
+    sum += static_cast<double>(sums[2 * static_cast<std::size_t>(l)]);
+    if (l + 1 < h) sum += static_cast<double>(sums[2 * static_cast<std::size_t>(l) + 1]);
   }
   return sum;
 }
@@ -143,26 +181,28 @@ void SmoothnessWeights(const cv::Mat& u, const cv::Mat& v, double epsilon, const
   right = cv::Mat::zeros(h, w, CV_32FC1);
   down = cv::Mat::zeros(h, w, CV_32FC1);
   const float e2 = static_cast<float>(epsilon * epsilon), e = static_cast<float>(epsilon);
-  for (int l = 0; l < h; ++l) {
-    const float* pu = u.ptr<float>(l);
-    const float* pv = v.ptr<float>(l);
-    const float* bu = l + 1 < h ? u.ptr<float>(l + 1) : nullptr;
-    const float* bv = l + 1 < h ? v.ptr<float>(l + 1) : nullptr;
-    float* r = right.ptr<float>(l);
-    float* d = down.ptr<float>(l);
-    const float* gr = g.empty() ? nullptr : g.right.ptr<float>(l);
-    const float* gd = g.empty() ? nullptr : g.down.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      if (k + 1 < w) {
-        const float du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
-        r[k] = (gr != nullptr ? gr[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
-      }
-      if (bu != nullptr) {
-        const float du = bu[k] - pu[k], dv = bv[k] - pv[k];
-        d[k] = (gd != nullptr ? gd[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    for (int l = rows.start; l < rows.end; ++l) {
+      const float* pu = u.ptr<float>(l);
+      const float* pv = v.ptr<float>(l);
+      const float* bu = l + 1 < h ? u.ptr<float>(l + 1) : nullptr;
+      const float* bv = l + 1 < h ? v.ptr<float>(l + 1) : nullptr;
+      float* r = right.ptr<float>(l);
+      float* d = down.ptr<float>(l);
+      const float* gr = g.empty() ? nullptr : g.right.ptr<float>(l);
+      const float* gd = g.empty() ? nullptr : g.down.ptr<float>(l);
+      for (int k = 0; k < w; ++k) {
+        if (k + 1 < w) {
+          const float du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
+          r[k] = (gr != nullptr ? gr[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
+        }
+        if (bu != nullptr) {
+          const float du = bu[k] - pu[k], dv = bv[k] - pv[k];
+          d[k] = (gd != nullptr ? gd[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
+        }
       }
     }
-  }
+  });
 }
 
 /// The matrix-free operator on interleaved vectors.
@@ -371,41 +411,50 @@ ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, co
                          const cv::Mat& u, const cv::Mat& v, double window_sigma_px, double alpha,
                          double smoothness_epsilon, const EdgeWeights& image_weights) {
   const int w = image1.cols, h = image1.rows;
-  cv::Mat mean;
-  cv::addWeighted(image1, 0.5, image2_warped, 0.5, 0.0, mean);
+  cv::Mat mean(h, w, CV_32FC1);
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    cv::Mat mean_rows = mean.rowRange(rows);
+    cv::addWeighted(image1.rowRange(rows), 0.5, image2_warped.rowRange(rows), 0.5, 0.0, mean_rows);
+  });
   cv::Mat ix, iy;
   Derivatives(mean, ix, iy);
   // The products ∇I ∇Iᵀ and ∇I I_t in one pass, 0 where x + w leaves image 2: (j11, j12, j22,
   // j13) interleaved, so that one Gaussian pass smooths all four, and j23.
   cv::Mat j4(h, w, CV_32FC4), j23(h, w, CV_32FC1);
-  for (int l = 0; l < h; ++l) {
-    const float* __restrict i1 = image1.ptr<float>(l);
-    const float* __restrict i2 = image2_warped.ptr<float>(l);
-    const unsigned char* __restrict ok = valid.ptr<unsigned char>(l);
-    const float* __restrict dx = ix.ptr<float>(l);
-    const float* __restrict dy = iy.ptr<float>(l);
-    float* __restrict out4 = j4.ptr<float>(l);
-    float* __restrict out1 = j23.ptr<float>(l);
-    for (int k = 0; k < w; ++k) {
-      const float m = ok[k] != 0 ? 1.0f : 0.0f;
-      const float gx = m * dx[k], gy = m * dy[k], gt = m * (i2[k] - i1[k]);
-      out4[4 * k] = gx * gx;
-      out4[4 * k + 1] = gx * gy;
-      out4[4 * k + 2] = gy * gy;
-      out4[4 * k + 3] = gx * gt;
-      out1[k] = gy * gt;
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    for (int l = rows.start; l < rows.end; ++l) {
+      const float* __restrict i1 = image1.ptr<float>(l);
+      const float* __restrict i2 = image2_warped.ptr<float>(l);
+      const unsigned char* __restrict ok = valid.ptr<unsigned char>(l);
+      const float* __restrict dx = ix.ptr<float>(l);
+      const float* __restrict dy = iy.ptr<float>(l);
+      float* __restrict out4 = j4.ptr<float>(l);
+      float* __restrict out1 = j23.ptr<float>(l);
+      for (int k = 0; k < w; ++k) {
+        const float m = ok[k] != 0 ? 1.0f : 0.0f;
+        const float gx = m * dx[k], gy = m * dy[k], gt = m * (i2[k] - i1[k]);
+        out4[4 * k] = gx * gx;
+        out4[4 * k + 1] = gx * gy;
+        out4[4 * k + 2] = gy * gy;
+        out4[4 * k + 3] = gx * gt;
+        out1[k] = gy * gt;
+      }
     }
-  }
-  GaussianIfAny(j4, window_sigma_px);
-  GaussianIfAny(j23, window_sigma_px);
+  });
+  j4 = Gaussian(j4, window_sigma_px);
   ClgSystem s;
-  std::vector<cv::Mat> planes;
-  cv::split(j4, planes);
+  s.j23 = Gaussian(j23, window_sigma_px);
+  cv::Mat planes[4];
+  for (cv::Mat& plane : planes) plane.create(h, w, CV_32FC1);
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    cv::Mat plane_rows[4];
+    for (int c = 0; c < 4; ++c) plane_rows[c] = planes[c].rowRange(rows);
+    cv::split(j4.rowRange(rows), plane_rows);
+  });
   s.j11 = planes[0];
   s.j12 = planes[1];
   s.j22 = planes[2];
   s.j13 = planes[3];
-  s.j23 = j23;
   s.u = u.isContinuous() ? u : u.clone();
   s.v = v.isContinuous() ? v : v.clone();
   s.alpha = alpha;
@@ -467,41 +516,55 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   float* __restrict er = ws.er.data();
   float* __restrict ed = ws.ed.data();
   const bool weighted = !system.edge_right.empty() || !system.edge_down.empty();
-  for (int l = 0; l < h; ++l) {
-    float* er_row = er + at(l);
-    float* ed_row = ed + at(l);
-    const float* right = system.edge_right.empty() ? nullptr : system.edge_right.ptr<float>(l);
-    const float* down = system.edge_down.empty() ? nullptr : system.edge_down.ptr<float>(l);
-    for (int k = 0; k + 1 < w; ++k) er_row[k] = right != nullptr ? right[k] : 1.0f;
-    if (l + 1 < h) {
-      for (int k = 0; k < w; ++k) ed_row[k] = down != nullptr ? down[k] : 1.0f;
-    }
-  }
+  const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   // The current flow w in the padded layout (in x, zeroed again below), for b = −b_ρ − α L w.
   float* __restrict x = ws.x.data();
-  for (int l = 0; l < h; ++l) {
-    std::copy_n(system.u.ptr<float>(l), w, x + at(l));
-    std::copy_n(system.v.ptr<float>(l), w, x + plane + at(l));
-  }
-  for (int l = 0; l < h; ++l) {
-    const std::size_t i0 = at(l);
-    SystemRow(system.j11.ptr<float>(l), system.j12.ptr<float>(l), system.j22.ptr<float>(l),
-              system.j13.ptr<float>(l), system.j23.ptr<float>(l), x + i0, x + plane + i0, er + i0,
-              ed + i0, alpha, pw, w, ws.a11.data() + i0, ws.a12.data() + i0, ws.a22.data() + i0,
-              ws.b.data() + i0, ws.b.data() + plane + i0);
-  }
-  std::fill(ws.x.begin(), ws.x.end(), 0.0f);
+  ForRanges(h, pixels, [&](int l_begin, int l_end) {
+    for (int l = l_begin; l < l_end; ++l) {
+      float* er_row = er + at(l);
+      float* ed_row = ed + at(l);
+      const float* right = system.edge_right.empty() ? nullptr : system.edge_right.ptr<float>(l);
+      const float* down = system.edge_down.empty() ? nullptr : system.edge_down.ptr<float>(l);
+      for (int k = 0; k + 1 < w; ++k) er_row[k] = right != nullptr ? right[k] : 1.0f;
+      if (l + 1 < h) {
+        for (int k = 0; k < w; ++k) ed_row[k] = down != nullptr ? down[k] : 1.0f;
+      }
+      std::copy_n(system.u.ptr<float>(l), w, x + at(l));
+      std::copy_n(system.v.ptr<float>(l), w, x + plane + at(l));
+    }
+  });
+  // The blocks, b, and r = b (the residual of dw = 0).
+  ForRanges(h, pixels, [&](int l_begin, int l_end) {
+    for (int l = l_begin; l < l_end; ++l) {
+      const std::size_t i0 = at(l);
+      float* bu = ws.b.data() + i0;
+      float* bv = ws.b.data() + plane + i0;
+      SystemRow(system.j11.ptr<float>(l), system.j12.ptr<float>(l), system.j22.ptr<float>(l),
+                system.j13.ptr<float>(l), system.j23.ptr<float>(l), x + i0, x + plane + i0, er + i0,
+                ed + i0, alpha, pw, w, ws.a11.data() + i0, ws.a12.data() + i0, ws.a22.data() + i0,
+                bu, bv);
+      std::copy_n(bu, w, ws.r.data() + i0);
+      std::copy_n(bv, w, ws.r.data() + plane + i0);
+    }
+  });
+  ForRanges(h, pixels, [&](int l_begin, int l_end) {
+    for (int l = l_begin; l < l_end; ++l) {
+      std::fill_n(x + at(l), w, 0.0f);
+      std::fill_n(x + plane + at(l), w, 0.0f);
+    }
+  });
   if (multigrid) {
     ws.multigrid.Build(w, h, ws.a11.data(), ws.a12.data(), ws.a22.data(), er, ed, alpha, !weighted);
   } else {
-    for (int l = 0; l < h; ++l) {
-      const std::size_t i0 = at(l);
-      InvertBlocks(ws.a11.data() + i0, ws.a12.data() + i0, ws.a22.data() + i0, w,
-                   ws.i11.data() + i0, ws.i12.data() + i0, ws.i22.data() + i0);
-    }
+    ForRanges(h, pixels, [&](int l_begin, int l_end) {
+      for (int l = l_begin; l < l_end; ++l) {
+        const std::size_t i0 = at(l);
+        InvertBlocks(ws.a11.data() + i0, ws.a12.data() + i0, ws.a22.data() + i0, w,
+                     ws.i11.data() + i0, ws.i12.data() + i0, ws.i22.data() + i0);
+      }
+    });
   }
   const std::vector<float>& b = ws.b;
-  ws.r = b;
   float* __restrict r = ws.r.data();
   float* __restrict z = ws.z.data();
   float* __restrict p = ws.p.data();
@@ -511,6 +574,15 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   const float* __restrict i22 = ws.i22.data();
   using ConstRow = Eigen::Map<const Eigen::VectorXf>;
   using Row = Eigen::Map<Eigen::VectorXf>;
+  // The dot products are float sums per row (or per block of update_x_r_z) added into a double
+  // in order: the partial sums are kept per row, so the ranges of a parallel pass may run in any
+  // order and the result is the serial one.
+  constexpr std::size_t kBlock = 512;
+  const std::size_t blocks = (plane + kBlock - 1) / kBlock;
+  FitZeros(ws.partial_a, std::max(static_cast<std::size_t>(h), blocks));
+  FitZeros(ws.partial_b, blocks);
+  float* partial_a = ws.partial_a.data();
+  float* partial_b = ws.partial_b.data();
   // p ← z + β·p on padded row l of both planes (β = 0: p ← z).
   const auto update_p = [&](int l, float beta) {
     const std::size_t i0 = at(l);
@@ -518,12 +590,12 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       Row(p + o, w) = ConstRow(z + o, w) + beta * ConstRow(p + o, w);
     }
   };
-  // p ← z + β·p and q = A·p, row by row, p one row ahead of q; returns p·q.
-  const auto update_p_and_apply = [&](float beta) {
-    double pq = 0.0;
-    update_p(0, beta);
-    for (int l = 0; l < h; ++l) {
-      if (l + 1 < h) update_p(l + 1, beta);
+  // q = A·p on rows [l_begin, l_end), p·q of each row into partial_a; p is updated one row
+  // ahead of q, so the rows l_begin and l_end − 1 of p must have been updated already (a range
+  // reads p one row beyond each end, which its neighbours update).
+  const auto apply_rows = [&](int l_begin, int l_end, float beta) {
+    for (int l = l_begin; l < l_end; ++l) {
+      if (l + 1 < l_end - 1) update_p(l + 1, beta);
       const std::size_t i0 = at(l);
       const float* pu = p + i0;
       const float* pv = p + plane + i0;
@@ -537,30 +609,55 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       } else {
         UnitRow(pu, pv, d1, d2, o, alpha, pw, w, qu, qv);
       }
-      pq += static_cast<double>(ConstRow(pu, w).dot(ConstRow(qu, w)) +
-                                ConstRow(pv, w).dot(ConstRow(qv, w)));
+      partial_a[l] = ConstRow(pu, w).dot(ConstRow(qu, w)) + ConstRow(pv, w).dot(ConstRow(qv, w));
     }
+  };
+  // p ← z + β·p and q = A·p; returns p·q. The rows that end the ranges are updated first, the
+  // others by each range as it goes.
+  const int apply_ranges =
+      pixels >= kParallelMinPixels ? std::min(h, cv::getNumThreads() * kRangesPerThread) : 1;
+  const auto range_begin = [&](int i) {
+    return static_cast<int>(static_cast<long long>(h) * i / apply_ranges);
+  };
+  const auto update_p_and_apply = [&](float beta) {
+    for (int i = 0; i < apply_ranges; ++i) {
+      const int l_begin = range_begin(i), l_end = range_begin(i + 1);
+      if (l_end <= l_begin) continue;
+      update_p(l_begin, beta);
+      if (l_end - 1 > l_begin) update_p(l_end - 1, beta);
+    }
+    ForRanges(apply_ranges, pixels, [&](int i_begin, int i_end) {
+      for (int i = i_begin; i < i_end; ++i) apply_rows(range_begin(i), range_begin(i + 1), beta);
+    });
+    double pq = 0.0;
+    for (int l = 0; l < h; ++l) pq += static_cast<double>(partial_a[l]);
     return pq;
   };
   // x ← x + s·p, r ← r − s·q, z = M⁻¹·r, in blocks that stay in cache; returns (r·r, r·z).
   const auto update_x_r_z = [&](float step) {
-    double rr = 0.0, rz = 0.0;
-    constexpr std::size_t kBlock = 512;
-    for (std::size_t i0 = 0; i0 < plane; i0 += kBlock) {
-      const Eigen::Index len = static_cast<Eigen::Index>(std::min(kBlock, plane - i0));
-      for (const std::size_t o : {i0, plane + i0}) {
-        Row(x + o, len) += step * ConstRow(p + o, len);
-        Row(r + o, len) -= step * ConstRow(q + o, len);
+    ForRanges(static_cast<int>(blocks), pixels, [&](int j_begin, int j_end) {
+      for (int j = j_begin; j < j_end; ++j) {
+        const std::size_t i0 = static_cast<std::size_t>(j) * kBlock;
+        const Eigen::Index len = static_cast<Eigen::Index>(std::min(kBlock, plane - i0));
+        for (const std::size_t o : {i0, plane + i0}) {
+          Row(x + o, len) += step * ConstRow(p + o, len);
+          Row(r + o, len) -= step * ConstRow(q + o, len);
+        }
+        const float* ru = r + i0;
+        const float* rv = r + plane + i0;
+        partial_a[j] = ConstRow(ru, len).squaredNorm() + ConstRow(rv, len).squaredNorm();
+        if (multigrid) continue;
+        float* zu = z + i0;
+        float* zv = z + plane + i0;
+        BlockInverse(i11 + i0, i12 + i0, i22 + i0, ru, rv, len, zu, zv);
+        partial_b[j] =
+            ConstRow(ru, len).dot(ConstRow(zu, len)) + ConstRow(rv, len).dot(ConstRow(zv, len));
       }
-      const float* ru = r + i0;
-      const float* rv = r + plane + i0;
-      rr += static_cast<double>(ConstRow(ru, len).squaredNorm() + ConstRow(rv, len).squaredNorm());
-      if (multigrid) continue;
-      float* zu = z + i0;
-      float* zv = z + plane + i0;
-      BlockInverse(i11 + i0, i12 + i0, i22 + i0, ru, rv, len, zu, zv);
-      rz += static_cast<double>(ConstRow(ru, len).dot(ConstRow(zu, len)) +
-                                ConstRow(rv, len).dot(ConstRow(zv, len)));
+    });
+    double rr = 0.0, rz = 0.0;
+    for (std::size_t j = 0; j < blocks; ++j) {
+      rr += static_cast<double>(partial_a[j]);
+      if (!multigrid) rz += static_cast<double>(partial_b[j]);
     }
     if (multigrid) {
       ws.multigrid.Apply(r, z);
@@ -597,10 +694,12 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   result.relative_residual = b_norm > 0.0 ? r_norm / b_norm : 0.0;
   du.create(h, w, CV_32FC1);
   dv.create(h, w, CV_32FC1);
-  for (int l = 0; l < h; ++l) {
-    std::copy_n(x + at(l), w, du.ptr<float>(l));
-    std::copy_n(x + plane + at(l), w, dv.ptr<float>(l));
-  }
+  ForRanges(h, pixels, [&](int l_begin, int l_end) {
+    for (int l = l_begin; l < l_end; ++l) {
+      std::copy_n(x + at(l), w, du.ptr<float>(l));
+      std::copy_n(x + plane + at(l), w, dv.ptr<float>(l));
+    }
+  });
   return result;
 }
 
@@ -612,22 +711,40 @@ double WarpedFlowEnergy(const cv::Mat& image1, const cv::Mat& image2_warped, con
                         const EdgeWeights& image_weights) {
   using Row = Eigen::Map<const Eigen::ArrayXf>;
   const int w = image1.cols, h = image1.rows;
-  std::vector<float> diff(static_cast<std::size_t>(w));
   const bool plain = smoothness_epsilon <= 0.0 && image_weights.empty();
+  // Per row the float sums: the data term, then u across, u down, v across, v down; added into
+  // doubles in row order below, as one pass over the rows would.
+  constexpr int kSums = 5;
+  std::vector<float> sums(static_cast<std::size_t>(kSums) * static_cast<std::size_t>(h), 0.0f);
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    std::vector<float> diff(static_cast<std::size_t>(w));
+    for (int l = rows.start; l < rows.end; ++l) {
+      float* row_sums = sums.data() + static_cast<std::size_t>(kSums) * static_cast<std::size_t>(l);
+      const float* i1 = image1.ptr<float>(l);
+      const float* i2 = image2_warped.ptr<float>(l);
+      const unsigned char* ok = valid.ptr<unsigned char>(l);
+      for (int k = 0; k < w; ++k)
+        diff[static_cast<std::size_t>(k)] = ok[k] != 0 ? i2[k] - i1[k] : 0.0f;
+      row_sums[0] = Row(diff.data(), w).square().sum();
+      if (!plain) continue;
+      int c = 1;
+      for (const cv::Mat* m : {&u, &v}) {
+        const Row row(m->ptr<float>(l), w);
+        row_sums[c++] = (row.tail(w - 1) - row.head(w - 1)).square().sum();
+        if (l + 1 < h) row_sums[c] = (Row(m->ptr<float>(l + 1), w) - row).square().sum();
+        ++c;
+      }
+    }
+  });
   double data = 0.0, smooth = 0.0;
   for (int l = 0; l < h; ++l) {
-    const float* i1 = image1.ptr<float>(l);
-    const float* i2 = image2_warped.ptr<float>(l);
-    const unsigned char* ok = valid.ptr<unsigned char>(l);
-    for (int k = 0; k < w; ++k)
-      diff[static_cast<std::size_t>(k)] = ok[k] != 0 ? i2[k] - i1[k] : 0.0f;
-    data += static_cast<double>(Row(diff.data(), w).square().sum());
+    const float* row_sums =
+        sums.data() + static_cast<std::size_t>(kSums) * static_cast<std::size_t>(l);
+    data += static_cast<double>(row_sums[0]);
     if (!plain) continue;
-    for (const cv::Mat* m : {&u, &v}) {
-      const Row row(m->ptr<float>(l), w);
-      smooth += static_cast<double>((row.tail(w - 1) - row.head(w - 1)).square().sum());
-      if (l + 1 < h)
-        smooth += static_cast<double>((Row(m->ptr<float>(l + 1), w) - row).square().sum());
+    for (int c = 1; c < kSums; c += 2) {
+      smooth += static_cast<double>(row_sums[c]);
+      if (l + 1 < h) smooth += static_cast<double>(row_sums[c + 1]);
     }
   }
   if (!plain) smooth = EdgeSum(u, v, smoothness_epsilon, image_weights);
@@ -656,15 +773,17 @@ EdgeWeights ImageEdgeWeights(const cv::Mat& image, double contrast, double min_w
   g.down = cv::Mat::zeros(h, w, CV_32FC1);
   const float scale = static_cast<float>(-1.0 / (contrast * contrast));
   const float least = static_cast<float>(min_weight);
-  for (int l = 0; l < h; ++l) {
-    const Row row(image.ptr<float>(l), w);
-    OutRow(g.right.ptr<float>(l), w - 1) =
-        ((row.tail(w - 1) - row.head(w - 1)).square() * scale).exp().max(least);
-    if (l + 1 < h) {
-      OutRow(g.down.ptr<float>(l), w) =
-          ((Row(image.ptr<float>(l + 1), w) - row).square() * scale).exp().max(least);
+  ForRowRanges(h, w, [&](const cv::Range& rows) {
+    for (int l = rows.start; l < rows.end; ++l) {
+      const Row row(image.ptr<float>(l), w);
+      OutRow(g.right.ptr<float>(l), w - 1) =
+          ((row.tail(w - 1) - row.head(w - 1)).square() * scale).exp().max(least);
+      if (l + 1 < h) {
+        OutRow(g.down.ptr<float>(l), w) =
+            ((Row(image.ptr<float>(l + 1), w) - row).square() * scale).exp().max(least);
+      }
     }
-  }
+  });
   return g;
 }
 
@@ -675,8 +794,8 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
   report_ = {};
   const LkHsFlowOptions& o = options_;
   std::vector<cv::Mat> pyr1{ToUnitFloat(image1)}, pyr2{ToUnitFloat(image2)};
-  GaussianIfAny(pyr1[0], o.presmoothing_sigma_px);
-  GaussianIfAny(pyr2[0], o.presmoothing_sigma_px);
+  pyr1[0] = Gaussian(pyr1[0], o.presmoothing_sigma_px);
+  pyr2[0] = Gaussian(pyr2[0], o.presmoothing_sigma_px);
   const double blur_px =
       kPyramidBlurBase_px * std::sqrt(1.0 / (o.scale_factor * o.scale_factor) - 1.0);
   for (int level = 1; level < o.pyramid_levels; ++level) {
@@ -684,8 +803,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
                         static_cast<int>(std::lround(pyr1.back().rows * o.scale_factor)));
     if (std::min(size.width, size.height) < kMinPyramidSide_px) break;
     for (std::vector<cv::Mat>* pyr : {&pyr1, &pyr2}) {
-      cv::Mat blurred = pyr->back().clone();
-      GaussianIfAny(blurred, blur_px);
+      const cv::Mat blurred = Gaussian(pyr->back(), blur_px);
       cv::Mat down;
       cv::resize(blurred, down, size, 0, 0, cv::INTER_LINEAR);
       pyr->push_back(down);

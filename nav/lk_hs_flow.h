@@ -123,6 +123,8 @@ struct LkHsFlowReport {
 /// faulted in) per warp; contents are scratch.
 struct ClgWorkspace {
   std::vector<float> a11, a22, a12, i11, i12, i22, er, ed, b, x, r, z, p, q;
+  /// Per-row (or per-block) float sums of the dot products, added in order afterwards.
+  std::vector<float> partial_a, partial_b;
   ClgMultigrid multigrid;
 };
 

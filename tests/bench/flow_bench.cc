@@ -2,7 +2,8 @@
 // paper's room (scenes/paper_room.yaml, the 5 cm sideways move, sensor noise on), one thread,
 // at 320×240 and 640×480: time per pair, and accuracy against the exact flow as counters (mean
 // and median EPE over visible pixels, median EPE on the floor, the textureless walls' share of
-// the mean). docs/flow.md records a run.
+// the mean). BM_FlowThreads times our flow on 1 and 2 of OpenCV's threads (wall time).
+// docs/flow.md records a run.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -89,6 +90,29 @@ BENCHMARK(BM_Flow)
     ->ArgNames({"method", "w", "h"})
     ->ArgsProduct({{0, 1, 2, 3, 4}, {320}, {240}})
     ->ArgsProduct({{0, 1, 2, 3, 4}, {640}, {480}})
+    ->Unit(benchmark::kMillisecond);
+
+// Our flow with the floor prior on OpenCV's threads (the navigation cycle's setting): wall time
+// per pair; the flow is the same bytes for every thread count.
+void BM_FlowThreads(benchmark::State& state) {
+  const int threads_before = cv::getNumThreads();
+  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const Pair& pair =
+      RenderedPair(static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+  const auto estimator = nav::MakeFlowEstimator("fbn");
+  cv::Mat flow;
+  for (auto _ : state) {
+    flow = estimator->Compute(pair.image1, pair.image2, &pair.prior);
+    benchmark::DoNotOptimize(flow.data);
+  }
+  cv::setNumThreads(threads_before);
+}
+
+BENCHMARK(BM_FlowThreads)
+    ->ArgNames({"threads", "w", "h"})
+    ->ArgsProduct({{1, 2}, {320}, {240}})
+    ->ArgsProduct({{1, 2}, {640}, {480}})
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

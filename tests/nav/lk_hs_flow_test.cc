@@ -1,9 +1,11 @@
 // The CLG solver itself: CG meets its residual, energies do not increase, a pure translation of
-// a synthetic texture is recovered; options and inputs are checked at the door.
+// a synthetic texture is recovered, the result does not depend on the thread count; options and
+// inputs are checked at the door.
 #include "nav/lk_hs_flow.h"
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -32,9 +34,10 @@ constexpr double kStepContrast = 0.2;
 /// The multigrid preconditioner must cut CG's iterations at least this much (the reason for it).
 constexpr int kMinMultigridIterationRatio = 3;
 
-/// A smooth texture, a seeded sum of sinusoids sampled at (k − dx, l − dy): image 2 of a pure
-/// translation by (dx, dy) is exactly Texture(dx, dy) when image 1 is Texture(0, 0).
-cv::Mat Texture(double dx, double dy, std::uint64_t seed = 42) {
+/// A smooth texture of size_px × size_px, a seeded sum of sinusoids sampled at (k − dx, l − dy):
+/// image 2 of a pure translation by (dx, dy) is exactly Texture(dx, dy) when image 1 is
+/// Texture(0, 0).
+cv::Mat Texture(double dx, double dy, std::uint64_t seed = 42, int size_px = kSize_px) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> period(6.0, 32.0), angle(0.0, 2.0 * M_PI),
       amplitude(5.0, 20.0);
@@ -46,9 +49,9 @@ cv::Mat Texture(double dx, double dy, std::uint64_t seed = 42) {
     const double f = 2.0 * M_PI / period(rng), a = angle(rng);
     waves.push_back({f * std::cos(a), f * std::sin(a), angle(rng), amplitude(rng)});
   }
-  cv::Mat image(kSize_px, kSize_px, CV_32FC1);
-  for (int l = 0; l < kSize_px; ++l) {
-    for (int k = 0; k < kSize_px; ++k) {
+  cv::Mat image(size_px, size_px, CV_32FC1);
+  for (int l = 0; l < size_px; ++l) {
+    for (int k = 0; k < size_px; ++k) {
       double g = 128.0;
       for (const Wave& w : waves)
         g += w.amp / 4.0 * std::sin(w.kx * (k - dx) + w.ky * (l - dy) + w.phase);
@@ -279,6 +282,56 @@ TEST(ClgCgMultigrid, NeedsFarFewerIterationsThanBlockJacobi) {
   std::printf("CG iterations to %.0e: block Jacobi %d, multigrid %d\n", kCgTolerance,
               jacobi.iterations, multigrid.iterations);
   EXPECT_LE(multigrid.iterations * kMinMultigridIterationRatio, jacobi.iterations);
+}
+
+/// Sets OpenCV's thread count and restores the previous one when it goes.
+class ScopedThreads {
+ public:
+  explicit ScopedThreads(int threads) : before_(cv::getNumThreads()) { cv::setNumThreads(threads); }
+  ~ScopedThreads() { cv::setNumThreads(before_); }
+  ScopedThreads(const ScopedThreads&) = delete;
+  ScopedThreads& operator=(const ScopedThreads&) = delete;
+
+ private:
+  int before_;
+};
+
+// The passes run on OpenCV's threads; the flow and the report must be the same bytes whatever
+// their number (every dot product and energy is summed per row, then in row order).
+TEST(LkHsFlow, SameBytesOnOneAndTwoThreads) {
+  // The two finest levels take the parallel passes, the coarser ones the serial ones.
+  constexpr int kLargeSize_px = 224;
+  static_assert((kLargeSize_px / 2) * (kLargeSize_px / 2) >= kParallelMinPixels);
+  const cv::Mat i1 = Texture(0, 0, 7, kLargeSize_px), i2 = Texture(1.7, -0.9, 7, kLargeSize_px);
+  LkHsFlowOptions robust;
+  robust.smoothness_epsilon = 0.05;
+  robust.image_edge_contrast = kEdgeContrast;
+  robust.warps_per_level = 2;
+  robust.median_on_finest_level = true;
+  LkHsFlowOptions jacobi;
+  jacobi.cg_preconditioner = ClgPreconditioner::kBlockJacobi;
+  for (const LkHsFlowOptions& options : {LkHsFlowOptions{}, robust, jacobi}) {
+    cv::Mat flows[2];
+    std::vector<WarpReport> reports[2];
+    for (int i = 0; i < 2; ++i) {
+      const ScopedThreads threads(i + 1);
+      LkHsFlow flow(options);
+      flows[i] = flow.Compute(i1, i2);
+      reports[i] = flow.last_report().warps;
+    }
+    ASSERT_EQ(flows[0].size(), flows[1].size());
+    ASSERT_EQ(flows[0].type(), flows[1].type());
+    ASSERT_TRUE(flows[0].isContinuous() && flows[1].isContinuous());
+    EXPECT_EQ(cv::norm(flows[0], flows[1], cv::NORM_INF), 0.0);
+    EXPECT_EQ(std::memcmp(flows[0].data, flows[1].data, flows[0].total() * flows[0].elemSize()), 0);
+    ASSERT_EQ(reports[0].size(), reports[1].size());
+    for (std::size_t k = 0; k < reports[0].size(); ++k) {
+      EXPECT_EQ(reports[0][k].cg_iterations, reports[1][k].cg_iterations);
+      EXPECT_EQ(reports[0][k].cg_relative_residual, reports[1][k].cg_relative_residual);
+      EXPECT_EQ(reports[0][k].energy_before, reports[1][k].energy_before);
+      EXPECT_EQ(reports[0][k].energy_after, reports[1][k].energy_after);
+    }
+  }
 }
 
 TEST(LkHsFlowOptions, ValidatorNamesEveryBadField) {
