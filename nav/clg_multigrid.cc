@@ -189,22 +189,21 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
   float* ev = e + n;
   float* tu = lv.t.data();
   float* tv = lv.t.data() + n;
-  // t = r − A·e over the interior (the ghosts of t stay 0).
-  const auto residual = [&]() {
-    ForRanges(lv.h, pixels, [&](int l_begin, int l_end) {
-      for (int l = l_begin; l < l_end; ++l) {
-        const std::size_t i0 = At(lv.pw, l, 0);
-        if (lv.op.unit_weights) {
-          UnitResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
-                          lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0, tv + i0);
-        } else {
-          ResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
-                      lv.op.er + i0, lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, lv.pw,
-                      lv.w, tu + i0, tv + i0);
-        }
+  // t = r − A·e on rows [l_begin, l_end) of the interior (the ghosts of t stay 0).
+  const auto residual_rows = [&](int l_begin, int l_end) {
+    for (int l = l_begin; l < l_end; ++l) {
+      const std::size_t i0 = At(lv.pw, l, 0);
+      if (lv.op.unit_weights) {
+        UnitResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
+                        lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0, tv + i0);
+      } else {
+        ResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0, lv.op.er + i0,
+                    lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0,
+                    tv + i0);
       }
-    });
+    }
   };
+  const auto residual = [&]() { ForRanges(lv.h, pixels, residual_rows); };
   // e = S·r (set) or e += S·t (add) over the whole plane, ghosts included (S is 0 there), in
   // ranges of padded rows.
   const auto smooth = [&](bool set) {
@@ -230,12 +229,13 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
     }
     return;
   }
-  residual();
   Level& c = levels_[k + 1];
-  // Restriction Pᵀ: each coarse pixel sums its aggregate (1 to 4 fine pixels).
+  // The residual and its restriction Pᵀ in one pass: each coarse pixel sums its aggregate (1 to
+  // 4 fine pixels) of the rows just computed.
   ForRanges(c.h, pixels, [&](int l_begin, int l_end) {
     for (int L = l_begin; L < l_end; ++L) {
       const int l0 = 2 * L, l1 = std::min(2 * L + 1, lv.h - 1);
+      residual_rows(l0, l1 + 1);
       const float row_factor = l1 == l0 ? 0.0f : 1.0f;
       for (std::size_t o : {std::size_t{0}, n}) {
         const float* t0 = lv.t.data() + o + At(lv.pw, l0, 0);

@@ -553,9 +553,12 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       std::fill_n(x + plane + at(l), w, 0.0f);
     }
   });
-  if (multigrid) {
-    ws.multigrid.Build(w, h, ws.a11.data(), ws.a12.data(), ws.a22.data(), er, ed, alpha, !weighted);
-  } else {
+  const auto set_up_preconditioner = [&]() {
+    if (multigrid) {
+      ws.multigrid.Build(w, h, ws.a11.data(), ws.a12.data(), ws.a22.data(), er, ed, alpha,
+                         !weighted);
+      return;
+    }
     ForRanges(h, pixels, [&](int l_begin, int l_end) {
       for (int l = l_begin; l < l_end; ++l) {
         const std::size_t i0 = at(l);
@@ -563,8 +566,29 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
                      ws.i11.data() + i0, ws.i12.data() + i0, ws.i22.data() + i0);
       }
     });
-  }
+  };
   const std::vector<float>& b = ws.b;
+  // ‖b‖² is one double sum in index order, which no split reproduces: on more than one thread it
+  // runs beside the preconditioner's set-up (whose own passes then run serially, as nested
+  // cv::parallel_for_ calls do), which does not touch b.
+  double b_dot_b = 0.0;
+  if (pixels >= kParallelMinPixels && cv::getNumThreads() > 1) {
+    cv::parallel_for_(
+        cv::Range(0, 2),
+        [&](const cv::Range& tasks) {
+          for (int t = tasks.start; t < tasks.end; ++t) {
+            if (t == 0) {
+              b_dot_b = Dot(b, b);
+            } else {
+              set_up_preconditioner();
+            }
+          }
+        },
+        2);
+  } else {
+    set_up_preconditioner();
+    b_dot_b = Dot(b, b);
+  }
   float* __restrict r = ws.r.data();
   float* __restrict z = ws.z.data();
   float* __restrict p = ws.p.data();
@@ -667,7 +691,7 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
     return std::make_pair(rr, rz);
   };
   CgResult result;
-  const double b_norm = std::sqrt(Dot(b, b));
+  const double b_norm = std::sqrt(b_dot_b);
   if (record_model_energy) result.model_energy.push_back(0.0);
   int it = 0;
   double r_norm = b_norm;
