@@ -39,6 +39,30 @@ void ForRowRanges(int rows, int cols, const Op& op) {
             [&op](int l_begin, int l_end) { op(cv::Range(l_begin, l_end)); });
 }
 
+/// Runs the independent tasks a and b side by side on OpenCV's threads when more than one is set
+/// and the work covers at least kParallelMinPixels (the passes inside them then run serially,
+/// as nested cv::parallel_for_ calls do), else a then b.
+template <typename A, typename B>
+void SideBySide(std::size_t pixels, const A& a, const B& b) {
+  if (pixels < kParallelMinPixels || cv::getNumThreads() <= 1) {
+    a();
+    b();
+    return;
+  }
+  cv::parallel_for_(
+      cv::Range(0, 2),
+      [&](const cv::Range& tasks) {
+        for (int t = tasks.start; t < tasks.end; ++t) {
+          if (t == 0) {
+            a();
+          } else {
+            b();
+          }
+        }
+      },
+      2);
+}
+
 void Derivatives(const cv::Mat& image, cv::Mat& dx, cv::Mat& dy) {
   const cv::Mat kx = DerivativeKernelX();
   const cv::Mat ky = kx.t();
@@ -273,11 +297,13 @@ void ResizeFlow(cv::Mat& u, cv::Mat& v, cv::Size size) {
   const double sx = static_cast<double>(size.width) / u.cols;
   const double sy = static_cast<double>(size.height) / u.rows;
   const int interp = size.width < u.cols ? cv::INTER_AREA : cv::INTER_LINEAR;
-  cv::Mat u2, v2;
-  cv::resize(u, u2, size, 0, 0, interp);
-  cv::resize(v, v2, size, 0, 0, interp);
-  u = u2 * sx;
-  v = v2 * sy;
+  const auto resize = [&](cv::Mat& m, double scale) {
+    cv::Mat resized;
+    cv::resize(m, resized, size, 0, 0, interp);
+    m = resized * scale;
+  };
+  SideBySide(
+      static_cast<std::size_t>(size.area()), [&]() { resize(u, sx); }, [&]() { resize(v, sy); });
 }
 
 /// One row of q = A·p with unit edge weights (the zero ghosts of p drop missing neighbours).
@@ -817,22 +843,24 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
                             const cv::Mat* initial_flow) {
   report_ = {};
   const LkHsFlowOptions& o = options_;
-  std::vector<cv::Mat> pyr1{ToUnitFloat(image1)}, pyr2{ToUnitFloat(image2)};
-  pyr1[0] = Gaussian(pyr1[0], o.presmoothing_sigma_px);
-  pyr2[0] = Gaussian(pyr2[0], o.presmoothing_sigma_px);
   const double blur_px =
       kPyramidBlurBase_px * std::sqrt(1.0 / (o.scale_factor * o.scale_factor) - 1.0);
-  for (int level = 1; level < o.pyramid_levels; ++level) {
-    const cv::Size size(static_cast<int>(std::lround(pyr1.back().cols * o.scale_factor)),
-                        static_cast<int>(std::lround(pyr1.back().rows * o.scale_factor)));
-    if (std::min(size.width, size.height) < kMinPyramidSide_px) break;
-    for (std::vector<cv::Mat>* pyr : {&pyr1, &pyr2}) {
-      const cv::Mat blurred = Gaussian(pyr->back(), blur_px);
+  // The two pyramids side by side (both images have one size, so one level count).
+  const auto build_pyramid = [&](const cv::Mat& image, std::vector<cv::Mat>& pyr) {
+    pyr = {Gaussian(ToUnitFloat(image), o.presmoothing_sigma_px)};
+    for (int level = 1; level < o.pyramid_levels; ++level) {
+      const cv::Size size(static_cast<int>(std::lround(pyr.back().cols * o.scale_factor)),
+                          static_cast<int>(std::lround(pyr.back().rows * o.scale_factor)));
+      if (std::min(size.width, size.height) < kMinPyramidSide_px) break;
       cv::Mat down;
-      cv::resize(blurred, down, size, 0, 0, cv::INTER_LINEAR);
-      pyr->push_back(down);
+      cv::resize(Gaussian(pyr.back(), blur_px), down, size, 0, 0, cv::INTER_LINEAR);
+      pyr.push_back(down);
     }
-  }
+  };
+  std::vector<cv::Mat> pyr1, pyr2;
+  SideBySide(
+      image1.total(), [&]() { build_pyramid(image1, pyr1); },
+      [&]() { build_pyramid(image2, pyr2); });
   const int levels = static_cast<int>(pyr1.size());
   cv::Mat u, v;
   if (initial_flow != nullptr) {
@@ -880,12 +908,15 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       // raise the level's energy (the linearisation can overshoot near convergence).
       rep.step = 0.0;
       for (double step = 1.0; step >= kMinStep; step *= 0.5) {
-        cv::Mat cu = u + step * du, cv = v + step * dv;
-        if (o.median_filter_px > 1 && warp + 1 == o.warps_per_level &&
-            (level != finest || o.median_on_finest_level)) {
-          cv::medianBlur(cu, cu, o.median_filter_px);
-          cv::medianBlur(cv, cv, o.median_filter_px);
-        }
+        const bool median = o.median_filter_px > 1 && warp + 1 == o.warps_per_level &&
+                            (level != finest || o.median_on_finest_level);
+        cv::Mat cu, cv;
+        const auto candidate = [&](const cv::Mat& m, const cv::Mat& dm, cv::Mat& out) {
+          out = m + step * dm;
+          if (median) cv::medianBlur(out, out, o.median_filter_px);
+        };
+        SideBySide(
+            u.total(), [&]() { candidate(u, du, cu); }, [&]() { candidate(v, dv, cv); });
         cv::Mat c_warped, c_valid;
         Warp(i2, cu, cv, c_warped, c_valid);
         const double e = WarpedFlowEnergy(i1, c_warped, c_valid, cu, cv, o.smoothness,
