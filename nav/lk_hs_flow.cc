@@ -864,10 +864,10 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
   const int levels = static_cast<int>(pyr1.size());
   cv::Mat u, v;
   if (initial_flow != nullptr) {
-    cv::Mat guess = initial_flow->clone();
-    cv::patchNaNs(guess, 0.0);
     cv::Mat uv[2];
-    cv::split(guess, uv);
+    cv::split(*initial_flow, uv);
+    cv::patchNaNs(uv[0], 0.0);
+    cv::patchNaNs(uv[1], 0.0);
     u = uv[0];
     v = uv[1];
     ResizeFlow(u, v, pyr1.back().size());
