@@ -82,12 +82,19 @@ void Derivatives(const cv::Mat& image, cv::Mat& dx, cv::Mat& dy) {
 /// Gaussian kernels are truncated at this many σ (OpenCV's default for float images is 4).
 constexpr double kGaussianSupport_sigma = 3.0;
 
-/// m smoothed by a Gaussian of σ = sigma_px (a new matrix), or m itself for sigma_px ≤ 0.
-cv::Mat Gaussian(const cv::Mat& m, double sigma_px) {
+/// m smoothed by a Gaussian of σ = sigma_px, or m itself for sigma_px ≤ 0. in_place: m may be
+/// overwritten (the result is then m where the filter runs in one piece, which saves a buffer).
+cv::Mat Gaussian(const cv::Mat& m, double sigma_px, bool in_place = false) {
   if (sigma_px <= 0.0) return m;
   const int side = 2 * static_cast<int>(std::ceil(kGaussianSupport_sigma * sigma_px)) + 1;
+  const std::size_t pixels = static_cast<std::size_t>(m.rows) * static_cast<std::size_t>(m.cols);
+  if (in_place && (pixels < kParallelMinPixels || cv::getNumThreads() <= 1)) {
+    cv::Mat out = m;
+    cv::GaussianBlur(out, out, cv::Size(side, side), sigma_px, sigma_px, cv::BORDER_REPLICATE);
+    return out;
+  }
   cv::Mat out(m.size(), m.type());
-  ForRowRanges(m.rows, m.cols * m.channels(), [&](const cv::Range& rows) {
+  ForRowRanges(m.rows, m.cols, [&](const cv::Range& rows) {
     cv::Mat out_rows = out.rowRange(rows);
     cv::GaussianBlur(m.rowRange(rows), out_rows, cv::Size(side, side), sigma_px, sigma_px,
                      cv::BORDER_REPLICATE);
@@ -467,9 +474,9 @@ ClgSystem BuildClgSystem(const cv::Mat& image1, const cv::Mat& image2_warped, co
       }
     }
   });
-  j4 = Gaussian(j4, window_sigma_px);
+  j4 = Gaussian(j4, window_sigma_px, true);
   ClgSystem s;
-  s.j23 = Gaussian(j23, window_sigma_px);
+  s.j23 = Gaussian(j23, window_sigma_px, true);
   cv::Mat planes[4];
   for (cv::Mat& plane : planes) plane.create(h, w, CV_32FC1);
   ForRowRanges(h, w, [&](const cv::Range& rows) {
@@ -847,7 +854,7 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
       kPyramidBlurBase_px * std::sqrt(1.0 / (o.scale_factor * o.scale_factor) - 1.0);
   // The two pyramids side by side (both images have one size, so one level count).
   const auto build_pyramid = [&](const cv::Mat& image, std::vector<cv::Mat>& pyr) {
-    pyr = {Gaussian(ToUnitFloat(image), o.presmoothing_sigma_px)};
+    pyr = {Gaussian(ToUnitFloat(image), o.presmoothing_sigma_px, true)};
     for (int level = 1; level < o.pyramid_levels; ++level) {
       const cv::Size size(static_cast<int>(std::lround(pyr.back().cols * o.scale_factor)),
                           static_cast<int>(std::lround(pyr.back().rows * o.scale_factor)));
