@@ -943,8 +943,11 @@ cv::Mat LkHsFlow::DoCompute(const cv::Mat& image1, const cv::Mat& image2,
     }
   }
   if (u.size() != pyr1[0].size()) ResizeFlow(u, v, pyr1[0].size());
-  cv::Mat flow;
-  cv::merge(std::vector<cv::Mat>{u, v}, flow);
+  cv::Mat flow(u.size(), CV_32FC2);
+  ForRowRanges(u.rows, u.cols, [&](const cv::Range& rows) {
+    cv::Mat flow_rows = flow.rowRange(rows);
+    cv::merge(std::vector<cv::Mat>{u.rowRange(rows), v.rowRange(rows)}, flow_rows);
+  });
   return flow;
 }
 
