@@ -27,7 +27,8 @@
 namespace fbn::nav {
 
 /// The least pixels a pass must cover to run on OpenCV's threads: smaller grids run serially,
-/// where a cv::parallel_for_ call (~10 µs) would cost more than it saves.
+/// where a cv::parallel_for_ call would cost more than it saves (measured at 320×240:
+/// docs/flow.md, "Threads").
 inline constexpr std::size_t kParallelMinPixels = 10000;
 /// Ranges per thread a parallel pass is split into (some slack for a thread that is late).
 inline constexpr int kRangesPerThread = 2;
