@@ -30,8 +30,9 @@ namespace fbn::nav {
 /// where a cv::parallel_for_ call would cost more than it saves (measured at 320×240:
 /// docs/flow.md, "Threads").
 inline constexpr std::size_t kParallelMinPixels = 10000;
-/// Ranges per thread a parallel pass is split into (some slack for a thread that is late).
-inline constexpr int kRangesPerThread = 2;
+/// Ranges per thread a parallel pass is split into (measured at 320×240 on two threads: 1 gave
+/// 9.9 ms, 2 10.1–10.4 ms, 4 10.2 ms).
+inline constexpr int kRangesPerThread = 1;
 
 /// Calls body(begin, end) on disjoint consecutive ranges that cover [0, count): on OpenCV's
 /// threads (cv::parallel_for_) when the pass covers at least kParallelMinPixels and more than one
