@@ -18,37 +18,12 @@
 /// Every pass is per pixel (or per row with its sum kept per row), so the passes of large grids
 /// run on OpenCV's threads (ForRanges) and the result does not depend on the thread count.
 
-#include <algorithm>
 #include <cstddef>
 #include <vector>
 
-#include <opencv2/core.hpp>
+#include "nav/row_ranges.h"
 
 namespace fbn::nav {
-
-/// The least pixels a pass must cover to run on OpenCV's threads: smaller grids run serially,
-/// where a cv::parallel_for_ call would cost more than it saves (measured at 320×240:
-/// docs/flow.md, "Threads").
-inline constexpr std::size_t kParallelMinPixels = 10000;
-/// Ranges per thread a parallel pass is split into (measured at 320×240 on two threads: 1 gave
-/// 9.9 ms, 2 10.1–10.4 ms, 4 10.2 ms).
-inline constexpr int kRangesPerThread = 1;
-
-/// Calls body(begin, end) on disjoint consecutive ranges that cover [0, count): on OpenCV's
-/// threads (cv::parallel_for_) when the pass covers at least kParallelMinPixels and more than one
-/// thread is set, else once for the whole range on the calling thread. The caller's result must
-/// not depend on the split: each call writes only what belongs to its own indices.
-template <typename Body>
-void ForRanges(int count, std::size_t pixels, const Body& body) {
-  const int threads = cv::getNumThreads();
-  if (threads <= 1 || count < 2 || pixels < kParallelMinPixels) {
-    body(0, count);
-    return;
-  }
-  const int ranges = std::min(count, threads * kRangesPerThread);
-  cv::parallel_for_(
-      cv::Range(0, count), [&](const cv::Range& r) { body(r.start, r.end); }, ranges);
-}
 
 class ClgMultigrid {
  public:

@@ -10,19 +10,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "nav/floor_plane.h"
+#include "nav/row_ranges.h"
 
 namespace fbn::nav {
 namespace {
 
 constexpr double kGreyScale = 1.0 / 255.0;
-
-/// Runs body(rows) over bands of [0, rows), one band a thread (OpenCV's thread count): a single
-/// band, the whole range, on one thread.
-template <typename Body>
-void OnBands(int rows, Body body) {
-  cv::parallel_for_(
-      cv::Range(0, rows), [&](const cv::Range& range) { body(range); }, cv::getNumThreads());
-}
 
 }  // namespace
 
@@ -52,17 +45,17 @@ void DepthOptions::Validate() const {
 
 cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
                           double presmoothing_sigma_px) {
-  // Every filter runs over bands of rows on different threads (OnBands), each band reading the
+  // Every filter runs over bands of rows on different threads (ForRowRanges), each band reading the
   // rows around it from the whole image: the same bytes as the filter over the whole image.
   const cv::Size size = image.size();
   cv::Mat i(size, CV_32FC1);
-  OnBands(size.height, [&](const cv::Range& rows) {
+  ForRowRanges(size.height, size.width, [&](const cv::Range& rows) {
     cv::Mat band = i.rowRange(rows);
     image.rowRange(rows).convertTo(band, CV_32F, kGreyScale);
   });
   if (presmoothing_sigma_px > 0.0) {
     cv::Mat smoothed(size, CV_32FC1);
-    OnBands(size.height, [&](const cv::Range& rows) {
+    ForRowRanges(size.height, size.width, [&](const cv::Range& rows) {
       cv::Mat band = smoothed.rowRange(rows);
       cv::GaussianBlur(i.rowRange(rows), band, cv::Size(0, 0), presmoothing_sigma_px,
                        presmoothing_sigma_px, cv::BORDER_REPLICATE);
@@ -74,7 +67,7 @@ cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
   // The derivatives and their products ix², ix·iy, iy², then the products' blurs.
   cv::Mat ix(size, CV_32FC1), iy(size, CV_32FC1);
   cv::Mat products[3] = {cv::Mat(size, CV_32FC1), cv::Mat(size, CV_32FC1), cv::Mat(size, CV_32FC1)};
-  OnBands(size.height, [&](const cv::Range& rows) {
+  ForRowRanges(size.height, size.width, [&](const cv::Range& rows) {
     cv::Mat bx = ix.rowRange(rows), by = iy.rowRange(rows);
     cv::filter2D(i.rowRange(rows), bx, CV_32F, kx, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
     cv::filter2D(i.rowRange(rows), by, CV_32F, ky, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
@@ -85,7 +78,7 @@ cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
     cv::multiply(by, by, pc);
   });
   cv::Mat a(size, CV_32FC1), b(size, CV_32FC1), c(size, CV_32FC1);
-  OnBands(size.height, [&](const cv::Range& rows) {
+  ForRowRanges(size.height, size.width, [&](const cv::Range& rows) {
     cv::Mat* blurred[3] = {&a, &b, &c};
     for (int e = 0; e < 3; ++e) {
       cv::Mat band = blurred[e]->rowRange(rows);

@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <opencv2/imgproc.hpp>
 
+#include "nav/row_ranges.h"
+
 namespace fbn::nav {
 namespace {
 
@@ -27,40 +29,6 @@ cv::Mat ToUnitFloat(const cv::Mat& image) {
 /// The 5-point first-derivative stencil of Bruhn et al.
 cv::Mat DerivativeKernelX() {
   return (cv::Mat_<float>(1, 5) << 1.0f / 12, -8.0f / 12, 0.0f, 8.0f / 12, -1.0f / 12);
-}
-
-/// Calls op(rows) on ranges of the rows of a rows × cols image on OpenCV's threads (ForRanges).
-/// Also for OpenCV's filters applied to a range of rows (an ROI): they read the rows beyond the
-/// range from the whole image and replicate only its true border, so each row comes out as the
-/// filter gives it on the whole image.
-template <typename Op>
-void ForRowRanges(int rows, int cols, const Op& op) {
-  ForRanges(rows, static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols),
-            [&op](int l_begin, int l_end) { op(cv::Range(l_begin, l_end)); });
-}
-
-/// Runs the independent tasks a and b side by side on OpenCV's threads when more than one is set
-/// and the work covers at least kParallelMinPixels (the passes inside them then run serially,
-/// as nested cv::parallel_for_ calls do), else a then b.
-template <typename A, typename B>
-void SideBySide(std::size_t pixels, const A& a, const B& b) {
-  if (pixels < kParallelMinPixels || cv::getNumThreads() <= 1) {
-    a();
-    b();
-    return;
-  }
-  cv::parallel_for_(
-      cv::Range(0, 2),
-      [&](const cv::Range& tasks) {
-        for (int t = tasks.start; t < tasks.end; ++t) {
-          if (t == 0) {
-            a();
-          } else {
-            b();
-          }
-        }
-      },
-      2);
 }
 
 void Derivatives(const cv::Mat& image, cv::Mat& dx, cv::Mat& dy) {

@@ -118,15 +118,20 @@ std::vector<size_t> SegmentTurningIndices(const std::vector<GridCell>& line,
   return turns;
 }
 
-std::vector<GridCell> DigitalSegment(GridCell a, GridCell b) {
-  std::vector<GridCell> cells;
+namespace {
+
+/// Bresenham's walk from a to b: visit(c) for every cell c of the digital segment in order, a
+/// first and b last (consecutive cells 8-adjacent), until visit returns false. Returns whether
+/// the walk reached b.
+template <typename Visit>
+bool WalkDigitalSegment(GridCell a, GridCell b, const Visit& visit) {
   const int dx = std::abs(b.x - a.x), dy = -std::abs(b.y - a.y);
   const int sx = a.x < b.x ? 1 : -1, sy = a.y < b.y ? 1 : -1;
   int err = dx + dy;
   GridCell c = a;
   for (;;) {
-    cells.push_back(c);
-    if (c == b) break;
+    if (!visit(c)) return false;
+    if (c == b) return true;
     const int e2 = 2 * err;
     if (e2 >= dy) {
       err += dy;
@@ -137,6 +142,16 @@ std::vector<GridCell> DigitalSegment(GridCell a, GridCell b) {
       c.y += sy;
     }
   }
+}
+
+}  // namespace
+
+std::vector<GridCell> DigitalSegment(GridCell a, GridCell b) {
+  std::vector<GridCell> cells;
+  WalkDigitalSegment(a, b, [&](GridCell c) {
+    cells.push_back(c);
+    return true;
+  });
   return cells;
 }
 
@@ -144,29 +159,17 @@ bool LineOfSightFree(const cv::Mat& conductivity, GridCell a, GridCell b) {
   // DigitalSegment's walk, each step tested as it is taken (no cell list). Consecutive cells are
   // 8-adjacent and the previous one conducts, so IsValidStep reduces to the new cell conducting
   // and, for a diagonal step, both orthogonal neighbours conducting.
-  if (!IsConducting(conductivity, a)) return false;
-  const int dx = std::abs(b.x - a.x), dy = -std::abs(b.y - a.y);
-  const int sx = a.x < b.x ? 1 : -1, sy = a.y < b.y ? 1 : -1;
-  int err = dx + dy;
-  GridCell c = a;
-  while (!(c == b)) {
-    const int e2 = 2 * err;
-    const GridCell from = c;
-    if (e2 >= dy) {
-      err += dy;
-      c.x += sx;
-    }
-    if (e2 <= dx) {
-      err += dx;
-      c.y += sy;
-    }
+  GridCell from = a;
+  return WalkDigitalSegment(a, b, [&](GridCell c) {
     if (!IsConducting(conductivity, c)) return false;
-    if (c.x != from.x && c.y != from.y &&
+    const bool diagonal = c.x != from.x && c.y != from.y;
+    if (diagonal &&
         !(IsConducting(conductivity, {c.x, from.y}) && IsConducting(conductivity, {from.x, c.y}))) {
       return false;
     }
-  }
-  return true;
+    from = c;
+    return true;
+  });
 }
 
 DrivenPath StraightenPath(const cv::Mat& conductivity, const std::vector<GridCell>& line,
