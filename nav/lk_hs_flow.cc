@@ -70,6 +70,16 @@ cv::Mat Gaussian(const cv::Mat& m, double sigma_px, bool in_place = false) {
   return out;
 }
 
+/// ok[k] = 1 where (x[k], y[k]) lies in [0, x_max] × [0, y_max], else 0 (restrict pointers: the
+/// byte stores may not alias the coordinates, so the loop vectorises).
+void InsideMask(const float* __restrict x, const float* __restrict y, int n, float x_max,
+                float y_max, unsigned char* __restrict ok) {
+  for (int k = 0; k < n; ++k) {
+    ok[k] = static_cast<unsigned char>((x[k] >= 0.0f) & (x[k] <= x_max) & (y[k] >= 0.0f) &
+                                       (y[k] <= y_max));
+  }
+}
+
 /// Image 2 sampled at x + w (bilinear) and the mask of pixels whose x + w lies inside.
 void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& warped,
           cv::Mat& valid) {
@@ -84,14 +94,12 @@ void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& wa
       float* mx = map_x.ptr<float>(l);
       float* my = map_y.ptr<float>(l);
       unsigned char* ok = valid.ptr<unsigned char>(l);
-      for (int k = 0; k < w; ++k) {
-        mx[k] = static_cast<float>(k) + pu[k];
-        my[k] = static_cast<float>(l) + pv[k];
-        ok[k] = (mx[k] >= 0.0f && mx[k] <= static_cast<float>(w - 1) && my[k] >= 0.0f &&
-                 my[k] <= static_cast<float>(h - 1))
-                    ? 1
-                    : 0;
-      }
+      const float y = static_cast<float>(l);
+      const float x_max = static_cast<float>(w - 1), y_max = static_cast<float>(h - 1);
+      // Separate loops, each of which vectorises.
+      for (int k = 0; k < w; ++k) mx[k] = static_cast<float>(k) + pu[k];
+      for (int k = 0; k < w; ++k) my[k] = y + pv[k];
+      InsideMask(mx, my, w, x_max, y_max, ok);
     }
     cv::Mat warped_rows = warped.rowRange(rows);
     cv::remap(image2, warped_rows, map_x.rowRange(rows), map_y.rowRange(rows), cv::INTER_LINEAR,
@@ -103,24 +111,29 @@ void Warp(const cv::Mat& image2, const cv::Mat& u, const cv::Mat& v, cv::Mat& wa
 /// s² for ε = 0; g_ij = 1 for empty weights.
 double EdgeSum(const cv::Mat& u, const cv::Mat& v, double epsilon, const EdgeWeights& g) {
   using Row = Eigen::Map<const Eigen::ArrayXf>;
+  using OutRow = Eigen::Map<Eigen::ArrayXf>;
   const int w = u.cols, h = u.rows;
   const float e2 = static_cast<float>(epsilon * epsilon);
-  const auto psi = [&](const Eigen::ArrayXf& d2) -> Eigen::ArrayXf {
-    if (epsilon <= 0.0) return d2;
-    return 2.0f * e2 * ((1.0f + d2 / e2).sqrt() - 1.0f);
+  // d2 ← ψ(d2) in place.
+  const auto psi = [&](OutRow d2) {
+    if (epsilon > 0.0) d2 = 2.0f * e2 * ((1.0f + d2 / e2).sqrt() - 1.0f);
   };
   // Per row the float sums across and down, added into a double in row order below.
   std::vector<float> sums(2 * static_cast<std::size_t>(h), 0.0f);
   ForRowRanges(h, w, [&](const cv::Range& rows) {
+    std::vector<float> scratch(static_cast<std::size_t>(w));
     for (int l = rows.start; l < rows.end; ++l) {
       float* row_sums = sums.data() + 2 * static_cast<std::size_t>(l);
       const Row pu(u.ptr<float>(l), w), pv(v.ptr<float>(l), w);
-      const Eigen::ArrayXf dr = psi((pu.tail(w - 1) - pu.head(w - 1)).square() +
-                                    (pv.tail(w - 1) - pv.head(w - 1)).square());
+      OutRow dr(scratch.data(), w - 1);
+      dr = (pu.tail(w - 1) - pu.head(w - 1)).square() + (pv.tail(w - 1) - pv.head(w - 1)).square();
+      psi(dr);
       row_sums[0] = g.empty() ? dr.sum() : (dr * Row(g.right.ptr<float>(l), w - 1)).sum();
       if (l + 1 < h) {
         const Row bu(u.ptr<float>(l + 1), w), bv(v.ptr<float>(l + 1), w);
-        const Eigen::ArrayXf dd = psi((bu - pu).square() + (bv - pv).square());
+        OutRow dd(scratch.data(), w);
+        dd = (bu - pu).square() + (bv - pv).square();
+        psi(dd);
         row_sums[1] = g.empty() ? dd.sum() : (dd * Row(g.down.ptr<float>(l), w)).sum();
       }
     }
@@ -171,6 +184,24 @@ void AddLaplacian(const float* x, float* out, int w, int h, float alpha, const f
 
 const float* EdgeWeightsOrNull(const cv::Mat& m) { return m.empty() ? nullptr : m.ptr<float>(); }
 
+/// out[k] = g[k]·ε/√(d² + ε²) with d² = (bu[k] − au[k])² + (bv[k] − av[k])² for k < n (g[k] = 1
+/// for g = nullptr): the weights of n edges from pixels a to pixels b.
+void RobustEdgeWeights(const float* __restrict au, const float* __restrict av,
+                       const float* __restrict bu, const float* __restrict bv,
+                       const float* __restrict g, int n, float e, float e2, float* __restrict out) {
+  if (g == nullptr) {
+    for (int k = 0; k < n; ++k) {
+      const float du = bu[k] - au[k], dv = bv[k] - av[k];
+      out[k] = e / std::sqrt(du * du + dv * dv + e2);
+    }
+    return;
+  }
+  for (int k = 0; k < n; ++k) {
+    const float du = bu[k] - au[k], dv = bv[k] - av[k];
+    out[k] = g[k] * e / std::sqrt(du * du + dv * dv + e2);
+  }
+}
+
 /// Robust-smoothness edge weights ψ'(d²) = ε/√(d² + ε²) of the flow (u, v), d² = ‖w_i − w_j‖²,
 /// for the edge to the right (0 in the last column) and the edge below (0 in the last row),
 /// times the image weights g (none if empty).
@@ -184,21 +215,12 @@ void SmoothnessWeights(const cv::Mat& u, const cv::Mat& v, double epsilon, const
     for (int l = rows.start; l < rows.end; ++l) {
       const float* pu = u.ptr<float>(l);
       const float* pv = v.ptr<float>(l);
-      const float* bu = l + 1 < h ? u.ptr<float>(l + 1) : nullptr;
-      const float* bv = l + 1 < h ? v.ptr<float>(l + 1) : nullptr;
-      float* r = right.ptr<float>(l);
-      float* d = down.ptr<float>(l);
       const float* gr = g.empty() ? nullptr : g.right.ptr<float>(l);
-      const float* gd = g.empty() ? nullptr : g.down.ptr<float>(l);
-      for (int k = 0; k < w; ++k) {
-        if (k + 1 < w) {
-          const float du = pu[k + 1] - pu[k], dv = pv[k + 1] - pv[k];
-          r[k] = (gr != nullptr ? gr[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
-        }
-        if (bu != nullptr) {
-          const float du = bu[k] - pu[k], dv = bv[k] - pv[k];
-          d[k] = (gd != nullptr ? gd[k] : 1.0f) * e / std::sqrt(du * du + dv * dv + e2);
-        }
+      RobustEdgeWeights(pu, pv, pu + 1, pv + 1, gr, w - 1, e, e2, right.ptr<float>(l));
+      if (l + 1 < h) {
+        const float* gd = g.empty() ? nullptr : g.down.ptr<float>(l);
+        RobustEdgeWeights(pu, pv, u.ptr<float>(l + 1), v.ptr<float>(l + 1), gd, w, e, e2,
+                          down.ptr<float>(l));
       }
     }
   });
@@ -678,7 +700,9 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
     return pq;
   };
   // x ← x + s·p, r ← r − s·q, z = M⁻¹·r, in blocks that stay in cache; returns (r·r, r·z).
-  const auto update_x_r_z = [&](float step) {
+  // last(r·r): whether no iteration follows (CG stops), so z and r·z are not needed; the
+  // multigrid's V-cycle is then skipped (block Jacobi's z comes with the pass anyway).
+  const auto update_x_r_z = [&](float step, const auto& last) {
     ForRanges(static_cast<int>(blocks), pixels, [&](int j_begin, int j_end) {
       for (int j = j_begin; j < j_end; ++j) {
         const std::size_t i0 = static_cast<std::size_t>(j) * kBlock;
@@ -703,7 +727,7 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       rr += static_cast<double>(partial_a[j]);
       if (!multigrid) rz += static_cast<double>(partial_b[j]);
     }
-    if (multigrid) {
+    if (multigrid && !last(rr)) {
       ws.multigrid.Apply(r, z);
       rz = static_cast<double>(
           ConstRow(r, static_cast<Eigen::Index>(n)).dot(ConstRow(z, static_cast<Eigen::Index>(n))));
@@ -716,12 +740,16 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
   int it = 0;
   double r_norm = b_norm;
   if (b_norm > 0.0) {
-    double rz = update_x_r_z(0.0f).second;
+    const auto never_last = [](double) { return false; };
+    double rz = update_x_r_z(0.0f, never_last).second;
     float beta = 0.0f;
     while (it < max_iterations && r_norm > tolerance * b_norm) {
       const double pq = update_p_and_apply(beta);
       if (!(pq > 0.0)) break;
-      const auto [rr, rz_new] = update_x_r_z(static_cast<float>(rz / pq));
+      const auto last = [&](double rr) {
+        return it + 1 >= max_iterations || !(std::sqrt(rr) > tolerance * b_norm);
+      };
+      const auto [rr, rz_new] = update_x_r_z(static_cast<float>(rz / pq), last);
       r_norm = std::sqrt(rr);
       ++it;
       if (record_model_energy) {
