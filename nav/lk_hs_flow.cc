@@ -185,20 +185,20 @@ void AddLaplacian(const float* x, float* out, int w, int h, float alpha, const f
 const float* EdgeWeightsOrNull(const cv::Mat& m) { return m.empty() ? nullptr : m.ptr<float>(); }
 
 /// out[k] = g[k]·ε/√(d² + ε²) with d² = (bu[k] − au[k])² + (bv[k] − av[k])² for k < n (g[k] = 1
-/// for g = nullptr): the weights of n edges from pixels a to pixels b.
+/// for g = nullptr): the weights of n edges from pixels a to pixels b. The reciprocal square
+/// root is Eigen's (vectorised, a few ulp).
 void RobustEdgeWeights(const float* __restrict au, const float* __restrict av,
                        const float* __restrict bu, const float* __restrict bv,
                        const float* __restrict g, int n, float e, float e2, float* __restrict out) {
-  if (g == nullptr) {
-    for (int k = 0; k < n; ++k) {
-      const float du = bu[k] - au[k], dv = bv[k] - av[k];
-      out[k] = e / std::sqrt(du * du + dv * dv + e2);
-    }
-    return;
-  }
   for (int k = 0; k < n; ++k) {
     const float du = bu[k] - au[k], dv = bv[k] - av[k];
-    out[k] = g[k] * e / std::sqrt(du * du + dv * dv + e2);
+    out[k] = du * du + dv * dv + e2;
+  }
+  Eigen::Map<Eigen::ArrayXf> weights(out, n);
+  if (g == nullptr) {
+    weights = e * weights.rsqrt();
+  } else {
+    weights = e * weights.rsqrt() * Eigen::Map<const Eigen::ArrayXf>(g, n);
   }
 }
 
@@ -278,12 +278,6 @@ void Deinterleave(const std::vector<float>& x, int w, int h, cv::Mat& a, cv::Mat
     pa[i] = x[2 * i];
     pb[i] = x[2 * i + 1];
   }
-}
-
-double Dot(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += static_cast<double>(a[i]) * b[i];
-  return s;
 }
 
 /// The smallest step fraction the safeguard tries before rejecting a warp's increment.
@@ -609,28 +603,8 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
       }
     });
   };
+  set_up_preconditioner();
   const std::vector<float>& b = ws.b;
-  // ‖b‖² is one double sum in index order, which no split reproduces: on more than one thread it
-  // runs beside the preconditioner's set-up (whose own passes then run serially, as nested
-  // cv::parallel_for_ calls do), which does not touch b.
-  double b_dot_b = 0.0;
-  if (pixels >= kParallelMinPixels && cv::getNumThreads() > 1) {
-    cv::parallel_for_(
-        cv::Range(0, 2),
-        [&](const cv::Range& tasks) {
-          for (int t = tasks.start; t < tasks.end; ++t) {
-            if (t == 0) {
-              b_dot_b = Dot(b, b);
-            } else {
-              set_up_preconditioner();
-            }
-          }
-        },
-        2);
-  } else {
-    set_up_preconditioner();
-    b_dot_b = Dot(b, b);
-  }
   float* __restrict r = ws.r.data();
   float* __restrict z = ws.z.data();
   float* __restrict p = ws.p.data();
@@ -735,13 +709,15 @@ CgResult SolveClgIncrement(const ClgSystem& system, double tolerance, int max_it
     return std::make_pair(rr, rz);
   };
   CgResult result;
-  const double b_norm = std::sqrt(b_dot_b);
   if (record_model_energy) result.model_energy.push_back(0.0);
+  // The first pass leaves x = 0 and r = b, so its r·r is ‖b‖² (summed as every dot product here).
+  const auto zero_rhs = [](double rr) { return !(rr > 0.0); };
+  const auto [b_dot_b, rz0] = update_x_r_z(0.0f, zero_rhs);
+  const double b_norm = std::sqrt(b_dot_b);
   int it = 0;
   double r_norm = b_norm;
   if (b_norm > 0.0) {
-    const auto never_last = [](double) { return false; };
-    double rz = update_x_r_z(0.0f, never_last).second;
+    double rz = rz0;
     float beta = 0.0f;
     while (it < max_iterations && r_norm > tolerance * b_norm) {
       const double pq = update_p_and_apply(beta);
