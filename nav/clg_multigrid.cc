@@ -13,35 +13,34 @@ constexpr int kCoarsestSide_px = 4;
 /// Damped block-Jacobi sweeps on the coarsest grid.
 constexpr int kCoarsestSweeps = 8;
 
-/// One row of t = r − A·e, the edge weights wr (to the right) and wd (below) times scale.
-void ResidualRow(const float* __restrict eu, const float* __restrict ev,
-                 const float* __restrict d11, const float* __restrict d12,
-                 const float* __restrict d22, const float* __restrict wr,
-                 const float* __restrict wd, float scale, const float* __restrict ru,
-                 const float* __restrict rv, std::ptrdiff_t pw, int w, float* __restrict tu,
-                 float* __restrict tv) {
+/// One component of a row of t = r − A·e: t = r − (a·eu + b·ev − scale·n), n the sum over the
+/// 4-neighbours of x (eu for the u component, ev for v) times the edge weights wr (to the
+/// right) and wd (below), or times 1 where Unit.
+template <bool Unit>
+void ResidualComponent(const float* __restrict x, const float* __restrict eu,
+                       const float* __restrict ev, const float* __restrict a,
+                       const float* __restrict b, const float* __restrict wr,
+                       const float* __restrict wd, float scale, const float* __restrict r,
+                       std::ptrdiff_t pw, int w, float* __restrict t) {
   for (int k = 0; k < w; ++k) {
-    const float nu =
-        wr[k - 1] * eu[k - 1] + wr[k] * eu[k + 1] + wd[k - pw] * eu[k - pw] + wd[k] * eu[k + pw];
-    const float nv =
-        wr[k - 1] * ev[k - 1] + wr[k] * ev[k + 1] + wd[k - pw] * ev[k - pw] + wd[k] * ev[k + pw];
-    tu[k] = ru[k] - (d11[k] * eu[k] + d12[k] * ev[k] - scale * nu);
-    tv[k] = rv[k] - (d12[k] * eu[k] + d22[k] * ev[k] - scale * nv);
+    float n;
+    if constexpr (Unit) {
+      n = x[k - 1] + x[k + 1] + x[k - pw] + x[k + pw];
+    } else {
+      n = wr[k - 1] * x[k - 1] + wr[k] * x[k + 1] + wd[k - pw] * x[k - pw] + wd[k] * x[k + pw];
+    }
+    t[k] = r[k] - (a[k] * eu[k] + b[k] * ev[k] - scale * n);
   }
 }
 
-/// ResidualRow with every edge weight 1 (the zero ghosts of e drop missing neighbours).
-void UnitResidualRow(const float* __restrict eu, const float* __restrict ev,
-                     const float* __restrict d11, const float* __restrict d12,
-                     const float* __restrict d22, float scale, const float* __restrict ru,
-                     const float* __restrict rv, std::ptrdiff_t pw, int w, float* __restrict tu,
-                     float* __restrict tv) {
-  for (int k = 0; k < w; ++k) {
-    const float nu = eu[k - 1] + eu[k + 1] + eu[k - pw] + eu[k + pw];
-    const float nv = ev[k - 1] + ev[k + 1] + ev[k - pw] + ev[k + pw];
-    tu[k] = ru[k] - (d11[k] * eu[k] + d12[k] * ev[k] - scale * nu);
-    tv[k] = rv[k] - (d12[k] * eu[k] + d22[k] * ev[k] - scale * nv);
-  }
+/// One row of t = r − A·e (the blocks d11, d12, d22; the edge weights wr, wd times scale, or 1
+/// where Unit: the zero ghosts of e then drop missing neighbours), a component at a time.
+template <bool Unit>
+void ResidualRow(const float* eu, const float* ev, const float* d11, const float* d12,
+                 const float* d22, const float* wr, const float* wd, float scale, const float* ru,
+                 const float* rv, std::ptrdiff_t pw, int w, float* tu, float* tv) {
+  ResidualComponent<Unit>(eu, eu, ev, d11, d12, wr, wd, scale, ru, pw, w, tu);
+  ResidualComponent<Unit>(ev, eu, ev, d12, d22, wr, wd, scale, rv, pw, w, tv);
 }
 
 /// e += S·t over n entries (S the 2×2 smoother blocks s11, s12, s22).
@@ -82,6 +81,11 @@ std::size_t At(std::ptrdiff_t pw, int l, int k) {
 template <typename Grid>
 std::size_t Pixels(const Grid& g) {
   return static_cast<std::size_t>(g.w) * static_cast<std::size_t>(g.h);
+}
+
+/// v holds at least size entries, those beyond its former size 0.
+void GrowZeros(std::vector<float>& v, std::size_t size) {
+  if (v.size() < size) v.resize(size, 0.0f);
 }
 
 /// v holds size zeros the first time; later calls of the same size keep its contents (whose
@@ -132,7 +136,7 @@ void ClgMultigrid::Build(int w, int h, const float* d11, const float* d12, const
         }
       }
     });
-    FitZeros(lv.t, 2 * lv.plane);
+    lv.t.clear();  // its layout is Cycle's, which grows it
     if (&lv != &fine) {
       FitZeros(lv.r, 2 * lv.plane);
       FitZeros(lv.e, 2 * lv.plane);
@@ -183,84 +187,159 @@ void ClgMultigrid::Cycle(std::size_t k, const float* r, float* e) {
   Level& lv = levels_[k];
   const std::size_t n = lv.plane;
   const std::size_t pixels = Pixels(lv);
+  const std::ptrdiff_t pw = lv.pw;
+  const std::size_t row_len = static_cast<std::size_t>(pw);
   const float* ru = r;
   const float* rv = r + n;
   float* eu = e;
   float* ev = e + n;
-  float* tu = lv.t.data();
-  float* tv = lv.t.data() + n;
-  // t = r − A·e on rows [l_begin, l_end) of the interior (the ghosts of t stay 0).
-  const auto residual_rows = [&](int l_begin, int l_end) {
-    for (int l = l_begin; l < l_end; ++l) {
-      const std::size_t i0 = At(lv.pw, l, 0);
-      if (lv.op.unit_weights) {
-        UnitResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
-                        lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0, tv + i0);
-      } else {
-        ResidualRow(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0, lv.op.er + i0,
-                    lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, lv.pw, lv.w, tu + i0,
-                    tv + i0);
-      }
+  // The start of padded row l of a plane (l = −1 and l = h are the ghost rows).
+  const auto row = [row_len](int l) { return static_cast<std::size_t>(l + 1) * row_len; };
+  // t = r − A·e on interior row l into the padded rows tu, tv (their ghosts are left as they
+  // are: 0).
+  const auto residual_row = [&](int l, float* tu, float* tv) {
+    const std::size_t i0 = At(pw, l, 0);
+    if (lv.op.unit_weights) {
+      ResidualRow<true>(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0, nullptr,
+                        nullptr, lv.op.weight_scale, ru + i0, rv + i0, pw, lv.w, tu + 1, tv + 1);
+    } else {
+      ResidualRow<false>(eu + i0, ev + i0, lv.op.d11 + i0, lv.op.d12 + i0, lv.op.d22 + i0,
+                         lv.op.er + i0, lv.op.ed + i0, lv.op.weight_scale, ru + i0, rv + i0, pw,
+                         lv.w, tu + 1, tv + 1);
     }
   };
-  const auto residual = [&]() { ForRanges(lv.h, pixels, residual_rows); };
-  // e = S·r (set) or e += S·t (add) over the whole plane, ghosts included (S is 0 there), in
-  // ranges of padded rows.
-  const auto smooth = [&](bool set) {
-    ForRanges(lv.h + 2, pixels, [&](int l_begin, int l_end) {
-      const std::size_t i = static_cast<std::size_t>(l_begin) * static_cast<std::size_t>(lv.pw);
-      const std::size_t len =
-          static_cast<std::size_t>(l_end - l_begin) * static_cast<std::size_t>(lv.pw);
-      const float* s11 = lv.s11.data() + i;
-      const float* s12 = lv.s12.data() + i;
-      const float* s22 = lv.s22.data() + i;
-      if (set) {
-        SmoothSet(s11, s12, s22, ru + i, rv + i, len, eu + i, ev + i);
-      } else {
-        SmoothAdd(s11, s12, s22, tu + i, tv + i, len, eu + i, ev + i);
-      }
-    });
+  // e = S·r on padded row l, ghosts included (S is 0 there, so the ghosts of e stay 0).
+  const auto smooth_set_row = [&](int l) {
+    const std::size_t i = row(l);
+    SmoothSet(lv.s11.data() + i, lv.s12.data() + i, lv.s22.data() + i, ru + i, rv + i, row_len,
+              eu + i, ev + i);
   };
-  smooth(true);
+  // e += S·t on padded row l, ghosts included, t the padded rows tu, tv.
+  const auto smooth_add_row = [&](int l, const float* tu, const float* tv) {
+    const std::size_t i = row(l);
+    SmoothAdd(lv.s11.data() + i, lv.s12.data() + i, lv.s22.data() + i, tu, tv, row_len, eu + i,
+              ev + i);
+  };
   if (k + 1 == levels_.size()) {
+    // The coarsest grid: damped block-Jacobi sweeps, each a pass over the grid, t a whole plane
+    // (0 on the ghosts).
+    GrowZeros(lv.t, 2 * n);
+    float* tu = lv.t.data();
+    float* tv = lv.t.data() + n;
+    ForRanges(lv.h + 2, pixels, [&](int l_begin, int l_end) {
+      for (int l = l_begin - 1; l < l_end - 1; ++l) smooth_set_row(l);
+    });
     for (int sweep = 1; sweep < kCoarsestSweeps; ++sweep) {
-      residual();
-      smooth(false);
+      ForRanges(lv.h, pixels, [&](int l_begin, int l_end) {
+        for (int l = l_begin; l < l_end; ++l) residual_row(l, tu + row(l), tv + row(l));
+      });
+      ForRanges(lv.h + 2, pixels, [&](int l_begin, int l_end) {
+        for (int l = l_begin - 1; l < l_end - 1; ++l) smooth_add_row(l, tu + row(l), tv + row(l));
+      });
     }
     return;
   }
   Level& c = levels_[k + 1];
-  // The residual and its restriction Pᵀ in one pass: each coarse pixel sums its aggregate (1 to
-  // 4 fine pixels) of the rows just computed.
-  ForRanges(c.h, pixels, [&](int l_begin, int l_end) {
-    for (int L = l_begin; L < l_end; ++L) {
-      const int l0 = 2 * L, l1 = std::min(2 * L + 1, lv.h - 1);
-      residual_rows(l0, l1 + 1);
+  // Both passes below split the fine rows into ranges that start at even rows (whole rows of
+  // aggregates), range i being [range_begin(i), range_begin(i + 1)). Each range computes its
+  // rows in order; the rows it shares with its neighbours (its first and last, which their
+  // residuals read) are done before or after the parallel pass.
+  const int threads = cv::getNumThreads();
+  const int ranges =
+      threads > 1 && pixels >= kParallelMinPixels ? std::min(c.h, threads * kRangesPerThread) : 1;
+  const auto range_begin = [&](int i) {
+    return std::min(lv.h, 2 * static_cast<int>(static_cast<long long>(c.h) * i / ranges));
+  };
+  const auto for_each_range = [&](const auto& body) {
+    ForRanges(ranges, pixels, [&](int i_begin, int i_end) {
+      for (int i = i_begin; i < i_end; ++i) body(i, range_begin(i), range_begin(i + 1));
+    });
+  };
+  // t lives in slots of two padded rows (u then v): the first slot is never written (the t of
+  // the ghost rows, 0), then kTSlots per range: 0 and 1 alternate, 2 and 3 keep the range's
+  // first and last row for the smoothing after the parallel pass.
+  constexpr std::size_t kTSlots = 4;
+  GrowZeros(lv.t, (1 + static_cast<std::size_t>(ranges) * kTSlots) * 2 * row_len);
+  const float* t_zero = lv.t.data();
+  const auto t_slot = [&](int i, std::size_t slot) {
+    return lv.t.data() + (1 + static_cast<std::size_t>(i) * kTSlots + slot) * 2 * row_len;
+  };
+  // Down: e = S·r (pre-smoothing), t = r − A·e and its restriction r_c = Pᵀt, row by row: e one
+  // row ahead of t, each coarse pixel summing its aggregate (1 to 4 fine pixels) of t. The e
+  // rows that end the ranges (and the ghost rows) are set first.
+  smooth_set_row(-1);
+  smooth_set_row(lv.h);
+  for (int i = 0; i < ranges; ++i) {
+    const int l_begin = range_begin(i), l_end = range_begin(i + 1);
+    smooth_set_row(l_begin);
+    if (l_end - 1 > l_begin) smooth_set_row(l_end - 1);
+  }
+  for_each_range([&](int i, int l_begin, int l_end) {
+    int e_next = l_begin + 1;  // the next e row to set; l_end − 1 is set already
+    for (int l0 = l_begin; l0 < l_end; l0 += 2) {
+      const int l1 = std::min(l0 + 1, lv.h - 1);
+      float* t0 = t_slot(i, 0);
+      float* t1 = l1 == l0 ? t0 : t_slot(i, 1);
+      for (int l = l0; l <= l1; ++l) {
+        for (; e_next <= l + 1 && e_next < l_end - 1; ++e_next) smooth_set_row(e_next);
+        float* t = l == l0 ? t0 : t1;
+        residual_row(l, t, t + row_len);
+      }
       const float row_factor = l1 == l0 ? 0.0f : 1.0f;
-      for (std::size_t o : {std::size_t{0}, n}) {
-        const float* t0 = lv.t.data() + o + At(lv.pw, l0, 0);
-        const float* t1 = lv.t.data() + o + At(lv.pw, l1, 0);
-        float* rc = c.r.data() + (o == 0 ? 0 : c.plane) + At(c.pw, L, 0);
+      for (std::size_t o : {std::size_t{0}, row_len}) {
+        const float* a = t0 + o + 1;
+        const float* b = t1 + o + 1;
+        float* rc = c.r.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l0 / 2, 0);
         for (int K = 0; K < c.w; ++K) {
           // t of the ghost column right of the grid is 0, so an odd width needs no branch.
-          rc[K] = t0[2 * K] + t0[2 * K + 1] + row_factor * (t1[2 * K] + t1[2 * K + 1]);
+          rc[K] = a[2 * K] + a[2 * K + 1] + row_factor * (b[2 * K] + b[2 * K + 1]);
         }
       }
     }
   });
   Cycle(k + 1, c.r.data(), c.e.data());
-  // Prolongation P: each fine pixel adds its aggregate's correction.
-  ForRanges(lv.h, pixels, [&](int l_begin, int l_end) {
+  // Up: the prolongation e += P·e_c (each fine pixel adds its aggregate's correction), then
+  // t = r − A·e and the post-smoothing e += S·t, row by row: row l + 1 prolonged, the residual
+  // of row l, row l − 1 smoothed (the residual of row l reads row l − 1 before its smoothing).
+  // The rows that end the ranges are prolonged first and smoothed last, with the ghost rows
+  // (whose t is 0).
+  const auto prolong_row = [&](int l) {
+    for (std::size_t o : {std::size_t{0}, n}) {
+      float* ef = e + o + At(pw, l, 0);
+      const float* ec = c.e.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l / 2, 0);
+      ProlongRow(ec, lv.w, ef);
+    }
+  };
+  for (int i = 0; i < ranges; ++i) {
+    const int l_begin = range_begin(i), l_end = range_begin(i + 1);
+    prolong_row(l_begin);
+    if (l_end - 1 > l_begin) prolong_row(l_end - 1);
+  }
+  for_each_range([&](int i, int l_begin, int l_end) {
+    const auto slot = [&](int l) {
+      return t_slot(i, l == l_begin ? 2 : l == l_end - 1 ? 3 : static_cast<std::size_t>(l & 1));
+    };
     for (int l = l_begin; l < l_end; ++l) {
-      for (std::size_t o : {std::size_t{0}, n}) {
-        float* ef = e + o + At(lv.pw, l, 0);
-        const float* ec = c.e.data() + (o == 0 ? 0 : c.plane) + At(c.pw, l / 2, 0);
-        ProlongRow(ec, lv.w, ef);
+      if (l + 1 < l_end - 1) prolong_row(l + 1);
+      float* t = slot(l);
+      residual_row(l, t, t + row_len);
+      if (l - 1 > l_begin) {
+        const float* t_prev = slot(l - 1);
+        smooth_add_row(l - 1, t_prev, t_prev + row_len);
       }
     }
   });
-  residual();
-  smooth(false);
+  smooth_add_row(-1, t_zero, t_zero + row_len);
+  smooth_add_row(lv.h, t_zero, t_zero + row_len);
+  for (int i = 0; i < ranges; ++i) {
+    const int l_begin = range_begin(i), l_end = range_begin(i + 1);
+    const float* t_first = t_slot(i, 2);
+    smooth_add_row(l_begin, t_first, t_first + row_len);
+    if (l_end - 1 > l_begin) {
+      const float* t_last = t_slot(i, 3);
+      smooth_add_row(l_end - 1, t_last, t_last + row_len);
+    }
+  }
 }
 
 }  // namespace fbn::nav

@@ -15,8 +15,12 @@
 /// is symmetric, and positive definite for the damping used (ω < 1), as CG requires.
 /// Vectors use the layout of SolveClgIncrement: a u plane then a v plane, each the grid padded
 /// by one zero ghost pixel all round.
-/// Every pass is per pixel (or per row with its sum kept per row), so the passes of large grids
-/// run on OpenCV's threads (ForRanges) and the result does not depend on the thread count.
+/// Each grid but the coarsest takes two passes over its rows, each row's values computed as by
+/// separate passes: down, the pre-smoothing one row ahead of the residual and its restriction;
+/// up, the prolongation one row ahead of the residual and the post-smoothing one row behind it.
+/// The passes of large grids run on OpenCV's threads in ranges of rows (ForRanges), the rows
+/// that end the ranges done before or after them, so the result does not depend on the thread
+/// count.
 
 #include <cstddef>
 #include <vector>
@@ -58,8 +62,12 @@ class ClgMultigrid {
     /// Sets w, h and the padded row pitch and plane size.
     void SetGrid(int width, int height);
     std::vector<float> s11, s12, s22;  ///< ω·D⁻¹, the smoother
-    std::vector<float> r, e, t;  ///< right-hand side, correction, residual (2·plane; r, e unused
-                                 ///< on the finest grid, whose vectors are Apply's)
+    /// Right-hand side and correction (2·plane; unused on the finest grid, whose vectors are
+    /// Apply's).
+    std::vector<float> r, e;
+    /// The residual: 2·plane on the coarsest grid; on the others a few padded rows per range of
+    /// rows of Cycle's passes. Emptied by Build, grown by Cycle, 0 wherever Cycle never wrote.
+    std::vector<float> t;
   };
   void Coarsen(const Level& fine, Level& coarse);
   /// e = the V-cycle from grid k down applied to r (both 2·plane of grid k).
