@@ -82,17 +82,9 @@ double PinholeCamera::vfov_rad() const {
          std::atan((height_px_ - 0.5 - c_y_px_) / alpha_y_px_);
 }
 
-Eigen::Vector3d PinholeCamera::Normalized(double k_px, double l_px) const {
-  return {(k_px - c_x_px_) / alpha_x_px_, (l_px - c_y_px_) / alpha_y_px_, 1.0};
-}
-
-Eigen::Vector2d PinholeCamera::Project(const Eigen::Vector3d& p_CQ_C) const {
-  if (!(p_CQ_C.z() > 0.0)) {
-    std::fprintf(stderr, "PinholeCamera::Project: point behind the camera (z = %g)\n", p_CQ_C.z());
-    std::abort();
-  }
-  return {alpha_x_px_ * p_CQ_C.x() / p_CQ_C.z() + c_x_px_,
-          alpha_y_px_ * p_CQ_C.y() / p_CQ_C.z() + c_y_px_};
+void PinholeCamera::AbortBehindCamera(double z) {
+  std::fprintf(stderr, "PinholeCamera::Project: point behind the camera (z = %g)\n", z);
+  std::abort();
 }
 
 bool PinholeCamera::Contains(const Eigen::Vector2d& pixel) const {

@@ -54,14 +54,22 @@ class PinholeCamera {
   double hfov_rad() const;
   double vfov_rad() const;
 
-  /// p = K⁻¹·(k, l, 1): the normalized ray (z = 1) through pixel (k, l), in frame C.
-  Eigen::Vector3d Normalized(double k_px, double l_px) const;
+  /// p = K⁻¹·(k, l, 1): the normalized ray (z = 1) through pixel (k, l), in frame C. Inline: the
+  /// stages call it per pixel.
+  Eigen::Vector3d Normalized(double k_px, double l_px) const {
+    return {(k_px - c_x_px_) / alpha_x_px_, (l_px - c_y_px_) / alpha_y_px_, 1.0};
+  }
   Eigen::Vector3d Normalized(const Eigen::Vector2d& pixel) const {
     return Normalized(pixel.x(), pixel.y());
   }
 
-  /// (k, l) of a point p_CQ_C in frame C. Precondition: p_CQ_C.z() > 0 (aborts otherwise).
-  Eigen::Vector2d Project(const Eigen::Vector3d& p_CQ_C) const;
+  /// (k, l) of a point p_CQ_C in frame C: (α_x·x / z + c_x, α_y·y / z + c_y). Precondition:
+  /// p_CQ_C.z() > 0 (aborts otherwise). Inline: the stages call it per pixel.
+  Eigen::Vector2d Project(const Eigen::Vector3d& p_CQ_C) const {
+    if (!(p_CQ_C.z() > 0.0)) AbortBehindCamera(p_CQ_C.z());
+    return {alpha_x_px_ * p_CQ_C.x() / p_CQ_C.z() + c_x_px_,
+            alpha_y_px_ * p_CQ_C.y() / p_CQ_C.z() + c_y_px_};
+  }
 
   /// True when (k, l) lies inside the image, pixel edges included: −0.5 ≤ k ≤ W − 0.5, same for l.
   bool Contains(const Eigen::Vector2d& pixel) const;
@@ -70,6 +78,9 @@ class PinholeCamera {
   PinholeCamera Resized(int width_px, int height_px) const;
 
  private:
+  /// Project's failed precondition: says so on stderr and aborts.
+  [[noreturn]] static void AbortBehindCamera(double z);
+
   int width_px_;
   int height_px_;
   double alpha_x_px_;

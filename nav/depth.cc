@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -16,6 +17,9 @@ namespace fbn::nav {
 namespace {
 
 constexpr double kGreyScale = 1.0 / 255.0;
+/// Relative gap between the parallax test's squares beyond which they decide it: far above the
+/// rounding of either side (~1e-15).
+constexpr double kParallaxSquaresMargin = 1e-9;
 
 }  // namespace
 
@@ -86,16 +90,21 @@ cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
                        window_sigma_px, cv::BORDER_REPLICATE);
     }
   });
+  // Per pixel, in double: half_trace − √(¼·(a − c)² + b²), at least 0. The square roots of a row
+  // as one Eigen array expression (vectorised; IEEE square roots, the same bits as std::sqrt).
   cv::Mat out(image.size(), CV_32FC1);
   cv::parallel_for_(cv::Range(0, out.rows), [&](const cv::Range& range) {
+    Eigen::ArrayXd disc(out.cols);
     for (int l = range.start; l < range.end; ++l) {
       const float *ra = a.ptr<float>(l), *rb = b.ptr<float>(l), *rc = c.ptr<float>(l);
+      const auto ja = Eigen::Map<const Eigen::ArrayXf>(ra, out.cols).cast<double>();
+      const auto jb = Eigen::Map<const Eigen::ArrayXf>(rb, out.cols).cast<double>();
+      const auto jc = Eigen::Map<const Eigen::ArrayXf>(rc, out.cols).cast<double>();
+      disc = (0.25 * (ja - jc) * (ja - jc) + jb * jb).sqrt();
       float* o = out.ptr<float>(l);
       for (int k = 0; k < out.cols; ++k) {
-        const double ja = ra[k], jb = rb[k], jc = rc[k];
-        const double half_trace = 0.5 * (ja + jc);
-        const double disc = std::sqrt(0.25 * (ja - jc) * (ja - jc) + jb * jb);
-        o[k] = static_cast<float>(std::max(0.0, half_trace - disc));
+        const double half_trace = 0.5 * (static_cast<double>(ra[k]) + rc[k]);
+        o[k] = static_cast<float>(std::max(0.0, half_trace - disc[k]));
       }
     }
   });
@@ -123,6 +132,13 @@ DepthMap DepthFromFlow(const cv::Mat& flow, const cv::Mat& image1, const Pinhole
   std::vector<double> x_of_k(size.width), y_of_l(size.height);
   for (int k = 0; k < size.width; ++k) x_of_k[k] = camera.Normalized(k, 0).x();
   for (int l = 0; l < size.height; ++l) y_of_l[l] = camera.Normalized(0, l).y();
+  // The parallax α_x·‖c‖ / (‖p′‖·‖R·p‖), c = p′ × R·p, is only compared with min_parallax_px.
+  // Its computation rounds a few times (units of 2⁻⁵³, relative), and so do the squares
+  // α_x²·‖c‖² and min_parallax_px²·‖p′‖²·‖R·p‖²: where these differ by more than
+  // kParallaxSquaresMargin (relative) they settle the comparison, without the square roots;
+  // closer, the parallax itself is compared. (c.norm() is √ of the same c.squaredNorm().)
+  const double alpha2 = camera.alpha_x_px() * camera.alpha_x_px();
+  const double min_parallax2 = options.min_parallax_px * options.min_parallax_px;
   // Every pixel on its own: rows may go to different threads, the same bytes.
   cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& range) {
     for (int l = range.start; l < range.end; ++l) {
@@ -138,9 +154,25 @@ DepthMap DepthFromFlow(const cv::Mat& flow, const cv::Mat& image1, const Pinhole
         const Eigen::Vector3d Rp = R * Eigen::Vector3d(x_of_k[k], y_of_l[l], 1.0);
         const Eigen::Vector3d p2 = camera.Normalized(k + f[k][0], l + f[k][1]);
         const Eigen::Vector3d c = p2.cross(Rp);
-        const double parallax_px = camera.alpha_x_px() * c.norm() / (p2.norm() * Rp.norm());
-        const double z = T.cross(p2).dot(c) / c.squaredNorm();
-        if (parallax_px < options.min_parallax_px || !(z > 0.0) || z > options.max_depth_m) {
+        const double c_squared = c.squaredNorm();
+        // The parallax test on squares where they settle it (see kParallaxSquaresMargin).
+        const double a2c = alpha2 * c_squared;
+        const double m2pr = min_parallax2 * (p2.squaredNorm() * Rp.squaredNorm());
+        bool too_little_parallax;
+        if (a2c * (1.0 + kParallaxSquaresMargin) < m2pr) {
+          too_little_parallax = true;
+        } else if (a2c > m2pr * (1.0 + kParallaxSquaresMargin)) {
+          too_little_parallax = false;
+        } else {
+          const double parallax_px = camera.alpha_x_px() * c.norm() / (p2.norm() * Rp.norm());
+          too_little_parallax = parallax_px < options.min_parallax_px;
+        }
+        if (too_little_parallax) {
+          conf[k] = 0.0f;
+          continue;
+        }
+        const double z = T.cross(p2).dot(c) / c_squared;
+        if (!(z > 0.0) || z > options.max_depth_m) {
           conf[k] = 0.0f;
           continue;
         }

@@ -94,34 +94,45 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
   // (Cauchy weights still let far outliers pull a little).
   //
   // Each sample's terms of the normal equations are computed on their own (samples may go to
-  // different threads) into `terms`, and summed afterwards in sample order, one sum per entry:
-  // the additions of a single sequential loop over the samples, so the same bits with any thread
-  // count. Only H's lower triangle is summed: the LDLT reads no other entry.
+  // different threads) and summed in sample order, one sum per entry: the additions of a single
+  // sequential loop over the samples, so the same bits with any thread count. The range that
+  // starts at sample 0 adds its terms as it goes; the other ranges keep theirs in `terms`, added
+  // afterwards in order, after that range's sums. Only H's lower triangle is summed: the LDLT
+  // reads no other entry.
   constexpr int kPolishIterations = 3;
   constexpr int kHTerms = 21, kTerms = kHTerms + 6;
   const std::size_t n = samples.size();
-  std::vector<double> terms(n * kTerms);
-  std::vector<unsigned char> used(n);
   // Samples a parallel task takes at least: the per-task overhead stays small against the work.
+  // Many more tasks than threads: a thread that wakes late still finds work.
   constexpr int kMinSamplesPerTask = 256;
   const double stripes = std::max(1.0, static_cast<double>(n) / kMinSamplesPerTask);
-  auto for_samples = [&](auto body) {
+  const bool split = cv::getNumThreads() > 1 && stripes > 1.0;
+  // Terms and whether they count, per sample: only for the ranges after the first.
+  std::vector<double> terms(split ? n * kTerms : 0);
+  std::vector<unsigned char> used(split ? n : 0);
+  // Calls body(begin, end) on consecutive ranges covering the samples: on OpenCV's threads when
+  // split, else once for all of them.
+  auto for_ranges = [&](auto body) {
+    if (!split) {
+      body(std::size_t{0}, n);
+      return;
+    }
     cv::parallel_for_(
         cv::Range(0, static_cast<int>(n)),
         [&](const cv::Range& range) {
-          for (int i = range.start; i < range.end; ++i) body(static_cast<std::size_t>(i));
+          body(static_cast<std::size_t>(range.start), static_cast<std::size_t>(range.end));
         },
         stripes);
   };
   for (int iteration = 0; iteration < options.iterations + kPolishIterations; ++iteration) {
     const bool polishing = iteration >= options.iterations;
-    for_samples([&](std::size_t i) {
+    // The terms of sample i into out[0, kTerms); false when it takes no part.
+    auto sample_terms = [&](std::size_t i, double* out) {
       const FloorSample& s = samples[i];
-      used[i] = 0;
       Eigen::Vector3d RX;
       Eigen::Vector2d r;
-      if (!residual(s, RX, r)) return;
-      if (polishing && r.norm() > options.inlier_threshold_px) return;
+      if (!residual(s, RX, r)) return false;
+      if (polishing && r.norm() > options.inlier_threshold_px) return false;
       const Eigen::Vector3d X2 = RX + T;
       const double iz = 1.0 / X2.z();
       Eigen::Matrix<double, 2, 3> dpi_dX;
@@ -139,15 +150,28 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
         wj0[e] = w * J(0, e);
         wj1[e] = w * J(1, e);
       }
-      double* out = terms.data() + i * kTerms;
       for (int c = 0; c < 6; ++c) {
         for (int rr = c; rr < 6; ++rr) *out++ = wj0[rr] * J(0, c) + wj1[rr] * J(1, c);
       }
       for (int rr = 0; rr < 6; ++rr) *out++ = wj0[rr] * r(0) + wj1[rr] * r(1);
-      used[i] = 1;
-    });
+      return true;
+    };
     double sums[kTerms] = {};
-    for (std::size_t i = 0; i < n; ++i) {
+    std::size_t summed_end = 0;  // samples [0, summed_end) are in `sums`
+    for_ranges([&](std::size_t begin, std::size_t end) {
+      if (begin == 0) {
+        double t[kTerms];
+        for (std::size_t i = 0; i < end; ++i) {
+          if (!sample_terms(i, t)) continue;
+          for (int e = 0; e < kTerms; ++e) sums[e] += t[e];
+        }
+        summed_end = end;
+        return;
+      }
+      for (std::size_t i = begin; i < end; ++i)
+        used[i] = sample_terms(i, terms.data() + i * kTerms);
+    });
+    for (std::size_t i = summed_end; i < n; ++i) {
       if (!used[i]) continue;
       const double* t = terms.data() + i * kTerms;
       for (int e = 0; e < kTerms; ++e) sums[e] += t[e];
@@ -170,17 +194,33 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
     }
   }
 
-  // The inliers' squared residuals, per sample on its own, then summed in sample order.
-  std::vector<double> squared(n);
-  for_samples([&](std::size_t i) {
-    Eigen::Vector3d RX;
-    Eigen::Vector2d r = Eigen::Vector2d::Zero();
-    used[i] = residual(samples[i], RX, r) && !(r.norm() > options.inlier_threshold_px);
-    squared[i] = r.squaredNorm();
-  });
+  // The inliers' squared residuals summed in sample order, as the terms above.
   int inliers = 0;
   double sum_sq = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<double> squared(split ? n : 0);
+  // Sample i's squared residual into *sq; false unless it is an inlier.
+  auto inlier = [&](std::size_t i, double* sq) {
+    Eigen::Vector3d RX;
+    Eigen::Vector2d r = Eigen::Vector2d::Zero();
+    const bool in = residual(samples[i], RX, r) && !(r.norm() > options.inlier_threshold_px);
+    *sq = r.squaredNorm();
+    return in;
+  };
+  std::size_t counted_end = 0;  // samples [0, counted_end) are in `inliers` and `sum_sq`
+  for_ranges([&](std::size_t begin, std::size_t end) {
+    if (begin == 0) {
+      for (std::size_t i = 0; i < end; ++i) {
+        double sq;
+        if (!inlier(i, &sq)) continue;
+        ++inliers;
+        sum_sq += sq;
+      }
+      counted_end = end;
+      return;
+    }
+    for (std::size_t i = begin; i < end; ++i) used[i] = inlier(i, &squared[i]);
+  });
+  for (std::size_t i = counted_end; i < n; ++i) {
     if (!used[i]) continue;
     ++inliers;
     sum_sq += squared[i];

@@ -23,13 +23,6 @@ FloorPlane::FloorPlane(const Eigen::Vector3d& n_C, const Eigen::Vector3d& p_CF_C
   n_dot_p_floor_m_ = n_C_.dot(p_CF_C);
 }
 
-double FloorPlane::Depth(const Eigen::Vector3d& p_C) const {
-  const double denom = n_C_.dot(p_C);
-  if (denom == 0.0) return kInvalidDepth_m;
-  const double z = n_dot_p_floor_m_ / denom;
-  return z > 0.0 ? z : kInvalidDepth_m;
-}
-
 cv::Mat FloorPlane::DepthMap(const PinholeCamera& camera, double max_depth_m) const {
   cv::Mat depth(camera.height_px(), camera.width_px(), CV_32FC1);
   for (int l = 0; l < depth.rows; ++l) {

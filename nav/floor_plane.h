@@ -35,8 +35,13 @@ class FloorPlane {
   double n_dot_p_floor_m() const { return n_dot_p_floor_m_; }
 
   /// Eq. 2.3 for a normalized ray p_C (z = 1). Returns kInvalidDepth_m when the ray does not
-  /// meet the floor in front of the camera.
-  double Depth(const Eigen::Vector3d& p_C) const;
+  /// meet the floor in front of the camera. Inline: the stages call it per pixel.
+  double Depth(const Eigen::Vector3d& p_C) const {
+    const double denom = n_C_.dot(p_C);
+    if (denom == 0.0) return kInvalidDepth_m;
+    const double z = n_dot_p_floor_m_ / denom;
+    return z > 0.0 ? z : kInvalidDepth_m;
+  }
 
   /// Eq. 2.3 for every pixel: CV_32FC1, metres; kInvalidDepth_m above the horizon and beyond
   /// max_depth_m.

@@ -48,8 +48,26 @@ cv::Mat ValidMedian(const cv::Mat& depth_m, int side_px, double max_depth_m) {
   return out;
 }
 
+/// One row of the points X = Z·p, p = (x_of_k[k], y, 1), for k < w: NaN where the depth z[k] is
+/// invalid; known[k] says whether X[k] is finite. The arrays must not overlap.
+void PointsRow(const float* __restrict z, const double* __restrict x_of_k, double y, int w,
+               double max_depth_m, Eigen::Vector3d* __restrict X, unsigned char* __restrict known) {
+  for (int k = 0; k < w; ++k) {
+    X[k] = IsValidDepth(z[k], max_depth_m)
+               ? Eigen::Vector3d(z[k] * Eigen::Vector3d(x_of_k[k], y, 1.0))
+               : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    known[k] = X[k].allFinite();
+  }
+}
+
 double Ramp(double value, double start, double end) {
   return std::clamp((value - start) / (end - start), 0.0, 1.0);
+}
+
+/// out[k] = a[k] | b[k] | c[k] for k < n; out must not overlap the inputs.
+void ColumnsAny(const unsigned char* a, const unsigned char* b, const unsigned char* c, int n,
+                unsigned char* __restrict out) {
+  for (int k = 0; k < n; ++k) out[k] = a[k] | b[k] | c[k];
 }
 
 /// Sets to 1 every 8-connected NaN region at least min_fraction of whose known 8-neighbours are
@@ -63,16 +81,24 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
   // borders no region.
   std::vector<unsigned char> row_unknown(map.rows);
   for (int l = 0; l < map.rows; ++l) row_unknown[l] = cv::countNonZero(unknown.row(l)) > 0;
+  // Per column of a row: whether it or the rows beside it are unknown there.
+  std::vector<unsigned char> near_unknown(map.cols);
   for (int l = 0; l < map.rows; ++l) {
     if (!row_unknown[l] && !(l > 0 && row_unknown[l - 1]) &&
         !(l + 1 < map.rows && row_unknown[l + 1])) {
       continue;
     }
     const float* row = map.ptr<float>(l);
+    ColumnsAny(unknown.ptr(std::max(l - 1, 0)), unknown.ptr(l),
+               unknown.ptr(std::min(l + 1, map.rows - 1)), map.cols, near_unknown.data());
     for (int k = 0; k < map.cols; ++k) {
       const float v = row[k];
       if (std::isnan(v)) continue;
-      // Each unknown region next to this pixel counts it once.
+      // Each unknown region next to this pixel counts it once; without unknown neighbours: none.
+      if (!(near_unknown[std::max(k - 1, 0)] | near_unknown[k] |
+            near_unknown[std::min(k + 1, map.cols - 1)])) {
+        continue;
+      }
       int seen[8] = {};
       int seen_count = 0;
       for (int dl = -1; dl <= 1; ++dl) {
@@ -104,6 +130,13 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
   }
 }
 
+/// out[k] = 255 where test(in[k]) holds, else 0, for k < n. The pointers must not overlap
+/// (__restrict: a store through unsigned char may otherwise alias anything, and the loop reloads).
+template <typename Test>
+void MaskRow(const float* __restrict in, int n, Test test, unsigned char* __restrict out) {
+  for (int k = 0; k < n; ++k) out[k] = test(in[k]) ? 255 : 0;
+}
+
 /// CV_8UC1, 255 where test(map value) holds, else 0; map must be non-empty CV_32FC1.
 template <typename Test>
 cv::Mat MaskWhere(const cv::Mat& map, const char* function, Test test) {
@@ -111,11 +144,7 @@ cv::Mat MaskWhere(const cv::Mat& map, const char* function, Test test) {
     throw std::invalid_argument(std::string(function) + ": map must be a non-empty CV_32FC1 image");
   }
   cv::Mat mask(map.size(), CV_8UC1);
-  for (int l = 0; l < map.rows; ++l) {
-    const float* in = map.ptr<float>(l);
-    unsigned char* out = mask.ptr<unsigned char>(l);
-    for (int k = 0; k < map.cols; ++k) out[k] = test(in[k]) ? 255 : 0;
-  }
+  for (int l = 0; l < map.rows; ++l) MaskRow(map.ptr<float>(l), map.cols, test, mask.ptr(l));
   return mask;
 }
 
@@ -202,14 +231,9 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
   // Every pixel on its own: rows may go to different threads, the same bytes.
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
     for (int l = range.start; l < range.end; ++l) {
-      const float* row = z_m.ptr<float>(l);
-      for (int k = 0; k < w; ++k) {
-        const std::size_t i = static_cast<std::size_t>(l) * w + k;
-        X[i] = IsValidDepth(row[k], options.max_depth_m)
-                   ? Eigen::Vector3d(row[k] * Eigen::Vector3d(x_of_k[k], y_of_l[l], 1.0))
-                   : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-        known[i] = X[i].allFinite();
-      }
+      const std::size_t i0 = static_cast<std::size_t>(l) * w;
+      PointsRow(z_m.ptr<float>(l), x_of_k.data(), y_of_l[l], w, options.max_depth_m, X.data() + i0,
+                known.data() + i0);
     }
   });
   // The shorter of the forward and backward difference along (dk, dl); NaN if neither exists.
@@ -245,6 +269,36 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
   const double cos_free = std::cos(options.slope_free_rad) + kSlopeCosMargin;
   const double cos_obstacle = std::cos(options.slope_obstacle_rad) - kSlopeCosMargin;
   const Eigen::Vector3d& N = floor.normal_C();
+  // Most pixels are clearly floor or clearly obstacle, which the unnormalised normal m = ∂X/∂k ×
+  // ∂X/∂l settles without its square root and divisions. With ν = ‖m‖ as computed, the cosine
+  // the full computation gives is c = ±(m/ν)·N, + when m·X < 0; its rounding error is below
+  // 1e-15·‖N‖ (the divisions and the two dot products, each within a few units of 2⁻⁵³ of
+  // Σ|mᵢNᵢ|/ν ≤ ‖N‖, plus ν's own rounding). So when m·X is clearly non-zero (beyond kSignMargin of
+  // Σ|mᵢXᵢ|, which the rounding of both dot products stays far within) it gives the sign, and with
+  // t = ±m·N: t/ν beyond cos_free or cos_obstacle by kShortcutMargin·‖N‖ puts c beyond it too —
+  // tested on squares, t² against (cos·(1 ± 1e-12))²·‖m‖², which covers the square root's
+  // rounding. Those pixels take the branch c would take; all others take the full computation.
+  constexpr double kSignMargin = 1e-9;
+  constexpr double kShortcutMargin = 2e-9;
+  const double n_norm = N.norm();
+  const bool shortcuts = n_norm > 0.5 && n_norm < 2.0;
+  const double hi = cos_free + kShortcutMargin * n_norm;
+  const double lo = cos_obstacle - kShortcutMargin * n_norm;
+  // Beyond hi: c > cos_free even clamped to 1; below lo (> 0): c < cos_obstacle.
+  const bool free_shortcut = shortcuts && hi > 0.0 && hi < 1.0;
+  const bool obstacle_shortcut = shortcuts && lo > 0.0;
+  const double hi2 = hi * hi * (1.0 + 1e-12), lo2 = lo * lo * (1.0 - 1e-12);
+  // The height ramp of point x0, and the map's value where the slope ramp is 0.
+  // At or below the ramp's start it is 0 (or −0 on underflow, which the maximum with a slope ramp
+  // ≥ 0 treats alike), without its division.
+  auto height_ramp = [&](const Eigen::Vector3d& x0) {
+    const double height_m = std::abs(N.dot(x0) - floor.n_dot_p_floor_m());
+    const double tolerance_m = options.height_tolerance_per_m * x0.z();
+    const double start = options.height_free_m + tolerance_m;
+    const double end = options.height_obstacle_m + tolerance_m;
+    if (height_m <= start && end > start) return 0.0;
+    return Ramp(height_m, start, end);
+  };
   cv::Mat map(h, w, CV_32FC1, cv::Scalar(kNan));
   // Every pixel on its own: rows may go to different threads, the same bytes.
   const int rows = std::max(0, h - options.unknown_bottom_rows);
@@ -258,8 +312,26 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
         const Eigen::Vector3d dk = derivative(k, l, 1, 0);
         const Eigen::Vector3d dl = derivative(k, l, 0, 1);
         Eigen::Vector3d n = dk.cross(dl);
+        // ‖n‖ = √‖n‖² is finite and > 0 exactly when ‖n‖² is.
+        const double squared = n.squaredNorm();
+        if (!std::isfinite(squared) || !(squared > 0.0)) continue;
+        if (shortcuts) {
+          const double a = n.dot(x0);
+          const double a_bound =
+              std::abs(n.x() * x0.x()) + std::abs(n.y() * x0.y()) + std::abs(n.z() * x0.z());
+          if (std::abs(a) > kSignMargin * a_bound) {
+            const double t = a > 0.0 ? -n.dot(N) : n.dot(N);
+            if (obstacle_shortcut && (t < 0.0 || t * t < lo2 * squared)) {
+              out[k] = 1.0f;
+              continue;
+            }
+            if (free_shortcut && t > 0.0 && t * t > hi2 * squared) {
+              out[k] = static_cast<float>(std::max(0.0, height_ramp(x0)));
+              continue;
+            }
+          }
+        }
         const double norm = n.norm();
-        if (!std::isfinite(norm) || !(norm > 0.0)) continue;
         n /= norm;
         if (n.dot(x0) > 0.0) n = -n;  // towards the camera, which sits at the origin of C
         const double cos_slope = std::clamp(n.dot(N), -1.0, 1.0);
@@ -271,11 +343,7 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
             cos_slope > cos_free
                 ? 0.0
                 : Ramp(std::acos(cos_slope), options.slope_free_rad, options.slope_obstacle_rad);
-        const double height_m = N.dot(x0) - floor.n_dot_p_floor_m();
-        const double tolerance_m = options.height_tolerance_per_m * x0.z();
-        out[k] = static_cast<float>(
-            std::max(slope_ramp, Ramp(std::abs(height_m), options.height_free_m + tolerance_m,
-                                      options.height_obstacle_m + tolerance_m)));
+        out[k] = static_cast<float>(std::max(slope_ramp, height_ramp(x0)));
       }
     }
   });

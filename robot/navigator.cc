@@ -63,10 +63,16 @@ cv::Mat MinPool(const cv::Mat& rho, int factor) {
   if (factor == 1) return rho.clone();
   const int cols = (rho.cols + factor - 1) / factor, rows = (rho.rows + factor - 1) / factor;
   cv::Mat out(rows, cols, CV_64FC1, cv::Scalar(1.0));
+  // Cell by cell along the row (no division per pixel), each cell's pixels in column order.
   for (int y = 0; y < rho.rows; ++y) {
     const double* in = rho.ptr<double>(y);
     double* o = out.ptr<double>(y / factor);
-    for (int x = 0; x < rho.cols; ++x) o[x / factor] = std::min(o[x / factor], in[x]);
+    for (int cell = 0, x0 = 0; cell < cols; ++cell, x0 += factor) {
+      const int x1 = std::min(x0 + factor, rho.cols);
+      double m = o[cell];
+      for (int x = x0; x < x1; ++x) m = std::min(m, in[x]);
+      o[cell] = m;
+    }
   }
   return out;
 }
