@@ -3,7 +3,7 @@
 #include <limits>
 #include <vector>
 
-#include "nav/row_ranges.h"
+#include <opencv2/core/utility.hpp>
 
 namespace fbn::nav {
 namespace {
@@ -78,8 +78,9 @@ cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
   // K⁻¹(k, l, 1) has x from the column and y from the row: tabulated once.
   std::vector<double> x_of_k(flow.cols);
   for (int k = 0; k < flow.cols; ++k) x_of_k[k] = camera.Normalized(k, 0).x();
-  // Every pixel on its own: rows may go to different threads (ForRowRanges), the same bytes.
-  ForRowRanges(flow.rows, flow.cols, [&](const cv::Range& rows) {
+  // Every pixel on its own: rows may go to different threads, the same bytes. Many small ranges
+  // (cv::parallel_for_'s default): a second thread that wakes late holds nothing up.
+  cv::parallel_for_(cv::Range(0, flow.rows), [&](const cv::Range& rows) {
     for (int l = rows.start; l < rows.end; ++l) {
       PriorRow(m, x_of_k.data(), camera.Normalized(0, l).y(), l, flow.cols, flow.ptr<float>(l));
     }

@@ -20,7 +20,8 @@ inline constexpr double kDefaultPriorMaxDepth_m = 20.0;
 
 /// CV_32FC2 floor-prior flow of view 1 → view 2, with X_C2C1 the motion (X₂ = R·X₁ + T) and
 /// floor the floor plane seen from camera 1. Pixels whose point lands behind camera 2 get NaN.
-/// Threads: rows are split over OpenCV's threads (ForRowRanges), so any count gives the same bytes.
+/// Threads: rows are split over OpenCV's threads (cv::parallel_for_), so any count gives the same
+/// bytes.
 cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
                        const Eigen::Isometry3d& X_C2C1,
                        double max_depth_m = kDefaultPriorMaxDepth_m);

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include <opencv2/core/utility.hpp>
+
 #include "nav/planner.h"
 
 namespace fbn::nav {
@@ -98,26 +100,30 @@ double RcmThreshold(const cv::Mat& obstacle_map, const RcmOptions& options) {
 cv::Mat RelativeConductivityMap(const cv::Mat& obstacle_map, const RcmOptions& options) {
   const double tau = RcmThreshold(obstacle_map, options);
   cv::Mat rcm(obstacle_map.size(), CV_64FC1);
-  // Maps are mostly runs of one value (0 on free floor, 1 on obstacles): the last value's ρ is
-  // reused, which leaves every result as it is.
-  float last_o = std::numeric_limits<float>::quiet_NaN();
-  double last_rho = 0.0;
-  for (int l = 0; l < obstacle_map.rows; ++l) {
-    const float* in = obstacle_map.ptr<float>(l);
-    double* out = rcm.ptr<double>(l);
-    for (int k = 0; k < obstacle_map.cols; ++k) {
-      if (std::isnan(in[k])) {
-        out[k] = options.unknown_conductivity;
-        continue;
+  // Every pixel on its own: rows may go to different threads, the same bytes. Many small ranges
+  // (cv::parallel_for_'s default): a second thread that wakes late holds nothing up.
+  cv::parallel_for_(cv::Range(0, obstacle_map.rows), [&](const cv::Range& rows) {
+    // Maps are mostly runs of one value (0 on free floor, 1 on obstacles): the last value's ρ is
+    // reused, which leaves every result as it is.
+    float last_o = std::numeric_limits<float>::quiet_NaN();
+    double last_rho = 0.0;
+    for (int l = rows.start; l < rows.end; ++l) {
+      const float* in = obstacle_map.ptr<float>(l);
+      double* out = rcm.ptr<double>(l);
+      for (int k = 0; k < obstacle_map.cols; ++k) {
+        if (std::isnan(in[k])) {
+          out[k] = options.unknown_conductivity;
+          continue;
+        }
+        if (in[k] != last_o) {
+          const double rho = 0.5 * (1.0 + std::tanh((tau - in[k]) / options.transition_width));
+          last_o = in[k];
+          last_rho = std::clamp(rho, options.min_conductivity, 1.0);
+        }
+        out[k] = last_rho;
       }
-      if (in[k] != last_o) {
-        const double rho = 0.5 * (1.0 + std::tanh((tau - in[k]) / options.transition_width));
-        last_o = in[k];
-        last_rho = std::clamp(rho, options.min_conductivity, 1.0);
-      }
-      out[k] = last_rho;
     }
-  }
+  });
   return rcm;
 }
 

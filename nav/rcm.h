@@ -59,7 +59,8 @@ double RcmThreshold(const cv::Mat& obstacle_map, const RcmOptions& options = {})
 
 /// The RCM of an obstacle map (CV_32FC1, obstacle-likeness in [0, 1], NaN unknown): CV_64FC1,
 /// values in [min_conductivity, 1], the transfer function above. Throws std::invalid_argument on
-/// an empty or mistyped map or bad options.
+/// an empty or mistyped map or bad options. Threads: rows are split over OpenCV's threads
+/// (cv::parallel_for_), so any count gives the same bytes.
 cv::Mat RelativeConductivityMap(const cv::Mat& obstacle_map, const RcmOptions& options = {});
 
 }  // namespace fbn::nav
