@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -122,11 +123,26 @@ DepthMap DepthFromFlow(const cv::Mat& flow, const cv::Mat& image1, const Pinhole
     throw std::invalid_argument(
         "DepthFromFlow: image 1 must be single-channel of the camera's size");
   }
+  return DepthFromFlowAndTexture(flow,
+                                 TextureEigenvalue(image1, options.texture_window_sigma_px,
+                                                   options.texture_presmoothing_sigma_px),
+                                 camera, X_C2C1, options);
+}
+
+DepthMap DepthFromFlowAndTexture(const cv::Mat& flow, cv::Mat texture, const PinholeCamera& camera,
+                                 const Eigen::Isometry3d& X_C2C1, const DepthOptions& options) {
+  options.Validate();
+  const cv::Size size(camera.width_px(), camera.height_px());
+  if (flow.type() != CV_32FC2 || flow.size() != size) {
+    throw std::invalid_argument("DepthFromFlow: flow must be CV_32FC2 of the camera's size");
+  }
+  if (texture.type() != CV_32FC1 || texture.size() != size) {
+    throw std::invalid_argument("DepthFromFlow: the texture must be CV_32FC1 of the camera's size");
+  }
   const Eigen::Matrix3d R = X_C2C1.rotation();
   const Eigen::Vector3d T = X_C2C1.translation();
   DepthMap out;
-  out.confidence = TextureEigenvalue(image1, options.texture_window_sigma_px,
-                                     options.texture_presmoothing_sigma_px);
+  out.confidence = std::move(texture);
   out.depth_m = cv::Mat(size, CV_32FC1, cv::Scalar(kInvalidDepth_m));
   // K⁻¹(k, l, 1) has x from the column and y from the row: tabulated once.
   std::vector<double> x_of_k(size.width), y_of_l(size.height);

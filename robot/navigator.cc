@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <unordered_set>
+#include <utility>
 
 #include "nav/astar_planner.h"
 #include "nav/dynamic_field_planner.h"
@@ -15,6 +16,7 @@
 #include "nav/flow_prior.h"
 #include "nav/harmonic_planner.h"
 #include "nav/potential_field_planner.h"
+#include "nav/row_ranges.h"
 #include "sim/camera_mount.h"
 
 namespace fbn::robot {
@@ -324,10 +326,22 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
   record.stage_ms["flow"] = MillisecondsSince(t);
 
   t = Clock::now();
-  record.motion = nav::RefineMotionOnFloor(record.flow, model, floor_C, record.X_C2C1_odometry,
-                                           options.floor_motion);
-  record.depth = nav::DepthFromFlow(record.flow, record.frame1.image, model, record.motion.X_C2C1,
-                                    options.depth);
+  // The texture test's eigenvalues depend on image 1 alone: they run beside the motion fit, whose
+  // many short passes keep a second thread only partly busy. Each gives the same bytes on any
+  // thread count, so the pair does too.
+  cv::Mat texture;
+  nav::SideBySide(
+      record.frame1.image.total(),
+      [&] {
+        record.motion = nav::RefineMotionOnFloor(record.flow, model, floor_C,
+                                                 record.X_C2C1_odometry, options.floor_motion);
+      },
+      [&] {
+        texture = nav::TextureEigenvalue(record.frame1.image, options.depth.texture_window_sigma_px,
+                                         options.depth.texture_presmoothing_sigma_px);
+      });
+  record.depth = nav::DepthFromFlowAndTexture(record.flow, std::move(texture), model,
+                                              record.motion.X_C2C1, options.depth);
   record.stage_ms["depth"] = MillisecondsSince(t);
 
   t = Clock::now();
