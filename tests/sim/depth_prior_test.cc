@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -129,6 +130,41 @@ TEST(DepthFromFlow, ForwardMoveInvalidatesTheEpipoleAndUnknownFlow) {
   EXPECT_EQ(depth.confidence.at<float>(cy, cx), 0.0f);
   // Far from the epipole the parallax is ample and the depth exact.
   EXPECT_NEAR(depth.depth_m.at<float>(5, 5), kWall_m, kExactFlowDepthRelTol * kWall_m);
+}
+
+TEST(DepthFromFlow, GivenTextureGivesTheSameBytes) {
+  const Scene scene = PaperRoomScene();
+  Renderer renderer(scene);
+  const nav::PinholeCamera& camera = renderer.camera();
+  const Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
+  const Eigen::Isometry3d X_WC2 =
+      CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), scene.camera);
+  const RenderedFrame before = renderer.Render(X_WC1, {}, 1);
+  const cv::Mat flow = FlowFromDepth(before.depth_m, camera, X_WC1, X_WC2);
+  const Eigen::Isometry3d X_C2C1 = X_WC2.inverse() * X_WC1;
+  const nav::DepthOptions options;
+  const nav::DepthMap whole = nav::DepthFromFlow(flow, before.image, camera, X_C2C1, options);
+  const nav::DepthMap given = nav::DepthFromFlowAndTexture(
+      flow,
+      nav::TextureEigenvalue(before.image, options.texture_window_sigma_px,
+                             options.texture_presmoothing_sigma_px),
+      camera, X_C2C1, options);
+  ASSERT_EQ(given.depth_m.size(), whole.depth_m.size());
+  EXPECT_EQ(std::memcmp(given.depth_m.data, whole.depth_m.data,
+                        whole.depth_m.total() * whole.depth_m.elemSize()),
+            0);
+  EXPECT_EQ(std::memcmp(given.confidence.data, whole.confidence.data,
+                        whole.confidence.total() * whole.confidence.elemSize()),
+            0);
+  // Some pixels are invalid, and the given texture's confidence is 0 on every one of them.
+  const cv::Mat invalid = given.depth_m == nav::kInvalidDepth_m;
+  EXPECT_GT(cv::countNonZero(invalid), 0);
+  cv::Mat confidence_of_invalid = given.confidence.clone();
+  confidence_of_invalid.setTo(0.0, invalid == 0);
+  EXPECT_EQ(cv::countNonZero(confidence_of_invalid), 0);
+  const cv::Mat half(camera.height_px() / 2, camera.width_px() / 2, CV_32FC1, cv::Scalar(1.0));
+  EXPECT_THROW(nav::DepthFromFlowAndTexture(flow, half, camera, X_C2C1, options),
+               std::invalid_argument);
 }
 
 TEST(TextureEigenvalue, AnyThreadCountGivesTheWholeImageFiltersBytes) {
