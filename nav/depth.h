@@ -66,8 +66,7 @@ DepthMap DepthFromFlow(const cv::Mat& flow, const cv::Mat& image1, const Pinhole
 /// options.texture_window_sigma_px, options.texture_presmoothing_sigma_px) (CV_32FC1 of the
 /// camera's size), which does not depend on the flow or the motion, so a caller may compute it
 /// beside them. It becomes the result's confidence: its data (shared with the caller's copies)
-/// gets 0 on the invalid pixels. Throws
-/// std::invalid_argument on sizes or types other than those.
+/// gets 0 on the invalid pixels. Throws std::invalid_argument on sizes or types other than those.
 DepthMap DepthFromFlowAndTexture(const cv::Mat& flow, cv::Mat texture, const PinholeCamera& camera,
                                  const Eigen::Isometry3d& X_C2C1, const DepthOptions& options = {});
 
