@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "tests/nav/scoped_threads.h"
+
 namespace fbn::nav {
 namespace {
 
@@ -115,17 +117,6 @@ std::vector<float> ApplyB(ClgMultigrid& mg, const std::vector<float>& r) {
   mg.Apply(r.data(), z.data());
   return z;
 }
-
-class ScopedThreads {
- public:
-  explicit ScopedThreads(int threads) : before_(cv::getNumThreads()) { cv::setNumThreads(threads); }
-  ~ScopedThreads() { cv::setNumThreads(before_); }
-  ScopedThreads(const ScopedThreads&) = delete;
-  ScopedThreads& operator=(const ScopedThreads&) = delete;
-
- private:
-  int before_;
-};
 
 /// Grids: odd and even sides, one large enough for the parallel passes (kParallelMinPixels).
 struct Grid {

@@ -15,6 +15,7 @@
 
 #include "nav/flow.h"
 #include "nav/opencv_flow.h"
+#include "tests/nav/scoped_threads.h"
 
 namespace fbn::nav {
 namespace {
@@ -315,18 +316,6 @@ TEST(ClgCgMultigrid, NeedsFarFewerIterationsThanBlockJacobi) {
               jacobi.iterations, multigrid.iterations);
   EXPECT_LE(multigrid.iterations * kMinMultigridIterationRatio, jacobi.iterations);
 }
-
-/// Sets OpenCV's thread count and restores the previous one when it goes.
-class ScopedThreads {
- public:
-  explicit ScopedThreads(int threads) : before_(cv::getNumThreads()) { cv::setNumThreads(threads); }
-  ~ScopedThreads() { cv::setNumThreads(before_); }
-  ScopedThreads(const ScopedThreads&) = delete;
-  ScopedThreads& operator=(const ScopedThreads&) = delete;
-
- private:
-  int before_;
-};
 
 // The passes run on OpenCV's threads; the flow and the report must be the same bytes whatever
 // their number (every dot product and energy is summed per row, then in row order).

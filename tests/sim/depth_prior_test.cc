@@ -35,6 +35,18 @@ Pose2 SidewaysRight(const Pose2& pose, double d_m) {
           pose.yaw_rad};
 }
 
+/// The paper room's first view and the exact flow of the sideways baseline move to the second.
+struct SidewaysPair {
+  Scene scene = PaperRoomScene();
+  Renderer renderer{scene};
+  const nav::PinholeCamera& camera = renderer.camera();
+  Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
+  Eigen::Isometry3d X_WC2 =
+      CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), scene.camera);
+  RenderedFrame before = renderer.Render(X_WC1, {}, 1);
+  cv::Mat flow = FlowFromDepth(before.depth_m, camera, X_WC1, X_WC2);
+};
+
 TEST(FloorPriorFlow, IsTheExactFlowOfTheFloor) {
   const Scene scene = PaperRoomScene();
   const nav::PinholeCamera camera = CameraModel(scene.camera);
@@ -80,14 +92,12 @@ TEST(FloorPriorFlow, SidewaysMoveIsHorizontalAndInverseToDepth) {
 }
 
 TEST(DepthFromFlow, ExactFlowGivesRenderedDepth) {
-  const Scene scene = PaperRoomScene();
-  Renderer renderer(scene);
-  const nav::PinholeCamera& camera = renderer.camera();
-  const Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
-  const Eigen::Isometry3d X_WC2 =
-      CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), scene.camera);
-  const RenderedFrame before = renderer.Render(X_WC1, {}, 1);
-  const cv::Mat flow = FlowFromDepth(before.depth_m, camera, X_WC1, X_WC2);
+  const SidewaysPair pair;
+  const nav::PinholeCamera& camera = pair.camera;
+  const RenderedFrame& before = pair.before;
+  const cv::Mat& flow = pair.flow;
+  const Eigen::Isometry3d& X_WC1 = pair.X_WC1;
+  const Eigen::Isometry3d& X_WC2 = pair.X_WC2;
   nav::DepthOptions options;
   options.min_texture_eigenvalue = 0.0;  // judge eq. 2.4 alone
   const nav::DepthMap depth =
@@ -133,14 +143,12 @@ TEST(DepthFromFlow, ForwardMoveInvalidatesTheEpipoleAndUnknownFlow) {
 }
 
 TEST(DepthFromFlow, GivenTextureGivesTheSameBytes) {
-  const Scene scene = PaperRoomScene();
-  Renderer renderer(scene);
-  const nav::PinholeCamera& camera = renderer.camera();
-  const Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
-  const Eigen::Isometry3d X_WC2 =
-      CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), scene.camera);
-  const RenderedFrame before = renderer.Render(X_WC1, {}, 1);
-  const cv::Mat flow = FlowFromDepth(before.depth_m, camera, X_WC1, X_WC2);
+  const SidewaysPair pair;
+  const nav::PinholeCamera& camera = pair.camera;
+  const RenderedFrame& before = pair.before;
+  const cv::Mat& flow = pair.flow;
+  const Eigen::Isometry3d& X_WC1 = pair.X_WC1;
+  const Eigen::Isometry3d& X_WC2 = pair.X_WC2;
   const Eigen::Isometry3d X_C2C1 = X_WC2.inverse() * X_WC1;
   const nav::DepthOptions options;
   const nav::DepthMap whole = nav::DepthFromFlow(flow, before.image, camera, X_C2C1, options);
