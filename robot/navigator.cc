@@ -39,6 +39,9 @@ constexpr double kBumpContactOffset_m = 0.01;
 constexpr double kSweptMargin_m = 0.02;
 /// Rows at the image's bottom edge not searched (the derivatives' border).
 constexpr int kMemoryBorder_px = 3;
+/// A low obstacle's contact in the last view: the lowest pixel of a run of this many obstacle
+/// pixels (a 2 cm marker 0.5 m away is a blob shorter than kMemoryMinRun_px).
+constexpr int kLowContactRun_px = 4;
 /// A baseline move without room for baseline_m is shortened in steps of this, metres.
 constexpr double kBaselineStep_m = 0.01;
 /// An obstacle base point enters the floor memory when the next searched column on either side
@@ -204,6 +207,9 @@ std::string NavigatorOptions::Problems() const {
   }
   if (!(leg_clearance_m >= 0.0)) {
     p << "leg_clearance_m must be >= 0, is " << leg_clearance_m << "\n";
+  }
+  if (!(later_leg_clearance_m >= 0.0)) {
+    p << "later_leg_clearance_m must be >= 0, is " << later_leg_clearance_m << "\n";
   }
   if (!(stand_in_backoff_m >= 0.0)) {
     p << "stand_in_backoff_m must be >= 0, is " << stand_in_backoff_m << "\n";
@@ -385,6 +391,9 @@ struct Navigator::Impl {
   std::unordered_set<std::int64_t> memory_cells;
   /// Where bump switches closed, odometry W.
   std::vector<Eigen::Vector2d> bumps_W;
+  /// The last imaging cycle's obstacle contacts, low obstacles included (LastViewContacts),
+  /// odometry W.
+  std::vector<Eigen::Vector2d> last_view_W;
   /// What the views, the bumps and the drives said about the floor, odometry W.
   FloorMemory floor_map;
   int memory_updates = 0;     ///< imaging cycles the floor memory has taken in
@@ -699,16 +708,59 @@ struct Navigator::Impl {
   }
 
   // Whether the robot's disc can drive the straight leg a → b (W) without coming within its
-  // radius (plus leg_clearance_m) of a remembered obstacle contact it is not that close to
-  // already.
-  bool LegClear(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
-    const double r = setup.robot_radius_m + options.leg_clearance_m;
-    for (const Eigen::Vector2d& q : memory_W) {
+  // radius plus clearance_m of one of `contacts` it is not that close to already.
+  bool LegClearOf(const std::vector<Eigen::Vector2d>& contacts, const Eigen::Vector2d& a,
+                  const Eigen::Vector2d& b, double clearance_m) const {
+    const double r = setup.robot_radius_m + clearance_m;
+    for (const Eigen::Vector2d& q : contacts) {
       const double closest2 = SegmentDistance2(a, b, q);
       // Too close, and closer than the robot already is (a leg that moves away is fine).
       if (closest2 < r * r && closest2 < (q - a).squaredNorm() - kLegApproachTol_m2) return false;
     }
     return true;
+  }
+
+  // LegClearOf the remembered contacts with leg_clearance_m.
+  bool LegClear(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+    return LegClearOf(memory_W, a, b, options.leg_clearance_m);
+  }
+
+  // Sets last_view_W to this view's obstacle contacts: in every second column, the lowest pixel
+  // of the lowest run of kLowContactRun_px obstacle pixels whose base is in view (a run that
+  // starts at the searched rows' bottom edge is the image border cutting an obstacle, or the
+  // map's border band: the search goes on above it), mapped to the floor (eq. 2.3) within
+  // plan_range_m. The next cycle's first leg crosses floor below its image, which this view
+  // saw: a low obstacle there (a marker) shows as a blob too short for the contact memory.
+  void LastViewContacts(const CycleRecord& record, const nav::Pose2& pose1) {
+    last_view_W.clear();
+    const cv::Mat& o = record.basic_obstacles;
+    if (o.empty()) return;
+    const nav::PinholeCamera& model = camera.model();
+    const Eigen::Isometry3d X_WC = sim::RobotInWorld(pose1) * setup.X_BC;
+    const auto obstacle = [&](int l, int k) {
+      const float v = o.at<float>(l, k);
+      return std::isfinite(v) && v >= nav::kDefaultObstacleThreshold;
+    };
+    const int first_row = o.rows - 1 - kMemoryBorder_px;
+    for (int k = 0; k < o.cols; k += 2) {
+      int run = 0;
+      for (int l = first_row; l >= 0; --l) {
+        run = obstacle(l, k) ? run + 1 : 0;
+        if (run < kLowContactRun_px) continue;
+        const int bottom = l + kLowContactRun_px - 1;
+        if (bottom == first_row) {
+          while (l > 0 && obstacle(l - 1, k)) --l;
+          run = 0;
+          continue;
+        }
+        const Eigen::Vector3d p = model.Normalized(k, bottom);
+        const double z = floor_C.Depth(p);
+        if (z != nav::kInvalidDepth_m && z <= options.plan_range_m) {
+          last_view_W.push_back((X_WC * (z * p)).head<2>());
+        }
+        break;
+      }
+    }
   }
 
   // Whether something stands in front of the goal in view one: the depth measured around the
@@ -896,8 +948,11 @@ struct Navigator::Impl {
             if (!p_B1) return false;
             const Eigen::Vector3d p_W =
                 sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
-            return LegClear(Eigen::Vector2d(here.x_m, here.y_m), p_W.head<2>());
+            const Eigen::Vector2d here_W(here.x_m, here.y_m);
+            return LegClear(here_W, p_W.head<2>()) &&
+                   LegClearOf(last_view_W, here_W, p_W.head<2>(), options.leg_clearance_m);
           });
+      LastViewContacts(record, pose1);
       const Eigen::Vector2d goal_B1 = WorldToBase(pose1, aim_W);
       const double goal_distance = goal_B1.norm();
       const auto [goal_cell, goal_in_view] = FloorToCell(goal_B1, grid);
@@ -986,6 +1041,11 @@ struct Navigator::Impl {
         if (c.kind == nav::MotionCommand::Kind::kTranslate) {
           c.value = std::min(c.value, budget_m - driven_m);
           if (c.value <= 1e-6) break;
+          const nav::Pose2 at = robot.odometry_pose();
+          const Eigen::Vector2d from_W(at.x_m, at.y_m);
+          const Eigen::Vector2d to_W =
+              from_W + c.value * Eigen::Vector2d(std::cos(at.yaw_rad), std::sin(at.yaw_rad));
+          if (!LegClearOf(memory_W, from_W, to_W, options.later_leg_clearance_m)) break;
           driven_m += c.value;
         }
         const MotionResult m = Drive(c, record);

@@ -1,11 +1,21 @@
-// NavigatorOptions scaled to the camera's width (robot/navigator.h, ScaledToImageWidth): the
-// pixel settings tuned at 320 px wide keep their angles at other widths.
+// NavigatorOptions: their checks, and their scaling to the camera's width (robot/navigator.h,
+// ScaledToImageWidth): the pixel settings tuned at 320 px wide keep their angles at other widths.
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "robot/navigator.h"
 
 namespace fbn::robot {
 namespace {
+
+TEST(NavigatorOptions, NamesANegativeLegClearance) {
+  EXPECT_EQ(NavigatorOptions().Problems(), "");
+  NavigatorOptions o;
+  o.later_leg_clearance_m = -0.01;
+  EXPECT_NE(o.Problems().find("later_leg_clearance_m must be >= 0, is -0.01"), std::string::npos)
+      << o.Problems();
+}
 
 TEST(ScaledToImageWidth, LeavesTheTunedWidthAlone) {
   const NavigatorOptions tuned;

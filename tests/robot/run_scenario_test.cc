@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -36,14 +37,28 @@ std::string ReadText(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+/// `fbn run scenes/NAME.yaml FLAGS` into a fresh folder, and the scene it ran.
+struct SceneRun {
+  fs::path out;
+  test::FbnRun run;
+  sim::Scene scene;
+};
+
+SceneRun RunScene(const std::string& name, const std::string& flags) {
+  const std::string file = FBN_SOURCE_DIR "/scenes/" + name + ".yaml";
+  const fs::path out = FreshDir(name);
+  test::FbnRun run = test::RunFbn("run " + file + " " + flags + " --out " + out.string());
+  return {out, std::move(run), sim::LoadScene(file)};
+}
+
 // The paper's experiment, as the README's main command runs it.
 TEST(Run, PaperRoomReachesTheGoalWithoutCollision) {
-  const fs::path out = FreshDir("paper_room");
-  const test::FbnRun run =
-      test::RunFbn("run " FBN_SOURCE_DIR "/scenes/paper_room.yaml --out " + out.string());
+  const SceneRun r = RunScene("paper_room", "");
+  const fs::path& out = r.out;
+  const test::FbnRun& run = r.run;
+  const sim::Scene& scene = r.scene;
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const nlohmann::json m = ReadJson(out / "metrics.json");
-  const sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
   EXPECT_TRUE(m["goal_reached"].get<bool>()) << run.output;
   EXPECT_LE(m["final_distance_to_goal_m"].get<double>(), scene.expect.goal_radius_m);
   EXPECT_EQ(m["collisions"].get<int>(), 0);
@@ -74,6 +89,21 @@ TEST(Run, PaperRoomReachesTheGoalWithoutCollision) {
   }
   EXPECT_GT(imaging_cycles, 0);
   EXPECT_TRUE(fs::exists(out / "topdown.png"));
+}
+
+// The 2 cm marker 1.5 m ahead: seen, then below the view when the robot is close. The first leg
+// of a later cycle crosses floor only an earlier view saw, so the robot must remember the
+// marker's short blob there (the last view's contacts) rather than drive into it.
+TEST(Run, MarkerIsPassedWithoutTouchingIt) {
+  const SceneRun r = RunScene("marker", "--no-panels");
+  const test::FbnRun& run = r.run;
+  const sim::Scene& scene = r.scene;
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json m = ReadJson(r.out / "metrics.json");
+  EXPECT_TRUE(m["goal_reached"].get<bool>()) << run.output;
+  EXPECT_EQ(m["collisions"].get<int>(), 0) << run.output;
+  EXPECT_EQ(m["bumps"].get<int>(), 0) << run.output;
+  EXPECT_LE(m["cycles"].get<int>(), scene.expect.max_cycles);
 }
 
 TEST(Run, OptimalLengthOfAnEmptyRoomIsTheStraightLine) {
