@@ -27,7 +27,7 @@ constexpr double kMaxInRowDrift_px = 0.49;
 /// Turns a pixel's swept samples into table runs (ObstacleEnlarger).
 class RunWriter {
  public:
-  RunWriter(int width_px, int height_px, int row_levels, std::vector<std::int32_t>& first,
+  RunWriter(int width_px, int height_px, int row_levels, std::vector<std::uint32_t>& first,
             std::vector<std::uint16_t>& delta)
       : w_(width_px), h_(height_px), row_levels_(row_levels), first_(first), delta_(delta) {}
 
@@ -77,7 +77,7 @@ class RunWriter {
   }
   std::int64_t Flat(int level) const { return static_cast<std::int64_t>(level) * w_ * h_; }
   void Emit(std::int64_t first, int delta) {
-    first_.push_back(static_cast<std::int32_t>(first));
+    first_.push_back(static_cast<std::uint32_t>(first));
     delta_.push_back(static_cast<std::uint16_t>(delta));
   }
 
@@ -121,7 +121,7 @@ class RunWriter {
 
   int w_, h_, row_levels_;
   std::vector<Interval> pending_;
-  std::vector<std::int32_t>& first_;
+  std::vector<std::uint32_t>& first_;
   std::vector<std::uint16_t>& delta_;
 };
 
@@ -146,21 +146,43 @@ void BuildLevels(const cv::Range& range, float* level0, int lines, int n, int le
   }
 }
 
+/// The runs as two arrays: run j is max(T[first[j]], T[first[j] + delta[j]]).
+struct SplitRuns {
+  const std::uint32_t* first;
+  const std::uint16_t* delta;
+  float operator()(const float* table, std::int32_t j) const {
+    const float* t = table + first[j];
+    return std::max(t[0], t[delta[j]]);
+  }
+};
+
+/// Bits of a packed run's table index (the low bits; its delta in the 9 above): enough for
+/// 640×480 (19 table levels, 5.8 M entries, deltas below 2⁹).
+constexpr int kPackedIndexBits = 23;
+constexpr std::uint32_t kPackedIndexMask = (std::uint32_t{1} << kPackedIndexBits) - 1;
+
+/// The runs packed into one word each: the table index in the low kPackedIndexBits bits, the
+/// delta above.
+struct PackedRuns {
+  const std::uint32_t* packed;
+  float operator()(const float* table, std::int32_t j) const {
+    const std::uint32_t p = packed[j];
+    const float* t = table + (p & kPackedIndexMask);
+    return std::max(t[0], t[p >> kPackedIndexBits]);
+  }
+};
+
 /// Rows [range.start, range.end) of ObstacleEnlarger::Enlarge: each pixel's largest run
 /// maximum s, then I′ = max(I, s), or s where I is unknown and s ≥ obstacle_threshold. With
 /// `in_order`, the runs' maxima are taken one after the other in run order, which fixes the sign
 /// of a zero maximum when +0 and −0 tie; without, in two interleaved chains (twice the
 /// throughput), which gives the same bits when the table holds no −0.
+template <typename Runs>
 void EnlargeRows(const cv::Range& range, const cv::Mat& obstacle_map, const float* table,
-                 const std::int32_t* pixel_begin, const std::int32_t* first,
-                 const std::uint16_t* delta, double obstacle_threshold, bool in_order,
-                 cv::Mat& enlarged) {
+                 const std::int32_t* pixel_begin, const Runs& run, double obstacle_threshold,
+                 bool in_order, cv::Mat& enlarged) {
   const int w = obstacle_map.cols;
   constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
-  auto run = [&](std::int32_t j) {
-    const float* t = table + first[j];
-    return std::max(t[0], t[delta[j]]);
-  };
   for (int l = range.start; l < range.end; ++l) {
     const float* in = obstacle_map.ptr<float>(l);
     float* out = enlarged.ptr<float>(l);
@@ -173,12 +195,12 @@ void EnlargeRows(const cv::Range& range, const cv::Mat& obstacle_map, const floa
       if (!in_order) {
         float s1 = kMinusInf;
         for (; j + 1 < end; j += 2) {
-          s = std::max(s, run(j));
-          s1 = std::max(s1, run(j + 1));
+          s = std::max(s, run(table, j));
+          s1 = std::max(s1, run(table, j + 1));
         }
         s = std::max(s, s1);
       }
-      for (; j < end; ++j) s = std::max(s, run(j));
+      for (; j < end; ++j) s = std::max(s, run(table, j));
       if (std::isnan(in[k])) {
         out[k] = s >= obstacle_threshold ? s : in[k];
       } else {
@@ -186,6 +208,13 @@ void EnlargeRows(const cv::Range& range, const cv::Mat& obstacle_map, const floa
       }
     }
   }
+}
+
+/// Bits needed to hold every value in [0, n).
+int BitsFor(std::int64_t n) {
+  int bits = 0;
+  while ((std::int64_t{1} << bits) < n) ++bits;
+  return bits;
 }
 
 void CheckMap(const cv::Mat& obstacle_map, int width_px, int height_px) {
@@ -323,6 +352,17 @@ ObstacleEnlarger::ObstacleEnlarger(const PinholeCamera& camera, const FloorPlane
   if (first_.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
     throw std::invalid_argument("EnlargeObstacles: too many runs for the run tables");
   }
+  // A delta is below 2ᵗ ≤ the longer side: pack each run into one word where index and delta fit.
+  const int index_bits = BitsFor(static_cast<std::int64_t>(row_levels_ + column_levels_) * w * h);
+  const int delta_bits = std::max(row_levels_, column_levels_) - 1;
+  if (options.pack_runs && index_bits <= kPackedIndexBits && delta_bits <= 32 - kPackedIndexBits) {
+    // In place, so the runs never take ten bytes each.
+    for (std::size_t j = 0; j < first_.size(); ++j) {
+      first_[j] |= static_cast<std::uint32_t>(delta_[j]) << kPackedIndexBits;
+    }
+    std::vector<std::uint16_t>().swap(delta_);
+    packed_ = true;
+  }
 }
 
 cv::Mat ObstacleEnlarger::Enlarge(const cv::Mat& obstacle_map) {
@@ -366,8 +406,14 @@ cv::Mat ObstacleEnlarger::Enlarge(const cv::Mat& obstacle_map) {
   // Each pixel reads the tables only, so rows may go to different threads: the same bytes.
   cv::Mat enlarged(h, w, CV_32FC1);
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
-    EnlargeRows(range, obstacle_map, table_.data(), pixel_begin_.data(), first_.data(),
-                delta_.data(), obstacle_threshold_, negative_zero, enlarged);
+    if (packed_) {
+      EnlargeRows(range, obstacle_map, table_.data(), pixel_begin_.data(),
+                  PackedRuns{first_.data()}, obstacle_threshold_, negative_zero, enlarged);
+    } else {
+      EnlargeRows(range, obstacle_map, table_.data(), pixel_begin_.data(),
+                  SplitRuns{first_.data(), delta_.data()}, obstacle_threshold_, negative_zero,
+                  enlarged);
+    }
   });
   return enlarged;
 }

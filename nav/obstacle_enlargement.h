@@ -58,6 +58,10 @@ struct EnlargementOptions {
   double obstacle_threshold = kDefaultObstacleThreshold;
   /// Floor beyond this depth is not warped, metres.
   double max_floor_depth_m = 20.0;
+  /// ObstacleEnlarger: pack each run's table index and delta into one 32-bit word where they
+  /// fit (cameras up to 640×480): four bytes a run instead of six, which Enlarge reads faster.
+  /// False keeps six bytes, what larger cameras get. The same bytes either way.
+  bool pack_runs = true;
 
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
@@ -89,8 +93,9 @@ bool FlowStaysInRow(const cv::Vec2f* u, int width);
 /// without −0, whose sign a maximum of equal zeros leaves to the order of the samples); on the
 /// paper's camera (320×240, nine moves, r = 0.23 m) 22.6 M samples become 6.4 M runs.
 ///
-/// Memory: six bytes per run (≈ 38 MB for the case above) plus 17 table levels of the map
-/// (5 MB).
+/// Memory: four bytes per run where a run's table index and delta fit in 32 bits together
+/// (≈ 25 MB for the case above; 640×480 fits too), else six; plus 17 table levels of the map
+/// (5 MB). Enlarge reads every run once a call, so the smaller form is the faster.
 /// Threads: Enlarge splits the tables' lines and the image rows over cv::parallel_for_ (OpenCV's
 /// thread count, cv::setNumThreads); every pixel is computed alone, so any count gives the same
 /// bytes.
@@ -115,10 +120,12 @@ class ObstacleEnlarger {
   int row_levels_, column_levels_;  ///< levels of T_r (2ᵗ ≤ width) and T_c (2ᵗ ≤ height)
   double obstacle_threshold_;
   /// The runs of pixel i (row-major) are [pixel_begin_[i], pixel_begin_[i + 1]); run j is
-  /// max(T[first_[j]], T[first_[j] + delta_[j]]) in the tables' flat layout (Enlarge).
+  /// max(T[first_[j]], T[first_[j] + delta_[j]]) in the tables' flat layout (Enlarge); packed,
+  /// first_[j] holds the delta in its top 9 bits and delta_ is empty.
   std::vector<std::int32_t> pixel_begin_;
-  std::vector<std::int32_t> first_;
+  std::vector<std::uint32_t> first_;
   std::vector<std::uint16_t> delta_;
+  bool packed_ = false;
   std::vector<float> table_;  ///< T_r's levels, then T_c's (column-major), each width × height
 };
 

@@ -156,6 +156,9 @@ TEST(ObstacleEnlargerTest, SameBytesAsSamplingEverySweep) {
   const std::vector<Case> cases = {
       {"defaults", 0.0, {}},
       {"nine moves (the navigator's)", 0.0, {.half_disc_moves = 9}},
+      {"nine moves, six-byte runs (larger cameras)",
+       0.0,
+       {.half_disc_moves = 9, .pack_runs = false}},
       {"nine moves, rolled 0.1 rad", 0.1, {.half_disc_moves = 9}},
       {"the paper's three, far side, rolled -0.05 rad",
        -0.05,
