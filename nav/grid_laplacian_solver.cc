@@ -6,6 +6,8 @@
 #include <stdexcept>
 
 #include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
 
 namespace fbn::nav {
 namespace {
@@ -384,8 +386,15 @@ struct GridLaplacianSolver::Workspace {
   std::vector<double> u, r, z, p, q;
   int cg_width = -1, cg_height = -1;
   std::vector<int> coarse_index;  // coarsest level: cell → dense row, −1 if inactive
-  Eigen::MatrixXd coarse_matrix;
-  Eigen::LDLT<Eigen::MatrixXd> coarse_solver;
+  std::vector<Eigen::Triplet<double>> coarse_entries;
+  Eigen::SparseMatrix<double> coarse_matrix;
+  // The coarsest level's sparse LDLᵀ, made again by every Build: a copy starts without one.
+  struct CoarseFactor {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+    CoarseFactor() = default;
+    CoarseFactor(const CoarseFactor&) {}
+    CoarseFactor& operator=(const CoarseFactor&) { return *this; }
+  } coarse_solver;
   Eigen::VectorXd coarse_rhs, coarse_solution;
   // Pre-smoothing (red, black)^sweeps from a zero iterate, then the residual; prolongation,
   // then post-smoothing (black, red)^sweeps: the adjoint order, so the cycle is symmetric.
@@ -432,20 +441,23 @@ struct GridLaplacianSolver::Workspace {
     for (int j = level.First(); j < level.End(); ++j) {
       if (level.active[j]) coarse_index[j] = n++;
     }
-    coarse_matrix.setZero(n, n);
+    coarse_entries.clear();
     const int s = level.stride;
     for (int j = level.First(); j < level.End(); ++j) {
       const int k = coarse_index[j];
       if (k < 0) continue;
-      coarse_matrix(k, k) = level.diagonal[j];
+      coarse_entries.emplace_back(k, k, level.diagonal[j]);
       for (const auto& [neighbour, weight] :
            {std::pair{j + 1, level.weight_x[j]}, std::pair{j + s, level.weight_y[j]}}) {
         if (weight == 0.0) continue;
         const int l = coarse_index[neighbour];
-        coarse_matrix(k, l) = coarse_matrix(l, k) = -weight;
+        coarse_entries.emplace_back(k, l, -weight);
+        coarse_entries.emplace_back(l, k, -weight);
       }
     }
-    coarse_solver.compute(coarse_matrix);
+    coarse_matrix.resize(n, n);
+    coarse_matrix.setFromTriplets(coarse_entries.begin(), coarse_entries.end());
+    coarse_solver.ldlt.compute(coarse_matrix);
     coarse_rhs.resize(n);
   }
 
@@ -459,7 +471,7 @@ struct GridLaplacianSolver::Workspace {
           if (k >= 0) coarse_rhs[k] = level.b[(xx + yy) & 1][level.HalfIndex(xx, yy)];
         }
       }
-      coarse_solution = coarse_solver.solve(coarse_rhs);
+      coarse_solution = coarse_solver.ldlt.solve(coarse_rhs);
       for (int yy = 0; yy < level.height; ++yy) {
         for (int xx = 0; xx < level.width; ++xx) {
           const int k = coarse_index[level.Index(xx, yy)];

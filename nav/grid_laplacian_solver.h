@@ -17,8 +17,8 @@
 /// piecewise-constant prolongation (the ½ makes the Galerkin operator of aggregation match the
 /// rediscretised coarse Laplacian; Braess 1995), smoothing is red-black Gauss-Seidel (red then
 /// black before the coarse correction, black then red after it, so the cycle is symmetric) and
-/// the coarsest level is solved exactly by a dense Cholesky factorisation. The V-cycle runs in
-/// single precision (it only preconditions; rounding costs one or two CG iterations); CG, its
+/// the coarsest level is solved exactly by a sparse Cholesky (LDLᵀ) factorisation. The V-cycle runs
+/// in single precision (it only preconditions; rounding costs one or two CG iterations); CG, its
 /// residual and the stopping test are double.
 ///
 /// Workspace: GridLaplacianSolver keeps the hierarchy's buffers between solves; a solve on a
