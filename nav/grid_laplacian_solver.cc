@@ -385,7 +385,7 @@ struct GridLaplacianSolver::Workspace {
   // shapes can have storage of one size).
   std::vector<double> u, r, z, p, q;
   int cg_width = -1, cg_height = -1;
-  std::vector<int> coarse_index;  // coarsest level: cell → dense row, −1 if inactive
+  std::vector<int> coarse_index;  // coarsest level: cell → matrix row, −1 if inactive
   std::vector<Eigen::Triplet<double>> coarse_entries;
   Eigen::SparseMatrix<double> coarse_matrix;
   // The coarsest level's sparse LDLᵀ, made again by every Build: a copy starts without one.
@@ -458,6 +458,11 @@ struct GridLaplacianSolver::Workspace {
     coarse_matrix.resize(n, n);
     coarse_matrix.setFromTriplets(coarse_entries.begin(), coarse_entries.end());
     coarse_solver.ldlt.compute(coarse_matrix);
+    // With A positive definite (Solve's contract) the Galerkin operator is on every level, so
+    // LDLᵀ without pivoting holds.
+    if (coarse_solver.ldlt.info() != Eigen::Success) {
+      throw std::logic_error("GridLaplacianSolver: the coarsest level is not positive definite");
+    }
     coarse_rhs.resize(n);
   }
 

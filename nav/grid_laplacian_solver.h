@@ -81,6 +81,10 @@ class GridLaplacianSolver {
   /// Solves A u = b by preconditioned CG; u holds the initial guess on entry (empty or zero is
   /// fine) and the solution on exit. b is sized width·height; inactive entries are ignored and
   /// zeroed in u. Throws std::invalid_argument for smoothing_sweeps < 1 or mismatched sizes.
+  /// A must be positive definite (every connected group of active cells holds some d_i > 0;
+  /// the planners pin a cell or hold Dirichlet cells): on a singular A the solve does not
+  /// converge. The coarsest level is factorised without pivoting; a zero pivot there throws
+  /// std::logic_error.
   GridSolveResult Solve(const GridLaplacian& a, const std::vector<double>& b,
                         std::vector<double>& u, const GridSolverOptions& options = {});
 
