@@ -208,9 +208,6 @@ std::string NavigatorOptions::Problems() const {
   if (!(leg_clearance_m >= 0.0)) {
     p << "leg_clearance_m must be >= 0, is " << leg_clearance_m << "\n";
   }
-  if (!(later_leg_clearance_m >= 0.0)) {
-    p << "later_leg_clearance_m must be >= 0, is " << later_leg_clearance_m << "\n";
-  }
   if (!(stand_in_backoff_m >= 0.0)) {
     p << "stand_in_backoff_m must be >= 0, is " << stand_in_backoff_m << "\n";
   }
@@ -1041,11 +1038,6 @@ struct Navigator::Impl {
         if (c.kind == nav::MotionCommand::Kind::kTranslate) {
           c.value = std::min(c.value, budget_m - driven_m);
           if (c.value <= 1e-6) break;
-          const nav::Pose2 at = robot.odometry_pose();
-          const Eigen::Vector2d from_W(at.x_m, at.y_m);
-          const Eigen::Vector2d to_W =
-              from_W + c.value * Eigen::Vector2d(std::cos(at.yaw_rad), std::sin(at.yaw_rad));
-          if (!LegClearOf(memory_W, from_W, to_W, options.later_leg_clearance_m)) break;
           driven_m += c.value;
         }
         const MotionResult m = Drive(c, record);

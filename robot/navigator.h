@@ -93,12 +93,6 @@ struct NavigatorOptions {
   /// contact remembered from earlier and this cycle's views, and from every contact of the last
   /// imaging cycle's view, low obstacles included, metres.
   double leg_clearance_m = 0.02;
-  /// Every leg of a plan is driven only if the robot's disc, grown by this, keeps clear of the
-  /// remembered obstacle contacts (the rule of the first leg); the drive stops before a leg that
-  /// does not, and the next cycle looks again. Smaller than leg_clearance_m: the view planned
-  /// these legs with clearance_margin_m already, and this catches the floor it did not see
-  /// (unknown floor conducts), metres.
-  double later_leg_clearance_m = 0.01;
   /// When the cycle's goal is a stand-in (the reachable cell nearest to where the robot wants
   /// to go, on an obstacle's enlarged edge), the drive stops this short of it, metres.
   double stand_in_backoff_m = 0.2;

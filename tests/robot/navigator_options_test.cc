@@ -12,8 +12,8 @@ namespace {
 TEST(NavigatorOptions, NamesANegativeLegClearance) {
   EXPECT_EQ(NavigatorOptions().Problems(), "");
   NavigatorOptions o;
-  o.later_leg_clearance_m = -0.01;
-  EXPECT_NE(o.Problems().find("later_leg_clearance_m must be >= 0, is -0.01"), std::string::npos)
+  o.leg_clearance_m = -0.01;
+  EXPECT_NE(o.Problems().find("leg_clearance_m must be >= 0, is -0.01"), std::string::npos)
       << o.Problems();
 }
 
