@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <compare>
 #include <limits>
@@ -210,13 +211,6 @@ void EnlargeRows(const cv::Range& range, const cv::Mat& obstacle_map, const floa
   }
 }
 
-/// Bits needed to hold every value in [0, n).
-int BitsFor(std::int64_t n) {
-  int bits = 0;
-  while ((std::int64_t{1} << bits) < n) ++bits;
-  return bits;
-}
-
 void CheckMap(const cv::Mat& obstacle_map, int width_px, int height_px) {
   if (obstacle_map.empty() || obstacle_map.type() != CV_32FC1) {
     throw std::invalid_argument("EnlargeObstacles: the map must be a non-empty CV_32FC1 image");
@@ -353,7 +347,9 @@ ObstacleEnlarger::ObstacleEnlarger(const PinholeCamera& camera, const FloorPlane
     throw std::invalid_argument("EnlargeObstacles: too many runs for the run tables");
   }
   // A delta is below 2ᵗ ≤ the longer side: pack each run into one word where index and delta fit.
-  const int index_bits = BitsFor(static_cast<std::int64_t>(row_levels_ + column_levels_) * w * h);
+  const std::uint64_t table_entries =
+      static_cast<std::uint64_t>(row_levels_ + column_levels_) * static_cast<std::uint64_t>(w) * h;
+  const int index_bits = std::bit_width(table_entries - 1);  // indices lie in [0, entries)
   const int delta_bits = std::max(row_levels_, column_levels_) - 1;
   if (options.pack_runs && index_bits <= kPackedIndexBits && delta_bits <= 32 - kPackedIndexBits) {
     // In place, so the runs never take ten bytes each.

@@ -57,6 +57,9 @@ double WrapAngle(double a) {
   return a <= -M_PI ? a + 2.0 * M_PI : a;
 }
 
+// Whether an obstacle-map value counts as an obstacle (unknown does not).
+bool IsObstacle(float v) { return std::isfinite(v) && v >= nav::kDefaultObstacleThreshold; }
+
 Eigen::Vector2d WorldToBase(const nav::Pose2& pose, const Eigen::Vector2d& p_W) {
   const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
   const Eigen::Vector2d d = p_W - Eigen::Vector2d(pose.x_m, pose.y_m);
@@ -490,6 +493,16 @@ struct Navigator::Impl {
     }
   }
 
+  // The floor point (W) of pixel (k, l) of a view from X_WC (eq. 2.3); nullopt where the pixel
+  // does not see the floor or sees it beyond range_m.
+  std::optional<Eigen::Vector2d> FloorPoint_W(const Eigen::Isometry3d& X_WC, int k, int l,
+                                              double range_m) const {
+    const Eigen::Vector3d p = camera.model().Normalized(k, l);
+    const double z = floor_C.Depth(p);
+    if (z == nav::kInvalidDepth_m || z > range_m) return std::nullopt;
+    return (X_WC * (z * p)).head<2>();
+  }
+
   // Adds the floor contacts of this cycle's obstacles to the contact memory: in every second
   // column, the lowest pixel of the lowest run of kMemoryMinRun_px obstacle pixels (specks of
   // noise are not obstacles), above a border of kMemoryBorder_px, mapped to the floor (eq. 2.3)
@@ -499,30 +512,23 @@ struct Navigator::Impl {
   // a line, a speck of noise a point). Above the contact the column shows the obstacle's face,
   // whose pixels the obstacle map may call free: their floor points lie behind it, unseen.
   void Remember(const CycleRecord& record, const nav::Pose2& pose1) {
-    const nav::PinholeCamera& model = camera.model();
     const cv::Mat& o = record.basic_obstacles;
     const Eigen::Isometry3d X_WC = sim::RobotInWorld(pose1) * setup.X_BC;
     std::vector<Eigen::Vector2d> free_W;
     std::vector<std::vector<Eigen::Vector2d>> base_W((o.cols + 1) / 2);  // per searched column
-    auto floor_point = [&](int k, int l, double range_m) -> std::optional<Eigen::Vector2d> {
-      const Eigen::Vector3d p = model.Normalized(k, l);
-      const double z = floor_C.Depth(p);
-      if (z == nav::kInvalidDepth_m || z > range_m) return std::nullopt;
-      return (X_WC * (z * p)).head<2>();
-    };
     for (int k = 0; k < o.cols; k += 2) {
       int run = 0;
       for (int l = o.rows - 1 - kMemoryBorder_px; l >= 0; --l) {
         const float v = o.at<float>(l, k);
-        const bool obstacle = std::isfinite(v) && v >= nav::kDefaultObstacleThreshold;
+        const bool obstacle = IsObstacle(v);
         run = obstacle ? run + 1 : 0;
         if (std::isfinite(v) && !obstacle && l % 2 == 0) {
-          if (const auto p = floor_point(k, l, options.memory_range_m)) free_W.push_back(*p);
+          if (const auto p = FloorPoint_W(X_WC, k, l, options.memory_range_m)) free_W.push_back(*p);
         }
         if (run < kMemoryMinRun_px) continue;
         const int contact_l = l + kMemoryMinRun_px - 1;  // the run's lowest pixel
-        if (const auto p = floor_point(k, contact_l, options.plan_range_m)) AddContact(*p);
-        if (const auto p = floor_point(k, contact_l, options.memory_range_m)) {
+        if (const auto p = FloorPoint_W(X_WC, k, contact_l, options.plan_range_m)) AddContact(*p);
+        if (const auto p = FloorPoint_W(X_WC, k, contact_l, options.memory_range_m)) {
           base_W[k / 2].push_back(*p);
         }
         break;  // above: the obstacle's face
@@ -732,12 +738,8 @@ struct Navigator::Impl {
     last_view_W.clear();
     const cv::Mat& o = record.basic_obstacles;
     if (o.empty()) return;
-    const nav::PinholeCamera& model = camera.model();
     const Eigen::Isometry3d X_WC = sim::RobotInWorld(pose1) * setup.X_BC;
-    const auto obstacle = [&](int l, int k) {
-      const float v = o.at<float>(l, k);
-      return std::isfinite(v) && v >= nav::kDefaultObstacleThreshold;
-    };
+    const auto obstacle = [&](int l, int k) { return IsObstacle(o.at<float>(l, k)); };
     const int first_row = o.rows - 1 - kMemoryBorder_px;
     for (int k = 0; k < o.cols; k += 2) {
       int run = 0;
@@ -750,10 +752,8 @@ struct Navigator::Impl {
           run = 0;
           continue;
         }
-        const Eigen::Vector3d p = model.Normalized(k, bottom);
-        const double z = floor_C.Depth(p);
-        if (z != nav::kInvalidDepth_m && z <= options.plan_range_m) {
-          last_view_W.push_back((X_WC * (z * p)).head<2>());
+        if (const auto p = FloorPoint_W(X_WC, k, bottom, options.plan_range_m)) {
+          last_view_W.push_back(*p);
         }
         break;
       }
@@ -934,6 +934,7 @@ struct Navigator::Impl {
       if (record.motion.refined) Remember(record, pose1);
       BlockBumps(record.plan_grid, pose1);
       const nav::Pose2 here = robot.odometry_pose();
+      const Eigen::Vector2d here_W(here.x_m, here.y_m);
       const std::optional<nav::GridCell> source = SourceCell(
           record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {
             // Known free floor only: unknown cells conduct too, but a source under an
@@ -945,7 +946,6 @@ struct Navigator::Impl {
             if (!p_B1) return false;
             const Eigen::Vector3d p_W =
                 sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
-            const Eigen::Vector2d here_W(here.x_m, here.y_m);
             return LegClear(here_W, p_W.head<2>()) &&
                    LegClearOf(last_view_W, here_W, p_W.head<2>(), options.leg_clearance_m);
           });

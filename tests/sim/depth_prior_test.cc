@@ -43,6 +43,7 @@ struct SidewaysPair {
   Eigen::Isometry3d X_WC1 = CameraInWorld(scene.robot.start, scene.camera);
   Eigen::Isometry3d X_WC2 =
       CameraInWorld(SidewaysRight(scene.robot.start, kSideways_m), scene.camera);
+  Eigen::Isometry3d X_C2C1 = X_WC2.inverse() * X_WC1;
   RenderedFrame before = renderer.Render(X_WC1, {}, 1);
   cv::Mat flow = FlowFromDepth(before.depth_m, camera, X_WC1, X_WC2);
 };
@@ -94,18 +95,14 @@ TEST(FloorPriorFlow, SidewaysMoveIsHorizontalAndInverseToDepth) {
 TEST(DepthFromFlow, ExactFlowGivesRenderedDepth) {
   const SidewaysPair pair;
   const nav::PinholeCamera& camera = pair.camera;
-  const RenderedFrame& before = pair.before;
-  const cv::Mat& flow = pair.flow;
-  const Eigen::Isometry3d& X_WC1 = pair.X_WC1;
-  const Eigen::Isometry3d& X_WC2 = pair.X_WC2;
   nav::DepthOptions options;
   options.min_texture_eigenvalue = 0.0;  // judge eq. 2.4 alone
   const nav::DepthMap depth =
-      nav::DepthFromFlow(flow, before.image, camera, X_WC2.inverse() * X_WC1, options);
+      nav::DepthFromFlow(pair.flow, pair.before.image, camera, pair.X_C2C1, options);
   int checked = 0;
   for (int l = 0; l < camera.height_px(); ++l) {
     for (int k = 0; k < camera.width_px(); ++k) {
-      const float z = depth.depth_m.at<float>(l, k), z_gt = before.depth_m.at<float>(l, k);
+      const float z = depth.depth_m.at<float>(l, k), z_gt = pair.before.depth_m.at<float>(l, k);
       if (z == nav::kInvalidDepth_m) continue;
       ASSERT_NE(z_gt, nav::kInvalidDepth_m) << k << ", " << l;
       ASSERT_NEAR(z, z_gt, kExactFlowDepthRelTol * z_gt) << k << ", " << l;
@@ -144,19 +141,14 @@ TEST(DepthFromFlow, ForwardMoveInvalidatesTheEpipoleAndUnknownFlow) {
 
 TEST(DepthFromFlow, GivenTextureGivesTheSameBytes) {
   const SidewaysPair pair;
-  const nav::PinholeCamera& camera = pair.camera;
-  const RenderedFrame& before = pair.before;
-  const cv::Mat& flow = pair.flow;
-  const Eigen::Isometry3d& X_WC1 = pair.X_WC1;
-  const Eigen::Isometry3d& X_WC2 = pair.X_WC2;
-  const Eigen::Isometry3d X_C2C1 = X_WC2.inverse() * X_WC1;
   const nav::DepthOptions options;
-  const nav::DepthMap whole = nav::DepthFromFlow(flow, before.image, camera, X_C2C1, options);
+  const nav::DepthMap whole =
+      nav::DepthFromFlow(pair.flow, pair.before.image, pair.camera, pair.X_C2C1, options);
   const nav::DepthMap given = nav::DepthFromFlowAndTexture(
-      flow,
-      nav::TextureEigenvalue(before.image, options.texture_window_sigma_px,
+      pair.flow,
+      nav::TextureEigenvalue(pair.before.image, options.texture_window_sigma_px,
                              options.texture_presmoothing_sigma_px),
-      camera, X_C2C1, options);
+      pair.camera, pair.X_C2C1, options);
   ASSERT_EQ(given.depth_m.size(), whole.depth_m.size());
   EXPECT_EQ(std::memcmp(given.depth_m.data, whole.depth_m.data,
                         whole.depth_m.total() * whole.depth_m.elemSize()),
@@ -170,8 +162,9 @@ TEST(DepthFromFlow, GivenTextureGivesTheSameBytes) {
   cv::Mat confidence_of_invalid = given.confidence.clone();
   confidence_of_invalid.setTo(0.0, invalid == 0);
   EXPECT_EQ(cv::countNonZero(confidence_of_invalid), 0);
-  const cv::Mat half(camera.height_px() / 2, camera.width_px() / 2, CV_32FC1, cv::Scalar(1.0));
-  EXPECT_THROW(nav::DepthFromFlowAndTexture(flow, half, camera, X_C2C1, options),
+  const cv::Mat half(pair.camera.height_px() / 2, pair.camera.width_px() / 2, CV_32FC1,
+                     cv::Scalar(1.0));
+  EXPECT_THROW(nav::DepthFromFlowAndTexture(pair.flow, half, pair.camera, pair.X_C2C1, options),
                std::invalid_argument);
 }
 
