@@ -47,6 +47,9 @@ std::string FloorMotionOptions::Problems() const {
   positive(cauchy_scale_px, "cauchy_scale_px");
   positive(inlier_threshold_px, "inlier_threshold_px");
   if (iterations < 1) out << "iterations must be >= 1, is " << iterations << "\n";
+  if (!(convergence_tolerance >= 0.0) || !std::isfinite(convergence_tolerance)) {
+    out << "convergence_tolerance must be finite and >= 0, is " << convergence_tolerance << "\n";
+  }
   if (!(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0)) {
     out << "min_inlier_fraction must lie in [0, 1], is " << min_inlier_fraction << "\n";
   }
@@ -93,46 +96,43 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
   // Cauchy-weighted iterations, then kPolishIterations of plain least squares on the inliers
   // (Cauchy weights still let far outliers pull a little).
   //
-  // Each sample's terms of the normal equations are computed on their own (samples may go to
-  // different threads) and summed in sample order, one sum per entry: the additions of a single
-  // sequential loop over the samples, so the same bits with any thread count. The range that
-  // starts at sample 0 adds its terms as it goes; the other ranges keep theirs in `terms`, added
-  // afterwards in order, after that range's sums. Only H's lower triangle is summed: the LDLT
-  // reads no other entry.
+  // Each pass sums the samples' terms of the normal equations in blocks of kBlockSamples
+  // consecutive samples, in sample order within a block, then the blocks' sums in block order:
+  // the same additions whichever thread takes a block, so the same bits with any thread count.
+  // Only H's lower triangle is summed: the LDLT reads no other entry.
   constexpr int kPolishIterations = 3;
   constexpr int kHTerms = 21, kTerms = kHTerms + 6;
+  // Enough samples a block that a parallel task's overhead stays small against its work, and
+  // many more blocks than threads, so that a thread that wakes late still finds work.
+  constexpr std::size_t kBlockSamples = 256;
   const std::size_t n = samples.size();
-  // Samples a parallel task takes at least: the per-task overhead stays small against the work.
-  // Many more tasks than threads: a thread that wakes late still finds work.
-  constexpr int kMinSamplesPerTask = 256;
-  const double stripes = std::max(1.0, static_cast<double>(n) / kMinSamplesPerTask);
-  const bool split = cv::getNumThreads() > 1 && stripes > 1.0;
-  // Terms and whether they count, per sample: only for the ranges after the first.
-  std::vector<double> terms(split ? n * kTerms : 0);
-  std::vector<unsigned char> used(split ? n : 0);
-  // Calls body(begin, end) on consecutive ranges covering the samples: on OpenCV's threads when
-  // split, else once for all of them.
-  auto for_ranges = [&](auto body) {
+  const int blocks = static_cast<int>((n + kBlockSamples - 1) / kBlockSamples);
+  const bool split = cv::getNumThreads() > 1 && blocks > 1;
+  // Calls body(begin, end) for the samples of every block: on OpenCV's threads when split.
+  auto for_blocks = [&](auto body) {
+    auto run = [&](int b0, int b1) {
+      for (int b = b0; b < b1; ++b) {
+        const std::size_t begin = static_cast<std::size_t>(b) * kBlockSamples;
+        body(b, begin, std::min(n, begin + kBlockSamples));
+      }
+    };
     if (!split) {
-      body(std::size_t{0}, n);
+      run(0, blocks);
       return;
     }
     cv::parallel_for_(
-        cv::Range(0, static_cast<int>(n)),
-        [&](const cv::Range& range) {
-          body(static_cast<std::size_t>(range.start), static_cast<std::size_t>(range.end));
-        },
-        stripes);
+        cv::Range(0, blocks), [&](const cv::Range& range) { run(range.start, range.end); }, blocks);
   };
+  std::vector<double> block_sums(static_cast<std::size_t>(blocks) * kTerms);
   for (int iteration = 0; iteration < options.iterations + kPolishIterations; ++iteration) {
     const bool polishing = iteration >= options.iterations;
-    // The terms of sample i into out[0, kTerms); false when it takes no part.
-    auto sample_terms = [&](std::size_t i, double* out) {
+    // Adds the terms of sample i to out[0, kTerms); nothing when it takes no part.
+    auto add_terms = [&](std::size_t i, double* out) {
       const FloorSample& s = samples[i];
       Eigen::Vector3d RX;
       Eigen::Vector2d r;
-      if (!residual(s, RX, r)) return false;
-      if (polishing && r.norm() > options.inlier_threshold_px) return false;
+      if (!residual(s, RX, r)) return;
+      if (polishing && r.norm() > options.inlier_threshold_px) return;
       const Eigen::Vector3d X2 = RX + T;
       const double iz = 1.0 / X2.z();
       Eigen::Matrix<double, 2, 3> dpi_dX;
@@ -151,29 +151,18 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
         wj1[e] = w * J(1, e);
       }
       for (int c = 0; c < 6; ++c) {
-        for (int rr = c; rr < 6; ++rr) *out++ = wj0[rr] * J(0, c) + wj1[rr] * J(1, c);
+        for (int rr = c; rr < 6; ++rr) *out++ += wj0[rr] * J(0, c) + wj1[rr] * J(1, c);
       }
-      for (int rr = 0; rr < 6; ++rr) *out++ = wj0[rr] * r(0) + wj1[rr] * r(1);
-      return true;
+      for (int rr = 0; rr < 6; ++rr) *out++ += wj0[rr] * r(0) + wj1[rr] * r(1);
     };
-    double sums[kTerms] = {};
-    std::size_t summed_end = 0;  // samples [0, summed_end) are in `sums`
-    for_ranges([&](std::size_t begin, std::size_t end) {
-      if (begin == 0) {
-        double t[kTerms];
-        for (std::size_t i = 0; i < end; ++i) {
-          if (!sample_terms(i, t)) continue;
-          for (int e = 0; e < kTerms; ++e) sums[e] += t[e];
-        }
-        summed_end = end;
-        return;
-      }
-      for (std::size_t i = begin; i < end; ++i)
-        used[i] = sample_terms(i, terms.data() + i * kTerms);
+    for_blocks([&](int b, std::size_t begin, std::size_t end) {
+      double* sum = block_sums.data() + static_cast<std::size_t>(b) * kTerms;
+      std::fill(sum, sum + kTerms, 0.0);
+      for (std::size_t i = begin; i < end; ++i) add_terms(i, sum);
     });
-    for (std::size_t i = summed_end; i < n; ++i) {
-      if (!used[i]) continue;
-      const double* t = terms.data() + i * kTerms;
+    double sums[kTerms] = {};
+    for (int b = 0; b < blocks; ++b) {
+      const double* t = block_sums.data() + static_cast<std::size_t>(b) * kTerms;
       for (int e = 0; e < kTerms; ++e) sums[e] += t[e];
     }
     Eigen::Matrix<double, 6, 6> H;
@@ -188,42 +177,33 @@ FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera
     const Eigen::Vector3d omega = delta.head<3>();
     if (omega.norm() > 0.0) R = Eigen::AngleAxisd(omega.norm(), omega.normalized()) * R;
     T += delta.tail<3>();
-    if (delta.norm() < 1e-12) {
-      if (iteration >= options.iterations) break;
+    if (delta.norm() < options.convergence_tolerance) {
+      if (polishing) break;
       iteration = options.iterations - 1;  // converged: go on to the polish
     }
   }
 
-  // The inliers' squared residuals summed in sample order, as the terms above.
+  // The inliers and their squared residuals, summed in the same blocks.
+  std::vector<int> block_inliers(blocks);
+  std::vector<double> block_squares(blocks);
+  for_blocks([&](int b, std::size_t begin, std::size_t end) {
+    int count = 0;
+    double sum_sq = 0.0;
+    for (std::size_t i = begin; i < end; ++i) {
+      Eigen::Vector3d RX;
+      Eigen::Vector2d r;
+      if (!residual(samples[i], RX, r) || r.norm() > options.inlier_threshold_px) continue;
+      ++count;
+      sum_sq += r.squaredNorm();
+    }
+    block_inliers[b] = count;
+    block_squares[b] = sum_sq;
+  });
   int inliers = 0;
   double sum_sq = 0.0;
-  std::vector<double> squared(split ? n : 0);
-  // Sample i's squared residual into *sq; false unless it is an inlier.
-  auto inlier = [&](std::size_t i, double* sq) {
-    Eigen::Vector3d RX;
-    Eigen::Vector2d r = Eigen::Vector2d::Zero();
-    const bool in = residual(samples[i], RX, r) && !(r.norm() > options.inlier_threshold_px);
-    *sq = r.squaredNorm();
-    return in;
-  };
-  std::size_t counted_end = 0;  // samples [0, counted_end) are in `inliers` and `sum_sq`
-  for_ranges([&](std::size_t begin, std::size_t end) {
-    if (begin == 0) {
-      for (std::size_t i = 0; i < end; ++i) {
-        double sq;
-        if (!inlier(i, &sq)) continue;
-        ++inliers;
-        sum_sq += sq;
-      }
-      counted_end = end;
-      return;
-    }
-    for (std::size_t i = begin; i < end; ++i) used[i] = inlier(i, &squared[i]);
-  });
-  for (std::size_t i = counted_end; i < n; ++i) {
-    if (!used[i]) continue;
-    ++inliers;
-    sum_sq += squared[i];
+  for (int b = 0; b < blocks; ++b) {
+    inliers += block_inliers[b];
+    sum_sq += block_squares[b];
   }
   result.inliers = inliers;
   result.inlier_rms_px = inliers > 0 ? std::sqrt(sum_sq / inliers) : 0.0;

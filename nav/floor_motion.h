@@ -34,9 +34,13 @@ struct FloorMotionOptions {
   double max_floor_depth_m = 4.0;
   /// Scale c of the Cauchy weights, pixels.
   double cauchy_scale_px = 0.5;
-  /// Cauchy-weighted Gauss–Newton iterations (each re-weights); three unweighted ones on the
-  /// inliers follow.
+  /// At most this many Cauchy-weighted Gauss–Newton iterations (each re-weights); three
+  /// unweighted ones on the inliers follow.
   int iterations = 12;
+  /// The weighted iterations stop once an update (ω, t) is shorter than this (radians and
+  /// metres in one vector): they shrink about fivefold an iteration, and the unweighted ones
+  /// that follow move the motion by ~1e-4 again, so iterating the weights further is wasted.
+  double convergence_tolerance = 1e-6;
   /// A pixel is an inlier of the fit when its residual is at most this, pixels.
   double inlier_threshold_px = 0.75;
   /// The fit is accepted only with at least this fraction and this number of inliers.
@@ -59,9 +63,10 @@ struct FloorMotion {
 
 /// Refines the odometry's X_C2C1 from the flow (CV_32FC2, view 1 → view 2, NaN = unknown) of
 /// the floor seen by `camera` from view 1 (`floor`). Throws std::invalid_argument when the flow
-/// is not CV_32FC2 of the camera's size or the options are invalid. Threads: each pass's samples
-/// are split over cv::parallel_for_ (OpenCV's thread count) and their terms summed in sample
-/// order, so any count gives the same bits.
+/// is not CV_32FC2 of the camera's size or the options are invalid. Threads: each pass sums its
+/// samples' terms in fixed blocks of consecutive samples, in order within a block, and the
+/// blocks' sums in block order; blocks are split over cv::parallel_for_ (OpenCV's thread count),
+/// so any count gives the same bits.
 FloorMotion RefineMotionOnFloor(const cv::Mat& flow, const PinholeCamera& camera,
                                 const FloorPlane& floor, const Eigen::Isometry3d& X_C2C1_odometry,
                                 const FloorMotionOptions& options = {});

@@ -123,7 +123,7 @@ TEST_F(FloorMotionTest, EstimatedFlowBringsTheMotionCloseToTheTruth) {
 }
 
 TEST_F(FloorMotionTest, AnyThreadCountGivesTheSameBits) {
-  // The samples' terms go to different threads and are summed in sample order afterwards.
+  // The samples' blocks go to different threads and their sums are added in block order.
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);
   const nav::FloorMotion one =
@@ -141,6 +141,27 @@ TEST_F(FloorMotionTest, AnyThreadCountGivesTheSameBits) {
       std::memcmp(two.X_C2C1.matrix().data(), one.X_C2C1.matrix().data(), sizeof(double) * 16), 0);
 }
 
+// Stopping the weighted iterations at convergence_tolerance changes the motion by far less than
+// the fit's own error: it lands within kEarlyStop*Tol of iterating them all (tolerance 0).
+TEST_F(FloorMotionTest, StoppingAtTheToleranceChangesTheMotionNegligibly) {
+  constexpr double kEarlyStopRotationTol_rad = 1e-5;
+  constexpr double kEarlyStopTranslationTol_m = 1e-5;
+  nav::FloorMotionOptions every;
+  every.convergence_tolerance = 0.0;
+  const nav::FloorMotion full =
+      nav::RefineMotionOnFloor(*estimated_flow_, *camera_, *floor_, *odometry_, every);
+  const nav::FloorMotion early =
+      nav::RefineMotionOnFloor(*estimated_flow_, *camera_, *floor_, *odometry_);
+  ASSERT_TRUE(full.refined);
+  ASSERT_TRUE(early.refined);
+  std::printf("stopped early: %.2e rad and %.2e m from the fit with every iteration\n",
+              RotationAngle(early.X_C2C1, full.X_C2C1),
+              (early.X_C2C1.translation() - full.X_C2C1.translation()).norm());
+  EXPECT_LT(RotationAngle(early.X_C2C1, full.X_C2C1), kEarlyStopRotationTol_rad);
+  EXPECT_LT((early.X_C2C1.translation() - full.X_C2C1.translation()).norm(),
+            kEarlyStopTranslationTol_m);
+}
+
 TEST_F(FloorMotionTest, TooFewFloorPixelsKeepTheOdometry) {
   cv::Mat unknown(exact_flow_->size(), CV_32FC2, cv::Scalar(NAN, NAN));
   const nav::FloorMotion fit = nav::RefineMotionOnFloor(unknown, *camera_, *floor_, *odometry_);
@@ -154,6 +175,10 @@ TEST_F(FloorMotionTest, WrongFlowTypeIsRejected) {
                std::invalid_argument);
   nav::FloorMotionOptions bad;
   bad.iterations = 0;
+  EXPECT_THROW(nav::RefineMotionOnFloor(*exact_flow_, *camera_, *floor_, *odometry_, bad),
+               std::invalid_argument);
+  bad = {};
+  bad.convergence_tolerance = -1e-6;
   EXPECT_THROW(nav::RefineMotionOnFloor(*exact_flow_, *camera_, *floor_, *odometry_, bad),
                std::invalid_argument);
 }
