@@ -45,6 +45,7 @@ struct SuiteArgs {
   std::string shard;
   std::string junit;
   std::vector<std::string> planners;
+  std::vector<std::string> seeds;
   double timeout_s = 0.0;
   std::string out;
 };
@@ -144,7 +145,7 @@ class Progress {
     ++done_;
     if (!run.ok()) ++failures_;
     const std::string line = "[" + std::to_string(done_) + "/" + std::to_string(total_) + "] " +
-                             run.scene + " " + run.planner + " " + (run.ok() ? "ok" : "FAIL") +
+                             run.scene + " " + RunLabel(run) + " " + (run.ok() ? "ok" : "FAIL") +
                              " " + FormatSeconds(run.wall_time_s) +
                              (run.ok() ? "" : ": " + run.unmet.front());
     if (terminal_) {
@@ -188,6 +189,7 @@ nlohmann::json RunsJson(const std::vector<SuiteRun>& runs) {
   for (const SuiteRun& run : runs) {
     j.push_back({{"scene", run.scene},
                  {"planner", run.planner},
+                 {"seed", run.seed ? nlohmann::json(*run.seed) : nlohmann::json(nullptr)},
                  {"scene_file", run.scene_file.string()},
                  {"out_dir", run.out_dir.string()},
                  {"ok", run.ok()},
@@ -207,6 +209,10 @@ void Suite(const SuiteArgs& args) {
                      std::to_string(args.timeout_s));
   }
   const std::vector<std::string> planners = ParsePlanners(args.planners);
+  const std::vector<std::uint64_t> seed_list = ParseSeeds(args.seeds);
+  // No --seed: one run per scene and planner, with the scene's own seed.
+  std::vector<std::optional<std::uint64_t>> seeds(seed_list.begin(), seed_list.end());
+  if (seeds.empty()) seeds.emplace_back();
   const Shard shard = args.shard.empty() ? Shard{} : ParseShard(args.shard);
   const std::vector<fs::path> files = ResolveSceneFiles(args.scenes, FBN_SCENES_DIR);
   const std::vector<SceneEntry> scenes = LoadScenes(files);
@@ -228,19 +234,24 @@ void Suite(const SuiteArgs& args) {
   for (std::size_t i = 0; i < scenes.size(); ++i) {
     if (!InShard(i, shard)) continue;
     for (const std::string& planner : planners) {
-      SuiteRun run;
-      run.scene = scenes[i].scene.name;
-      run.planner = planner;
-      run.scene_file = scenes[i].file;
-      run.out_dir = fs::path(run.scene) / planner;
-      runs.push_back(run);
-      expectations.push_back(&scenes[i].scene.expect);
+      for (const std::optional<std::uint64_t>& seed : seeds) {
+        SuiteRun run;
+        run.scene = scenes[i].scene.name;
+        run.planner = planner;
+        run.seed = seed;
+        run.scene_file = scenes[i].file;
+        run.out_dir = fs::path(run.scene) / planner;
+        if (seed) run.out_dir /= "seed_" + std::to_string(*seed);
+        runs.push_back(run);
+        expectations.push_back(&scenes[i].scene.expect);
+      }
     }
   }
 
   if (args.list) {
     for (const SuiteRun& run : runs) {
-      std::printf("%s %s\n", run.scene_file.string().c_str(), run.planner.c_str());
+      std::printf("%s %s%s\n", run.scene_file.string().c_str(), run.planner.c_str(),
+                  run.seed ? (" " + std::to_string(*run.seed)).c_str() : "");
     }
     return;
   }
@@ -248,16 +259,21 @@ void Suite(const SuiteArgs& args) {
   std::vector<Job> jobs;
   for (const SuiteRun& run : runs) {
     const fs::path dir = out.File(run.out_dir / "stderr.log").parent_path();
-    jobs.push_back({{executable.string(), "run", run.scene_file.string(), "--planner", run.planner,
-                     "--out", dir.string(), "--quiet"},
-                    dir / "stdout.log",
-                    dir / "stderr.log",
-                    args.timeout_s});
+    std::vector<std::string> argv = {executable.string(), "run",       run.scene_file.string(),
+                                     "--planner",         run.planner, "--out",
+                                     dir.string(),        "--quiet"};
+    if (run.seed) {
+      argv.push_back("--seed");
+      argv.push_back(std::to_string(*run.seed));
+    }
+    jobs.push_back({argv, dir / "stdout.log", dir / "stderr.log", args.timeout_s});
   }
 
-  std::printf("fbn suite: %zu scene(s) x %zu planner(s) = %zu run(s)%s, %d at a time\n",
-              runs.size() / planners.size(), planners.size(), runs.size(),
-              args.shard.empty() ? "" : (" (shard " + args.shard + ")").c_str(), args.jobs);
+  std::printf("fbn suite: %zu scene(s) x %zu planner(s)%s = %zu run(s)%s, %d at a time\n",
+              runs.size() / planners.size() / seeds.size(), planners.size(),
+              seed_list.empty() ? "" : (" x " + std::to_string(seeds.size()) + " seed(s)").c_str(),
+              runs.size(), args.shard.empty() ? "" : (" (shard " + args.shard + ")").c_str(),
+              args.jobs);
   std::fflush(stdout);
   Progress progress(runs.size(), isatty(STDOUT_FILENO) == 1);
   JobEvents events;
@@ -289,12 +305,18 @@ void Suite(const SuiteArgs& args) {
     WriteText(out.File("comparison.md"), comparison);
     summary += "\n## Planners compared\n\n" + comparison;
   }
+  if (!seed_list.empty()) {
+    const std::string by_seed = SeedsMarkdown(runs, planners);
+    WriteText(out.File("seeds.md"), by_seed);
+    summary += "\n## Expectations met over the seeds\n\n" + by_seed;
+  }
   WriteText(out.File("summary.md"), summary);
   WriteText(out.File("junit.xml"), junit);
   const auto failed =
       std::count_if(runs.begin(), runs.end(), [](const SuiteRun& r) { return !r.ok(); });
   WriteJson(out.File("suite.json"), {{"shard", args.shard.empty() ? "1/1" : args.shard},
                                      {"planners", planners},
+                                     {"seeds", seed_list},
                                      {"jobs", args.jobs},
                                      {"wall_time_s", total_time_s},
                                      {"runs_failed", failed},
@@ -311,7 +333,7 @@ void Suite(const SuiteArgs& args) {
     for (const SuiteRun& run : runs) {
       for (const std::string& unmet : run.unmet) {
         std::fprintf(stderr, "fbn suite: FAIL %s (%s, %s): %s\n", run.scene.c_str(),
-                     run.planner.c_str(), run.scene_file.c_str(), unmet.c_str());
+                     RunLabel(run).c_str(), run.scene_file.c_str(), unmet.c_str());
       }
     }
     throw ExitStatus(kExitExpectationsUnmet);
@@ -328,10 +350,11 @@ void AddSuiteCommand(CLI::App& app) {
       "SCENES are scene files or folders (every *.yaml in them); none: every scene of " +
       std::string(FBN_SCENES_DIR) +
       ". Each scene x planner runs as `fbn run SCENE --planner P --out DIR/SCENE/P --quiet` "
-      "(stderr in DIR/SCENE/P/stderr.log) and is checked against the scene's expect block. "
-      "Writes DIR/summary.md, DIR/junit.xml, DIR/suite.json and, with several planners, "
-      "DIR/comparison.md. --shard K/N runs the scenes i (0-based, sorted by path) with "
-      "i % N == K - 1.\n"
+      "(stderr in DIR/SCENE/P/stderr.log) and is checked against the scene's expect block; with "
+      "--seed, once per seed S as `fbn run ... --seed S --out DIR/SCENE/P/seed_S`. "
+      "Writes DIR/summary.md, DIR/junit.xml, DIR/suite.json, with several planners "
+      "DIR/comparison.md, and with --seed DIR/seeds.md (expectations met per scene over the "
+      "seeds). --shard K/N runs the scenes i (0-based, sorted by path) with i % N == K - 1.\n"
       "Exit status: 0 every run met its expectations, 1 some did not (each named on stderr) or an "
       "internal failure, 2 bad input (nothing is written), 128 + S stopped by signal S (nothing is "
       "written). Details: docs/suite.md.");
@@ -343,6 +366,10 @@ void AddSuiteCommand(CLI::App& app) {
                   "Seconds a run may take before it is killed and fails (default 0: no limit)");
   cmd->add_option("--planner", args->planners,
                   "df (default), potential, harmonic, astar; comma-separated or repeated")
+      ->allow_extra_args(false);
+  cmd->add_option("--seed", args->seeds,
+                  "Noise seeds to run every scene with: S, A-B or comma-separated (default: each "
+                  "scene's noise.seed)")
       ->allow_extra_args(false);
   cmd->add_option("--out", args->out,
                   "Output folder (written whole or not at all); required unless --list");

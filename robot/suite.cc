@@ -249,6 +249,49 @@ std::vector<std::string> ParsePlanners(const std::vector<std::string>& values) {
   return planners;
 }
 
+std::vector<std::uint64_t> ParseSeeds(const std::vector<std::string>& values) {
+  std::vector<std::uint64_t> seeds;
+  std::set<std::uint64_t> seen;
+  const auto whole = [](std::string_view text) -> std::optional<std::uint64_t> {
+    std::uint64_t value = 0;
+    const char* end = text.data() + text.size();
+    const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+    if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
+    return value;
+  };
+  for (const std::string& value : values) {
+    const auto bad = [&](const std::string& what) {
+      return InputError("--seed " + Quoted(value) + ": " + what);
+    };
+    std::stringstream list(value);
+    std::string item;
+    bool any = false;
+    while (std::getline(list, item, ',')) {
+      any = true;
+      const std::size_t dash = item.find('-');
+      const std::optional<std::uint64_t> first = whole(item.substr(0, dash));
+      const std::optional<std::uint64_t> last =
+          dash == std::string::npos ? first : whole(std::string_view(item).substr(dash + 1));
+      if (!first || !last) {
+        throw bad("expected whole numbers >= 0 or ranges A-B, found " + Quoted(item));
+      }
+      if (*last < *first) throw bad("the range " + Quoted(item) + " ends before it starts");
+      if (*last - *first >= kMaxSuiteSeeds) {
+        throw bad("more than " + std::to_string(kMaxSuiteSeeds) + " seeds");
+      }
+      for (std::uint64_t s = *first;; ++s) {
+        if (seen.insert(s).second) seeds.push_back(s);
+        if (seeds.size() > kMaxSuiteSeeds) {
+          throw bad("more than " + std::to_string(kMaxSuiteSeeds) + " seeds");
+        }
+        if (s == *last) break;
+      }
+    }
+    if (!any || value.back() == ',') throw bad("an empty seed");
+  }
+  return seeds;
+}
+
 std::vector<std::string> UnmetExpectations(const sim::Expectations& expect,
                                            const nlohmann::json& metrics) {
   if (!metrics.is_object()) {
@@ -358,6 +401,10 @@ std::string XmlEscape(std::string_view text) {
   return out;
 }
 
+std::string RunLabel(const SuiteRun& run) {
+  return run.seed ? run.planner + " seed " + std::to_string(*run.seed) : run.planner;
+}
+
 std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite_name,
                      double total_time_s) {
   const auto failures =
@@ -368,7 +415,7 @@ std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite
          "\" errors=\"0\" skipped=\"0\" time=\"" + Format("%.3f", total_time_s) + "\">\n";
   for (const SuiteRun& run : runs) {
     xml += "  <testcase classname=\"" + XmlEscape(run.scene) + "\" name=\"" +
-           XmlEscape(run.planner) + "\" file=\"" + XmlEscape(run.scene_file.string()) +
+           XmlEscape(RunLabel(run)) + "\" file=\"" + XmlEscape(run.scene_file.string()) +
            "\" time=\"" + Format("%.3f", run.wall_time_s) + "\"";
     if (run.ok()) {
       xml += "/>\n";
@@ -384,13 +431,17 @@ std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite
 }
 
 std::string SummaryMarkdown(const std::vector<SuiteRun>& runs) {
-  std::string md =
-      "| scene | planner | result | goal reached | final distance m | collisions | cycles | "
-      "path m | optimal m | time s |\n"
-      "|---|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+  const bool seeds =
+      std::any_of(runs.begin(), runs.end(), [](const SuiteRun& r) { return r.seed.has_value(); });
+  std::string md = std::string("| scene | planner | ") + (seeds ? "seed | " : "") +
+                   "result | goal reached | final distance m | collisions | cycles | "
+                   "path m | optimal m | time s |\n"
+                   "|---|---|" +
+                   (seeds ? "---:|" : "") + "---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const SuiteRun& run : runs) {
     const std::optional<bool> reached = BoolMetric(run, "goal_reached");
     md += "| " + MarkdownCell(run.scene) + " | " + MarkdownCell(run.planner) + " | " +
+          (seeds ? (run.seed ? std::to_string(*run.seed) : std::string(kNoValue)) + " | " : "") +
           (run.ok() ? "ok" : "**FAIL**") + " | " +
           (reached ? (*reached ? "yes" : "no") : std::string(kNoValue)) + " | " +
           Cell(Metric(run, "final_distance_to_goal_m"), "%.2f") + " | " +
@@ -404,9 +455,51 @@ std::string SummaryMarkdown(const std::vector<SuiteRun>& runs) {
     for (const std::string& unmet : run.unmet) {
       if (!header) md += "\nUnmet expectations:\n\n";
       header = true;
-      md += "- " + run.scene + " (" + run.planner + "): " + unmet + "\n";
+      md += "- " + run.scene + " (" + RunLabel(run) + "): " + unmet + "\n";
     }
   }
+  return md;
+}
+
+std::string SeedsMarkdown(const std::vector<SuiteRun>& runs,
+                          const std::vector<std::string>& planners) {
+  std::vector<std::string> scenes;
+  for (const SuiteRun& run : runs) {
+    if (std::find(scenes.begin(), scenes.end(), run.scene) == scenes.end()) {
+      scenes.push_back(run.scene);
+    }
+  }
+  std::string md = "| scene |";
+  std::string rule = "|---|";
+  for (const std::string& planner : planners) {
+    md += " " + MarkdownCell(planner) + " met |";
+    rule += "---:|";
+  }
+  md += "\n" + rule + "\n";
+  std::vector<int> total_met(planners.size(), 0), total_runs(planners.size(), 0);
+  const auto row = [&](const std::string& name, const std::vector<int>& met,
+                       const std::vector<int>& count) {
+    md += "| " + name + " |";
+    for (std::size_t p = 0; p < planners.size(); ++p) {
+      md += " " + std::to_string(met[p]) + "/" + std::to_string(count[p]) + " |";
+    }
+    md += "\n";
+  };
+  for (const std::string& scene : scenes) {
+    std::vector<int> met(planners.size(), 0), count(planners.size(), 0);
+    for (const SuiteRun& run : runs) {
+      const auto p = std::find(planners.begin(), planners.end(), run.planner) - planners.begin();
+      if (run.scene != scene || p == static_cast<std::ptrdiff_t>(planners.size())) continue;
+      ++count[p];
+      ++total_runs[p];
+      if (run.ok()) {
+        ++met[p];
+        ++total_met[p];
+      }
+    }
+    row(MarkdownCell(scene), met, count);
+  }
+  row("**all**", total_met, total_runs);
   return md;
 }
 

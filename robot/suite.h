@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -55,6 +56,15 @@ std::vector<std::filesystem::path> SelectShard(const std::vector<std::filesystem
 /// an unknown or empty name.
 std::vector<std::string> ParsePlanners(const std::vector<std::string>& values);
 
+/// The most seeds one suite takes (a guard against a mistyped range).
+inline constexpr std::size_t kMaxSuiteSeeds = 1000;
+
+/// The noise seeds of the --seed values: each value a whole number, a range A-B (A ≤ B, both
+/// included) or a comma-separated list of these; repeats dropped, first mention kept. No values
+/// gives none: every run keeps its scene's noise.seed. Throws InputError naming --seed and the
+/// text for anything else, or for more than kMaxSuiteSeeds seeds.
+std::vector<std::uint64_t> ParseSeeds(const std::vector<std::string>& values);
+
 /// The expectations of `expect` that the metrics of one `fbn run` (its metrics.json, docs/suite.md)
 /// do not meet, each a sentence naming what was expected and what was measured:
 ///  - goal_reachable true: goal_reached and final_distance_to_goal_m ≤ goal_radius_m;
@@ -72,27 +82,33 @@ std::string DescribeWaitStatus(int wait_status);
 struct SuiteRun {
   std::string scene;    ///< the scene's name (its `name:` field)
   std::string planner;  ///< as passed to `fbn run --planner`
+  /// As passed to `fbn run --seed`; none: the scene's own noise.seed.
+  std::optional<std::uint64_t> seed;
   std::filesystem::path scene_file;
-  std::filesystem::path out_dir;          ///< relative to the suite's output folder: SCENE/PLANNER
+  /// Relative to the suite's output folder: SCENE/PLANNER, or SCENE/PLANNER/seed_S with a seed.
+  std::filesystem::path out_dir;
   double wall_time_s = 0.0;               ///< of the child process, measured by the suite
   std::optional<nlohmann::json> metrics;  ///< metrics.json, when it was read and parsed
   std::vector<std::string> unmet;         ///< empty: the run met every expectation
   bool ok() const { return unmet.empty(); }
 };
 
+/// The planner, and the seed when the run has one: "df", "df seed 3".
+std::string RunLabel(const SuiteRun& run);
+
 /// `text` with &, <, >, " and ' replaced by XML entities, and control characters other than tab,
 /// newline and carriage return (not allowed in XML 1.0) replaced by '?'.
 std::string XmlEscape(std::string_view text);
 
 /// JUnit XML: one <testsuite name="suite_name"> with one <testcase classname="SCENE"
-/// name="PLANNER" time="S"> per run; a run with unmet expectations holds one <failure
+/// name="RunLabel()" time="S"> per run; a run with unmet expectations holds one <failure
 /// message="first unmet expectation"> whose text lists all of them.
 std::string JunitXml(const std::vector<SuiteRun>& runs, const std::string& suite_name,
                      double total_time_s);
 
-/// A markdown table, one row per run (scene, planner, result, goal reached, final distance,
-/// collisions, cycles, path length / optimal length, time), then one line per unmet
-/// expectation.
+/// A markdown table, one row per run (scene, planner, seed when any run has one, result, goal
+/// reached, final distance, collisions, cycles, path length / optimal length, time), then one
+/// line per unmet expectation.
 std::string SummaryMarkdown(const std::vector<SuiteRun>& runs);
 
 /// A markdown table, one row per planner of `planners`: its runs, runs whose metrics say
@@ -101,6 +117,12 @@ std::string SummaryMarkdown(const std::vector<SuiteRun>& runs);
 /// optimal length, median of the runs' own wall_time_s (process start-up not included).
 std::string ComparisonMarkdown(const std::vector<SuiteRun>& runs,
                                const std::vector<std::string>& planners);
+
+/// A markdown table of how robust each scene's result is: one row per scene (in the order the
+/// runs first name them), one column per planner of `planners` holding "k/n", the runs of that
+/// scene and planner (one a seed) that met every expectation; a last row totals each column.
+std::string SeedsMarkdown(const std::vector<SuiteRun>& runs,
+                          const std::vector<std::string>& planners);
 
 /// One child process: argv[0] is the executable's path (not searched in PATH); stdin is
 /// /dev/null, stdout and stderr go to the files (created or truncated).

@@ -1,6 +1,7 @@
 // `fbn suite` end to end with the real `fbn run`: a scene whose expectations cannot be met makes
-// the suite exit 1 naming it, and two jobs at a time are faster than one. Labelled "scenario"
-// (whole simulated runs): ctest runs them in the Release build, not under the sanitizers.
+// the suite exit 1 naming it, two jobs at a time are faster than one, and --seed runs each scene
+// once per seed. Labelled "scenario" (whole simulated runs): ctest runs them in the Release
+// build, not under the sanitizers.
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -75,6 +76,41 @@ TEST(SuiteCli, JobsTwoIsFasterThanJobsOne) {
   EXPECT_EQ(ReadJson(dir / "jobs2/suite.json")["runs"].size(), 4u);
   EXPECT_LT(two_s, one_s) << "jobs 1: " << one_s << " s, jobs 2: " << two_s << " s";
   EXPECT_TRUE(fs::exists(dir / "jobs2/comparison.md"));
+}
+
+// The metrics of a run without the fields that time the machine rather than the run.
+nlohmann::json WithoutTimes(nlohmann::json metrics) {
+  metrics.erase("wall_time_s");
+  metrics.erase("stage_time_ms");
+  for (nlohmann::json& cycle : metrics["cycle_metrics"]) cycle.erase("stage_ms");
+  return metrics;
+}
+
+// --seed S runs the scene as `fbn run --seed S`: the paper's scene has noise.seed 1, so seed 1
+// gives the run without --seed, byte for byte but its times, and seed 2 other noise.
+TEST(SuiteCli, SeedsRunEachSceneOncePerSeed) {
+  const fs::path dir = FreshTempDir();
+  const std::string scene = (kScenesDir / "paper_room.yaml").string();
+  const fbn::test::FbnRun plain =
+      fbn::test::RunFbn("suite " + scene + kRunTimeout + " --out " + (dir / "plain").string());
+  const fbn::test::FbnRun seeded = fbn::test::RunFbn(
+      "suite " + scene + kRunTimeout + " --seed 1,2 --jobs 2 --out " + (dir / "seeded").string());
+  ASSERT_TRUE(fs::exists(dir / "plain/paper_room/df/metrics.json")) << plain.output;
+  ASSERT_TRUE(fs::exists(dir / "seeded/paper_room/df/seed_1/metrics.json")) << seeded.output;
+  ASSERT_TRUE(fs::exists(dir / "seeded/paper_room/df/seed_2/metrics.json")) << seeded.output;
+  const nlohmann::json one =
+      WithoutTimes(ReadJson(dir / "seeded/paper_room/df/seed_1/metrics.json"));
+  const nlohmann::json two =
+      WithoutTimes(ReadJson(dir / "seeded/paper_room/df/seed_2/metrics.json"));
+  EXPECT_EQ(one, WithoutTimes(ReadJson(dir / "plain/paper_room/df/metrics.json")));
+  EXPECT_NE(two["cycle_metrics"][0]["flow_epe_median_px"],
+            one["cycle_metrics"][0]["flow_epe_median_px"]);
+  const nlohmann::json suite = ReadJson(dir / "seeded/suite.json");
+  EXPECT_EQ(suite["seeds"], nlohmann::json::array({1, 2}));
+  ASSERT_EQ(suite["runs"].size(), 2u);
+  EXPECT_EQ(suite["runs"][1]["seed"], 2);
+  EXPECT_TRUE(fs::exists(dir / "seeded/seeds.md"));
+  EXPECT_NE(seeded.output.find("| paper_room | "), std::string::npos) << seeded.output;
 }
 
 }  // namespace

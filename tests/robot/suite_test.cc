@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -181,6 +182,26 @@ TEST(SuitePlanners, CommaListsRepeatsAndDefault) {
   }
 }
 
+TEST(SuiteSeeds, ListsRangesRepeatsAndNone) {
+  using Seeds = std::vector<std::uint64_t>;
+  EXPECT_EQ(fbn::robot::ParseSeeds({}), Seeds{});
+  EXPECT_EQ(fbn::robot::ParseSeeds({"3,1-2", "2", "0"}), (Seeds{3, 1, 2, 0}));
+  EXPECT_EQ(fbn::robot::ParseSeeds({"7-7"}), Seeds{7});
+  EXPECT_EQ(fbn::robot::ParseSeeds({"18446744073709551615"}), Seeds{18446744073709551615u});
+  EXPECT_EQ(fbn::robot::ParseSeeds({"1-1000"}).size(), fbn::robot::kMaxSuiteSeeds);
+  for (const char* bad : {"", "x", "1,", ",1", "1,,2", "-1", "1-", "3-1", "1-2-3", "+1", " 1",
+                          "1.5", "18446744073709551616", "0-1000", "1-600,601-1001"}) {
+    try {
+      fbn::robot::ParseSeeds({bad});
+      ADD_FAILURE() << "accepted \"" << bad << "\"";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("--seed \"") + bad + "\""),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(SuiteExpectations, GoodRunMeetsAll) {
   EXPECT_TRUE(fbn::robot::UnmetExpectations(Expectations{}, Metrics(kGoodMetrics)).empty());
 }
@@ -339,6 +360,46 @@ TEST(SuiteReports, JunitXmlParsesBack) {
             "a?b\tc");
 }
 
+// Runs of two scenes with seeds 1 and 2 under df, one of which fails.
+std::vector<SuiteRun> SeededRuns() {
+  std::vector<SuiteRun> runs;
+  for (const char* scene : {"paper_room", "u_trap"}) {
+    for (std::uint64_t seed : {1, 2}) {
+      SuiteRun run;
+      run.scene = scene;
+      run.planner = "df";
+      run.seed = seed;
+      run.wall_time_s = 1.0;
+      run.metrics = Metrics(kGoodMetrics);
+      runs.push_back(run);
+    }
+  }
+  runs[3].unmet = {"collisions: expected at most 0, measured 1"};
+  return runs;
+}
+
+TEST(SuiteReports, SeedsNameTheRunsAndAreTabled) {
+  const std::vector<SuiteRun> runs = SeededRuns();
+  EXPECT_EQ(fbn::robot::RunLabel(runs[1]), "df seed 2");
+  EXPECT_EQ(fbn::robot::RunLabel(SampleRuns()[0]), "df");
+  const std::string xml = fbn::robot::JunitXml(runs, "fbn suite", 4.0);
+  EXPECT_EQ(
+      AttributeValues(xml, "name"),
+      (std::vector<std::string>{"fbn suite", "df seed 1", "df seed 2", "df seed 1", "df seed 2"}));
+  const std::string summary = fbn::robot::SummaryMarkdown(runs);
+  EXPECT_NE(summary.find("| scene | planner | seed | result |"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("| u_trap | df | 2 | **FAIL** | yes |"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("- u_trap (df seed 2): collisions"), std::string::npos) << summary;
+  // Without seeds there is no seed column.
+  EXPECT_EQ(fbn::robot::SummaryMarkdown(SampleRuns()).find("seed"), std::string::npos);
+
+  const std::string table = fbn::robot::SeedsMarkdown(runs, {"df", "astar"});
+  EXPECT_NE(table.find("| scene | df met | astar met |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| paper_room | 2/2 | 0/0 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| u_trap | 1/2 | 0/0 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| **all** | 3/4 | 0/0 |"), std::string::npos) << table;
+}
+
 TEST(SuiteReports, SummaryAndComparisonTables) {
   const std::vector<SuiteRun> runs = SampleRuns();
   const std::string summary = fbn::robot::SummaryMarkdown(runs);
@@ -459,7 +520,8 @@ TEST(SuiteJobs, UnstartableProgramThrows) {
 TEST(SuiteCli, HelpNamesTheOptions) {
   const fbn::test::FbnRun r = fbn::test::RunFbn("suite --help");
   EXPECT_EQ(r.exit_code, kExitOk) << r.output;
-  for (const char* option : {"--jobs", "--shard", "--junit", "--planner", "--timeout", "--out"}) {
+  for (const char* option :
+       {"--jobs", "--shard", "--junit", "--planner", "--seed", "--timeout", "--out"}) {
     EXPECT_NE(r.output.find(option), std::string::npos) << option << "\n" << r.output;
   }
 }
@@ -478,6 +540,9 @@ TEST(SuiteCli, BadInputExitsTwoNamingItAndWritesNothing) {
       {scene + " --jobs 0", "--jobs"},
       {scene + " --jobs two", "--jobs"},
       {scene + " --timeout -1", "--timeout"},
+      {scene + " --seed 3-1", "--seed \"3-1\""},
+      {scene + " --seed x", "--seed \"x\""},
+      {scene + " --seed 1,", "--seed \"1,\""},
       {(dir / "missing.yaml").string(), "missing.yaml: no such scene file"},
       {bad_scene, "bad_bool.yaml"},
       {scene + " --junit " + (dir / "no_dir/junit.xml").string(), "no_dir"},
