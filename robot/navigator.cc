@@ -208,6 +208,10 @@ std::string NavigatorOptions::Problems() const {
   if (!(clearance_margin_m >= 0.0)) {
     p << "clearance_margin_m must be >= 0, is " << clearance_margin_m << "\n";
   }
+  if (!(tight_clearance_margin_m >= 0.0 && tight_clearance_margin_m <= clearance_margin_m)) {
+    p << "tight_clearance_margin_m must lie in [0, clearance_margin_m = " << clearance_margin_m
+      << "], is " << tight_clearance_margin_m << "\n";
+  }
   if (!(leg_clearance_m >= 0.0)) {
     p << "leg_clearance_m must be >= 0, is " << leg_clearance_m << "\n";
   }
@@ -323,6 +327,19 @@ std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
   return commands;
 }
 
+void EnlargeAndGrid(const nav::PinholeCamera& model, const nav::FloorPlane& floor_C,
+                    const NavigatorOptions& options, nav::ObstacleEnlarger& enlarger,
+                    CycleRecord& record) {
+  Clock::time_point t = Clock::now();
+  record.enlarged_obstacles = enlarger.Enlarge(record.basic_obstacles);
+  record.stage_ms["enlargement"] += MillisecondsSince(t);
+  t = Clock::now();
+  record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
+  record.plan_grid = MinPool(record.conductivity, options.plan_downsample);
+  BlockBeyondRange(record.plan_grid, model, floor_C, options.plan_downsample, options.plan_range_m);
+  record.stage_ms["rcm"] += MillisecondsSince(t);
+}
+
 void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_C,
                   const NavigatorOptions& options, nav::LkHsFlow& flow,
                   nav::ObstacleEnlarger& enlarger, CycleRecord& record) {
@@ -354,14 +371,7 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
   record.basic_obstacles =
       nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
   record.stage_ms["obstacles"] = MillisecondsSince(t);
-  t = Clock::now();
-  record.enlarged_obstacles = enlarger.Enlarge(record.basic_obstacles);
-  record.stage_ms["enlargement"] = MillisecondsSince(t);
-  t = Clock::now();
-  record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
-  record.plan_grid = MinPool(record.conductivity, options.plan_downsample);
-  BlockBeyondRange(record.plan_grid, model, floor_C, options.plan_downsample, options.plan_range_m);
-  record.stage_ms["rcm"] = MillisecondsSince(t);
+  EnlargeAndGrid(model, floor_C, options, enlarger, record);
 }
 
 /// What the floor memory says of the way from the robot to the goal.
@@ -378,6 +388,9 @@ struct Navigator::Impl {
   nav::FloorPlane floor_C;  ///< the floor z = 0 of B seen from C (the mount is rigid)
   /// By the robot's radius plus clearance_margin_m: the sweeps are fixed by the rigid mount.
   nav::ObstacleEnlarger enlarger;
+  /// By the radius plus tight_clearance_margin_m, for the second try: made when first needed
+  /// (its tables take a third of a second), never when the margins are equal.
+  std::optional<nav::ObstacleEnlarger> tight_enlarger;
   std::vector<std::optional<Eigen::Vector2d>> cell_floor_B;  ///< TabulateCellFloor
   int plan_cols = 0;
   int bumps = 0;
@@ -935,21 +948,22 @@ struct Navigator::Impl {
       BlockBumps(record.plan_grid, pose1);
       const nav::Pose2 here = robot.odometry_pose();
       const Eigen::Vector2d here_W(here.x_m, here.y_m);
-      const std::optional<nav::GridCell> source = SourceCell(
-          record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {
-            // Known free floor only: unknown cells conduct too, but a source under an
-            // unseen obstacle face would start the path inside it.
-            if (record.plan_grid.at<double>(c.y, c.x) < options.source_min_conductivity) {
-              return false;
-            }
-            const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
-            if (!p_B1) return false;
-            const Eigen::Vector3d p_W =
-                sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
-            return LegClear(here_W, p_W.head<2>()) &&
-                   LegClearOf(last_view_W, here_W, p_W.head<2>(), options.leg_clearance_m);
-          });
-      LastViewContacts(record, pose1);
+      const auto find_source = [&] {
+        return SourceCell(
+            record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {
+              // Known free floor only: unknown cells conduct too, but a source under an
+              // unseen obstacle face would start the path inside it.
+              if (record.plan_grid.at<double>(c.y, c.x) < options.source_min_conductivity) {
+                return false;
+              }
+              const std::optional<Eigen::Vector2d> p_B1 = CellToFloor_B(c);
+              if (!p_B1) return false;
+              const Eigen::Vector3d p_W =
+                  sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
+              return LegClear(here_W, p_W.head<2>()) &&
+                     LegClearOf(last_view_W, here_W, p_W.head<2>(), options.leg_clearance_m);
+            });
+      };
       const Eigen::Vector2d goal_B1 = WorldToBase(pose1, aim_W);
       const double goal_distance = goal_B1.norm();
       const auto [goal_cell, goal_in_view] = FloorToCell(goal_B1, grid);
@@ -962,8 +976,58 @@ struct Navigator::Impl {
             goal_B1.normalized() * std::min(goal_distance, options.look_ahead_m);
         target = FloorToCell(ahead, grid).first;
       }
-      if (!source) {
-        record.stage_ms["plan"] = MillisecondsSince(t);
+      // Stand-in goals: the reachable cell whose floor point is nearest the goal itself (so an
+      // obstacle in the way is passed at its side, not faced).
+      const auto toward_goal = [&](nav::GridCell c) {
+        const std::optional<Eigen::Vector2d> p = CellToFloor_B(c);
+        return p ? (*p - goal_B1).squaredNorm() : std::numeric_limits<double>::infinity();
+      };
+      // The source and the plan on the record's grid: to the final goal, or to the stand-in
+      // goal when the goal is not final or cannot be reached.
+      struct Attempt {
+        std::optional<nav::GridCell> source;
+        nav::PlanResult first;  ///< to the final goal, or to the stand-in
+        nav::PlanResult plan;   ///< the one to drive
+        bool final_failed = false;
+      };
+      const auto attempt = [&] {
+        Attempt a;
+        a.source = find_source();
+        if (!a.source) return a;
+        record.source = *a.source;
+        record.goal = record.goal_is_final
+                          ? target
+                          : *NearestReachable(record.plan_grid, record.source, toward_goal);
+        a.first = planner->Plan(record.plan_grid, record.source, record.goal);
+        a.plan = a.first;
+        if (a.first.status != nav::PlanStatus::kOk && record.goal_is_final) {
+          a.final_failed = true;
+          record.goal = *NearestReachable(record.plan_grid, record.source, toward_goal);
+          a.plan = planner->Plan(record.plan_grid, record.source, record.goal);
+        }
+        return a;
+      };
+      const auto drivable = [&](const Attempt& a) {
+        return a.source && a.plan.status == nav::PlanStatus::kOk && !(record.goal == record.source);
+      };
+      Attempt a = attempt();
+      if (!drivable(a) && options.tight_clearance_margin_m < options.clearance_margin_m) {
+        // A gap narrower than twice the radius plus clearance_margin_m: try the tight margin.
+        record.stage_ms["plan"] += MillisecondsSince(t);
+        if (!tight_enlarger) {
+          tight_enlarger.emplace(model, floor_C,
+                                 setup.robot_radius_m + options.tight_clearance_margin_m,
+                                 options.enlargement);
+        }
+        EnlargeAndGrid(model, floor_C, options, *tight_enlarger, record);
+        t = Clock::now();
+        BlockBumps(record.plan_grid, pose1);
+        record.tight_clearance = true;
+        a = attempt();
+      }
+      LastViewContacts(record, pose1);
+      if (!a.source) {
+        record.stage_ms["plan"] += MillisecondsSince(t);
         if (!SearchTurn(record)) {
           result.status = record_status;
           emit();
@@ -972,36 +1036,25 @@ struct Navigator::Impl {
         emit();
         continue;
       }
-      record.source = *source;
-      // Stand-in goals: the reachable cell whose floor point is nearest the goal itself (so an
-      // obstacle in the way is passed at its side, not faced).
-      const auto toward_goal = [&](nav::GridCell c) {
-        const std::optional<Eigen::Vector2d> p = CellToFloor_B(c);
-        return p ? (*p - goal_B1).squaredNorm() : std::numeric_limits<double>::infinity();
-      };
-      record.goal = record.goal_is_final
-                        ? target
-                        : *NearestReachable(record.plan_grid, record.source, toward_goal);
-      nav::PlanResult plan = planner->Plan(record.plan_grid, record.source, record.goal);
-      if (plan.status != nav::PlanStatus::kOk && record.goal_is_final) {
+      if (a.final_failed) {
         // The visible goal cannot be reached from here: say so when it persists and the floor
         // memory, which has more than this view, shows no way either (a view's false alarms
         // on the far floor can wall a goal in); meanwhile go as near as this view allows.
         if (++no_path_streak >= options.no_path_cycles && memory != MemoryVerdict::kWay) {
-          record.plan = plan;
+          record.plan = a.first;
+          record.goal = target;
           record.kind = CycleKind::kNoPath;
-          record.stage_ms["plan"] = MillisecondsSince(t);
+          record.stage_ms["plan"] += MillisecondsSince(t);
           emit();
           return finish(NavigationOutcome::kNoPath, cycle + 1);
         }
-        record.goal = *NearestReachable(record.plan_grid, record.source, toward_goal);
-        plan = planner->Plan(record.plan_grid, record.source, record.goal);
-      } else if (plan.status == nav::PlanStatus::kOk) {
+      } else if (a.first.status == nav::PlanStatus::kOk) {
         no_path_streak = 0;
       }
+      const nav::PlanResult& plan = a.plan;
       record.plan = plan;
-      record.stage_ms["plan"] = MillisecondsSince(t);
-      if (plan.status != nav::PlanStatus::kOk || record.goal == record.source) {
+      record.stage_ms["plan"] += MillisecondsSince(t);
+      if (!drivable(a)) {
         if (!SearchTurn(record)) {
           result.status = record_status;
           emit();

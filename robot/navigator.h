@@ -62,6 +62,11 @@ struct NavigatorOptions {
   /// rounding of box corners. (2 cm opens the 0.44 m corridor and the 0.45 m gap of scenes/,
   /// but the paper's scene then brushes a box corner on its way through the first pair.)
   double clearance_margin_m = 0.06;
+  /// When a view gives no source, or no plan, with clearance_margin_m, it is enlarged again by
+  /// the radius plus this (≤ clearance_margin_m) and planned once more: a tight gap the robot
+  /// stands in or faces is passed with the smaller margin rather than searched around. Equal to
+  /// clearance_margin_m: no second try.
+  double tight_clearance_margin_m = 0.02;
   /// Most translation driven per cycle before looking again, metres ...
   double max_drive_per_cycle_m = 1.0;
   /// ... unless no more than this would remain of the plan: then it is driven to its end.
@@ -198,6 +203,8 @@ struct CycleRecord {
   std::vector<Eigen::Vector2d> memory_path_W;
   std::vector<nav::MotionCommand> commands;  ///< the plan's commands
   int commands_driven = 0;  ///< of which this many were driven (the last maybe in part)
+  /// The maps and the plan are those of tight_clearance_margin_m (the second try).
+  bool tight_clearance = false;
   std::optional<BumpReport> bump;
   std::map<std::string, double> stage_ms;  ///< wall time per stage of this cycle
 };
@@ -261,6 +268,13 @@ class Navigator {
 void PerceivePair(const nav::PinholeCamera& camera, const nav::FloorPlane& floor_C,
                   const NavigatorOptions& options, nav::LkHsFlow& flow,
                   nav::ObstacleEnlarger& enlarger, CycleRecord& record);
+
+/// The last stages of PerceivePair on the record's basic obstacle map: enlargement by
+/// `enlarger` → RCM → planning grid; adds their times to the record's stage_ms. The navigator's
+/// second try (tight_clearance_margin_m) calls it again with its tighter enlarger.
+void EnlargeAndGrid(const nav::PinholeCamera& camera, const nav::FloorPlane& floor_C,
+                    const NavigatorOptions& options, nav::ObstacleEnlarger& enlarger,
+                    CycleRecord& record);
 
 /// The source cell: the conducting cell nearest the bottom middle of the planning grid within
 /// `band` of its height (bottom rows) and `width` of its width either side of the middle;

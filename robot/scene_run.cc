@@ -381,6 +381,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
     c["goal_is_final"] = record.goal_is_final;
     c["aim_W"] = {record.aim_W.x(), record.aim_W.y()};
     c["aim_is_goal"] = record.aim_is_goal;
+    c["tight_clearance"] = record.tight_clearance;
     if (!record.aim_is_goal) aims_W.push_back(record.aim_W);
     if (!record.frame2.image.empty()) {
       const std::vector<sim::RenderedFrame>& frames = camera.frames();

@@ -17,6 +17,18 @@ TEST(NavigatorOptions, NamesANegativeLegClearance) {
       << o.Problems();
 }
 
+TEST(NavigatorOptions, TheTightMarginLiesBetweenZeroAndTheClearanceMargin) {
+  NavigatorOptions o;
+  o.tight_clearance_margin_m = o.clearance_margin_m;
+  EXPECT_EQ(o.Problems(), "");
+  o.tight_clearance_margin_m = o.clearance_margin_m + 0.01;
+  EXPECT_NE(o.Problems().find("tight_clearance_margin_m must lie in [0, clearance_margin_m"),
+            std::string::npos)
+      << o.Problems();
+  o.tight_clearance_margin_m = -0.01;
+  EXPECT_NE(o.Problems().find("tight_clearance_margin_m"), std::string::npos) << o.Problems();
+}
+
 TEST(ScaledToImageWidth, LeavesTheTunedWidthAlone) {
   const NavigatorOptions tuned;
   const NavigatorOptions same = ScaledToImageWidth(tuned, kTunedImageWidth_px);

@@ -106,6 +106,22 @@ TEST(Run, MarkerIsPassedWithoutTouchingIt) {
   EXPECT_LE(m["cycles"].get<int>(), scene.expect.max_cycles);
 }
 
+// The 0.44 m corridor is narrower than twice the radius plus clearance_margin_m (0.46 m), so
+// every view closes it; the second try with tight_clearance_margin_m opens it. On noise seed 4
+// the robot passes it without a touch (seeds 1-4 in docs/suite.md).
+TEST(Run, CorridorIsPassedOnTheTightMargin) {
+  const SceneRun r = RunScene("corridor", "--no-panels --seed 4");
+  const test::FbnRun& run = r.run;
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json m = ReadJson(r.out / "metrics.json");
+  EXPECT_TRUE(m["goal_reached"].get<bool>()) << run.output;
+  EXPECT_LE(m["final_distance_to_goal_m"].get<double>(), r.scene.expect.goal_radius_m);
+  EXPECT_EQ(m["collisions"].get<int>(), 0) << run.output;
+  int tight = 0;
+  for (const nlohmann::json& c : m["cycle_metrics"]) tight += c["tight_clearance"].get<bool>();
+  EXPECT_GT(tight, 0) << "no cycle needed the tight margin";
+}
+
 TEST(Run, OptimalLengthOfAnEmptyRoomIsTheStraightLine) {
   const sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/empty_room.yaml");
   const double straight_m =
