@@ -948,6 +948,9 @@ struct Navigator::Impl {
       BlockBumps(record.plan_grid, pose1);
       const nav::Pose2 here = robot.odometry_pose();
       const Eigen::Vector2d here_W(here.x_m, here.y_m);
+      // The first leg's clearance from remembered contacts; the tight try takes off the margin's
+      // difference too.
+      double leg_clearance_m = options.leg_clearance_m;
       const auto find_source = [&] {
         return SourceCell(
             record.plan_grid, options.source_band, options.source_width, [&](nav::GridCell c) {
@@ -960,8 +963,8 @@ struct Navigator::Impl {
               if (!p_B1) return false;
               const Eigen::Vector3d p_W =
                   sim::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
-              return LegClear(here_W, p_W.head<2>()) &&
-                     LegClearOf(last_view_W, here_W, p_W.head<2>(), options.leg_clearance_m);
+              return LegClearOf(memory_W, here_W, p_W.head<2>(), leg_clearance_m) &&
+                     LegClearOf(last_view_W, here_W, p_W.head<2>(), leg_clearance_m);
             });
       };
       const Eigen::Vector2d goal_B1 = WorldToBase(pose1, aim_W);
@@ -1023,6 +1026,9 @@ struct Navigator::Impl {
         t = Clock::now();
         BlockBumps(record.plan_grid, pose1);
         record.tight_clearance = true;
+        leg_clearance_m =
+            std::max(0.0, options.leg_clearance_m -
+                              (options.clearance_margin_m - options.tight_clearance_margin_m));
         a = attempt();
       }
       LastViewContacts(record, pose1);

@@ -63,9 +63,10 @@ struct NavigatorOptions {
   /// but the paper's scene then brushes a box corner on its way through the first pair.)
   double clearance_margin_m = 0.06;
   /// When a view gives no source, or no plan, with clearance_margin_m, it is enlarged again by
-  /// the radius plus this (≤ clearance_margin_m) and planned once more: a tight gap the robot
-  /// stands in or faces is passed with the smaller margin rather than searched around. Equal to
-  /// clearance_margin_m: no second try.
+  /// the radius plus this (≤ clearance_margin_m) and planned once more, its first leg checked
+  /// with leg_clearance_m less the margins' difference (not below 0): a tight gap the robot
+  /// stands in or faces is passed with the smaller margins rather than searched around. Equal
+  /// to clearance_margin_m: no second try.
   double tight_clearance_margin_m = 0.02;
   /// Most translation driven per cycle before looking again, metres ...
   double max_drive_per_cycle_m = 1.0;
