@@ -5,13 +5,15 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "robot/cli.h"
+
 namespace fbn::robot {
 namespace fs = std::filesystem;
 
 OutputDir::OutputDir(fs::path target) : target_(std::move(target)) {
-  if (target_.empty()) throw std::invalid_argument("output folder path is empty");
+  if (target_.empty()) throw InputError("output folder: the path is empty");
   if (fs::exists(target_) && !fs::is_directory(target_)) {
-    throw std::invalid_argument(target_.string() + ": exists and is not a folder");
+    throw InputError("output folder " + target_.string() + ": exists and is not a folder");
   }
   const fs::path absolute = fs::absolute(target_).lexically_normal();
   const fs::path parent = absolute.parent_path();
@@ -23,7 +25,8 @@ OutputDir::OutputDir(fs::path target) : target_(std::move(target)) {
   fs::remove_all(staging_, ec);
   fs::create_directories(staging_, ec);
   if (ec) {
-    throw std::runtime_error(staging_.string() + ": cannot create staging folder: " + ec.message());
+    throw InputError("output folder " + target_.string() + ": cannot create " + staging_.string() +
+                     " beside it: " + ec.message());
   }
 }
 

@@ -14,6 +14,8 @@ namespace fbn::robot {
 
 class OutputDir {
  public:
+  /// Throws InputError (robot/cli.h: bad input, exit 2) when `target` is empty, exists and is
+  /// not a folder, or its staging folder cannot be created beside it.
   explicit OutputDir(std::filesystem::path target);
   ~OutputDir();
   OutputDir(const OutputDir&) = delete;

@@ -146,6 +146,16 @@ TEST(Run, BadInputExitsTwoAndWritesNothing) {
                    std::string("missing_room.yaml") + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists(out));
+  // An output path that is a file, or whose folder does not exist, is bad input too.
+  const fs::path folder = FreshDir("bad_out");
+  fs::create_directories(folder);
+  const fs::path file = folder / "a_file";
+  std::ofstream(file) << "x";
+  for (const fs::path& bad : {file, file / "below"}) {
+    r = test::RunFbn("run " FBN_SOURCE_DIR "/scenes/paper_room.yaml --out " + bad.string());
+    EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.output;
+    EXPECT_NE(r.output.find("output folder " + bad.string()), std::string::npos) << r.output;
+  }
 }
 
 }  // namespace
