@@ -12,7 +12,8 @@ lights:
   - {type: ambient, intensity: 0.35}
   - {type: directional, direction: [0.3, 0.2, -1.0], intensity: 0.65}
 obstacles:
-  # Group 1, 1.4 m ahead: two boxes either side of the straight line, a gap of 0.55 m.
+  # Group 1, 1.4 m ahead: two boxes either side of the straight line, 0.42 m apart at their
+  # nearest corners (the robot is 0.34 m wide).
   - {shape: box, name: crate_1a, position_m: [-1.1, 0.45], yaw_deg: 15, size_m: [0.4, 0.3, 0.35], intensity: 0.8, pattern: noise, pattern_scale_m: 0.03, pattern_seed: 3}
   - {shape: box, name: crate_1b, position_m: [-1.2, -0.35], yaw_deg: -5, size_m: [0.35, 0.35, 0.3], intensity: 0.7, pattern: noise, pattern_seed: 4}
   # Group 2, mid-room: a wide box on the line and a tall one above it.
