@@ -327,6 +327,11 @@ std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
   return commands;
 }
 
+namespace {
+
+// The last stages of PerceivePair on the record's basic obstacle map: enlargement by `enlarger`,
+// the RCM and the planning grid; adds their times to the record's stage_ms. The navigator's
+// second try (tight_clearance_margin_m) calls it again with its tighter enlarger.
 void EnlargeAndGrid(const nav::PinholeCamera& model, const nav::FloorPlane& floor_C,
                     const NavigatorOptions& options, nav::ObstacleEnlarger& enlarger,
                     CycleRecord& record) {
@@ -339,6 +344,8 @@ void EnlargeAndGrid(const nav::PinholeCamera& model, const nav::FloorPlane& floo
   BlockBeyondRange(record.plan_grid, model, floor_C, options.plan_downsample, options.plan_range_m);
   record.stage_ms["rcm"] += MillisecondsSince(t);
 }
+
+}  // namespace
 
 void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_C,
                   const NavigatorOptions& options, nav::LkHsFlow& flow,

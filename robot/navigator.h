@@ -270,13 +270,6 @@ void PerceivePair(const nav::PinholeCamera& camera, const nav::FloorPlane& floor
                   const NavigatorOptions& options, nav::LkHsFlow& flow,
                   nav::ObstacleEnlarger& enlarger, CycleRecord& record);
 
-/// The last stages of PerceivePair on the record's basic obstacle map: enlargement by
-/// `enlarger` → RCM → planning grid; adds their times to the record's stage_ms. The navigator's
-/// second try (tight_clearance_margin_m) calls it again with its tighter enlarger.
-void EnlargeAndGrid(const nav::PinholeCamera& camera, const nav::FloorPlane& floor_C,
-                    const NavigatorOptions& options, nav::ObstacleEnlarger& enlarger,
-                    CycleRecord& record);
-
 /// The source cell: the conducting cell nearest the bottom middle of the planning grid within
 /// `band` of its height (bottom rows) and `width` of its width either side of the middle;
 /// nullopt when none conducts.

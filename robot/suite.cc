@@ -42,8 +42,9 @@ std::string Format(const char* format, double value) {
 
 std::string Quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
 
-std::optional<int> ParseWholeNumber(std::string_view text) {
-  int value = 0;
+template <typename T>
+std::optional<T> ParseWholeNumber(std::string_view text) {
+  T value = 0;
   const char* end = text.data() + text.size();
   const auto [ptr, ec] = std::from_chars(text.data(), end, value);
   if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
@@ -202,8 +203,8 @@ Shard ParseShard(const std::string& text) {
       "--shard: expected K/N, whole numbers with 1 <= K <= N (e.g. 2/4), found " + Quoted(text);
   const std::size_t slash = text.find('/');
   if (slash == std::string::npos) throw InputError(expected);
-  const std::optional<int> k = ParseWholeNumber(std::string_view(text).substr(0, slash));
-  const std::optional<int> n = ParseWholeNumber(std::string_view(text).substr(slash + 1));
+  const std::optional<int> k = ParseWholeNumber<int>(std::string_view(text).substr(0, slash));
+  const std::optional<int> n = ParseWholeNumber<int>(std::string_view(text).substr(slash + 1));
   if (!k || !n) throw InputError(expected);
   if (*n < 1) throw InputError(expected + ": N must be at least 1");
   if (*k < 1 || *k > *n) {
@@ -252,13 +253,6 @@ std::vector<std::string> ParsePlanners(const std::vector<std::string>& values) {
 std::vector<std::uint64_t> ParseSeeds(const std::vector<std::string>& values) {
   std::vector<std::uint64_t> seeds;
   std::set<std::uint64_t> seen;
-  const auto whole = [](std::string_view text) -> std::optional<std::uint64_t> {
-    std::uint64_t value = 0;
-    const char* end = text.data() + text.size();
-    const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-    if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
-    return value;
-  };
   for (const std::string& value : values) {
     const auto bad = [&](const std::string& what) {
       return InputError("--seed " + Quoted(value) + ": " + what);
@@ -269,9 +263,12 @@ std::vector<std::uint64_t> ParseSeeds(const std::vector<std::string>& values) {
     while (std::getline(list, item, ',')) {
       any = true;
       const std::size_t dash = item.find('-');
-      const std::optional<std::uint64_t> first = whole(item.substr(0, dash));
+      const std::optional<std::uint64_t> first =
+          ParseWholeNumber<std::uint64_t>(std::string_view(item).substr(0, dash));
       const std::optional<std::uint64_t> last =
-          dash == std::string::npos ? first : whole(std::string_view(item).substr(dash + 1));
+          dash == std::string::npos
+              ? first
+              : ParseWholeNumber<std::uint64_t>(std::string_view(item).substr(dash + 1));
       if (!first || !last) {
         throw bad("expected whole numbers >= 0 or ranges A-B, found " + Quoted(item));
       }
