@@ -49,7 +49,7 @@ void DepthOptions::Validate() const {
 }
 
 cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
-                          double presmoothing_sigma_px) {
+                          double presmoothing_sigma_px, cv::Mat* larger) {
   // Every filter runs over bands of rows on different threads (ForRowRanges), each band reading the
   // rows around it from the whole image: the same bytes as the filter over the whole image.
   const cv::Size size = image.size();
@@ -94,6 +94,7 @@ cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
   // Per pixel, in double: half_trace − √(¼·(a − c)² + b²), at least 0. The square roots of a row
   // as one Eigen array expression (vectorised; IEEE square roots, the same bits as std::sqrt).
   cv::Mat out(image.size(), CV_32FC1);
+  if (larger != nullptr) larger->create(image.size(), CV_32FC1);
   cv::parallel_for_(cv::Range(0, out.rows), [&](const cv::Range& range) {
     Eigen::ArrayXd disc(out.cols);
     for (int l = range.start; l < range.end; ++l) {
@@ -103,9 +104,11 @@ cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
       const auto jc = Eigen::Map<const Eigen::ArrayXf>(rc, out.cols).cast<double>();
       disc = (0.25 * (ja - jc) * (ja - jc) + jb * jb).sqrt();
       float* o = out.ptr<float>(l);
+      float* big = larger != nullptr ? larger->ptr<float>(l) : nullptr;
       for (int k = 0; k < out.cols; ++k) {
         const double half_trace = 0.5 * (static_cast<double>(ra[k]) + rc[k]);
         o[k] = static_cast<float>(std::max(0.0, half_trace - disc[k]));
+        if (big != nullptr) big[k] = static_cast<float>(half_trace + disc[k]);
       }
     }
   });

@@ -53,8 +53,11 @@ struct DepthMap {
 /// The smaller eigenvalue of K_ρ * (∇I ∇Iᵀ) of a single-channel 8-bit or float (0…255) image,
 /// per pixel, CV_32FC1. Threads: every filter runs over bands of rows (OpenCV's thread count), each
 /// band reading the rows around it from the whole image, so any count gives the whole-image bytes.
+/// With larger non-null it also receives the larger eigenvalue, half_trace + √(¼·(a − c)² + b²)
+/// (CV_32FC1): small only where the image is uniform in every direction (a painted wall), where
+/// the smaller one is small also on texture that runs one way (the floor's, at grazing angles).
 cv::Mat TextureEigenvalue(const cv::Mat& image, double window_sigma_px,
-                          double presmoothing_sigma_px);
+                          double presmoothing_sigma_px, cv::Mat* larger = nullptr);
 
 /// Eq. 2.4 for every pixel of flow (CV_32FC2, view 1 → view 2) with X_C2C1 the motion.
 /// image1 (the flow's first image) gives the texture test. Throws std::invalid_argument on

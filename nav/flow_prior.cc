@@ -1,6 +1,8 @@
 #include "nav/flow_prior.h"
 
+#include <algorithm>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
@@ -18,13 +20,13 @@ struct PriorTerms {
   double ax, ay, cx, cy;
 };
 
-/// One row l (normalized y) of the prior: (u, v) pairs into out[2k], out[2k + 1] for k < w, with
-/// x_of_k[k] the normalized x of column k. Each pixel takes the arithmetic of FloorPlane::Depth,
-/// Eigen's R·X + T and PinholeCamera::Project, in their order (SSE2 Eigen 3.4, checked bit by
-/// bit against them): the 3-term dot product of Depth and rows 0 and 1 of R·X, one vector packet,
-/// are (a₀b₀ + a₁b₁) + a₂b₂; row 2, the scalar remainder, is a₀b₀ + (a₁b₁ + a₂b₂). The ray's third
-/// coordinate 1 makes a₂·1 = a₂.
-void PriorRow(const PriorTerms& m, const double* __restrict x_of_k, double y, int l, int w,
+/// Columns k0 … k0 + w − 1 of row l (normalized y) of the prior: (u, v) pairs into out[2k],
+/// out[2k + 1] for k < w, with x_of_k[k] the normalized x of column k0 + k. Each pixel takes the
+/// arithmetic of FloorPlane::Depth, Eigen's R·X + T and PinholeCamera::Project, in their order
+/// (SSE2 Eigen 3.4, checked bit by bit against them): the 3-term dot product of Depth and rows 0
+/// and 1 of R·X, one vector packet, are (a₀b₀ + a₁b₁) + a₂b₂; row 2, the scalar remainder, is a₀b₀
+/// + (a₁b₁ + a₂b₂). The ray's third coordinate 1 makes a₂·1 = a₂.
+void PriorRow(const PriorTerms& m, const double* __restrict x_of_k, double y, int l, int k0, int w,
               float* __restrict out) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const double ry[3] = {m.r[0][1] * y, m.r[1][1] * y, m.r[2][1] * y};
@@ -51,7 +53,7 @@ void PriorRow(const PriorTerms& m, const double* __restrict x_of_k, double y, in
       out[2 * k + 1] = nan;
       continue;
     }
-    out[2 * k] = static_cast<float>((m.ax * X2[0] / X2[2] + m.cx) - k);
+    out[2 * k] = static_cast<float>((m.ax * X2[0] / X2[2] + m.cx) - (k0 + k));
     out[2 * k + 1] = static_cast<float>((m.ay * X2[1] / X2[2] + m.cy) - l);
   }
 }
@@ -60,6 +62,15 @@ void PriorRow(const PriorTerms& m, const double* __restrict x_of_k, double y, in
 
 cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
                        const Eigen::Isometry3d& X_C2C1, double max_depth_m) {
+  return FloorPriorFlow(camera, floor, X_C2C1, max_depth_m, cv::Mat());
+}
+
+cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
+                       const Eigen::Isometry3d& X_C2C1, double max_depth_m, const cv::Mat& where) {
+  if (!where.empty() && (where.type() != CV_8UC1 || where.cols != camera.width_px() ||
+                         where.rows != camera.height_px())) {
+    throw std::invalid_argument("FloorPriorFlow: `where` must be CV_8UC1 of the camera's size");
+  }
   const Eigen::Matrix3d R = X_C2C1.rotation();
   const Eigen::Vector3d T = X_C2C1.translation();
   PriorTerms m;
@@ -82,7 +93,18 @@ cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
   // (cv::parallel_for_'s default): a second thread that wakes late holds nothing up.
   cv::parallel_for_(cv::Range(0, flow.rows), [&](const cv::Range& rows) {
     for (int l = rows.start; l < rows.end; ++l) {
-      PriorRow(m, x_of_k.data(), camera.Normalized(0, l).y(), l, flow.cols, flow.ptr<float>(l));
+      float* out = flow.ptr<float>(l);
+      int k0 = 0, k1 = flow.cols;  // the row's span [k0, k1)
+      if (!where.empty()) {
+        const unsigned char* w = where.ptr(l);
+        while (k0 < flow.cols && w[k0] == 0) ++k0;
+        while (k1 > k0 && w[k1 - 1] == 0) --k1;
+        std::fill(out, out + 2 * k0, std::numeric_limits<float>::quiet_NaN());
+        std::fill(out + 2 * k1, out + 2 * flow.cols, std::numeric_limits<float>::quiet_NaN());
+      }
+      if (k1 > k0) {
+        PriorRow(m, x_of_k.data() + k0, camera.Normalized(0, l).y(), l, k0, k1 - k0, out + 2 * k0);
+      }
     }
   });
   return flow;

@@ -26,4 +26,10 @@ cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
                        const Eigen::Isometry3d& X_C2C1,
                        double max_depth_m = kDefaultPriorMaxDepth_m);
 
+/// The same on the pixels where `where` (CV_8UC1 of the camera's size) is non-zero, NaN
+/// elsewhere: each row is computed from its first to its last such pixel, with the same bytes
+/// there as the whole image has.
+cv::Mat FloorPriorFlow(const PinholeCamera& camera, const FloorPlane& floor,
+                       const Eigen::Isometry3d& X_C2C1, double max_depth_m, const cv::Mat& where);
+
 }  // namespace fbn::nav

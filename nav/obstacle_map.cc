@@ -70,66 +70,6 @@ void ColumnsAny(const unsigned char* a, const unsigned char* b, const unsigned c
   for (int k = 0; k < n; ++k) out[k] = a[k] | b[k] | c[k];
 }
 
-/// Sets to 1 every 8-connected NaN region at least min_fraction of whose known 8-neighbours are
-/// obstacles.
-void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
-  const cv::Mat unknown = UnknownMask(map);
-  cv::Mat component;
-  const int count = cv::connectedComponents(unknown, component, 8, CV_32S);
-  std::vector<long> border(count, 0), obstacle(count, 0);
-  // Whether a row has unknown pixels: a known pixel with none in its own or the adjacent rows
-  // borders no region.
-  std::vector<unsigned char> row_unknown(map.rows);
-  for (int l = 0; l < map.rows; ++l) row_unknown[l] = cv::countNonZero(unknown.row(l)) > 0;
-  // Per column of a row: whether it or the rows beside it are unknown there.
-  std::vector<unsigned char> near_unknown(map.cols);
-  for (int l = 0; l < map.rows; ++l) {
-    if (!row_unknown[l] && !(l > 0 && row_unknown[l - 1]) &&
-        !(l + 1 < map.rows && row_unknown[l + 1])) {
-      continue;
-    }
-    const float* row = map.ptr<float>(l);
-    ColumnsAny(unknown.ptr(std::max(l - 1, 0)), unknown.ptr(l),
-               unknown.ptr(std::min(l + 1, map.rows - 1)), map.cols, near_unknown.data());
-    for (int k = 0; k < map.cols; ++k) {
-      const float v = row[k];
-      if (std::isnan(v)) continue;
-      // Each unknown region next to this pixel counts it once; without unknown neighbours: none.
-      if (!(near_unknown[std::max(k - 1, 0)] | near_unknown[k] |
-            near_unknown[std::min(k + 1, map.cols - 1)])) {
-        continue;
-      }
-      int seen[8] = {};
-      int seen_count = 0;
-      for (int dl = -1; dl <= 1; ++dl) {
-        const int ll = l + dl;
-        if (ll < 0 || ll >= map.rows) continue;
-        const int* labels = component.ptr<int>(ll);
-        for (int dk = -1; dk <= 1; ++dk) {
-          const int kk = k + dk;
-          if (kk < 0 || kk >= map.cols) continue;
-          const int c = labels[kk];
-          if (c == 0 || std::find(seen, seen + seen_count, c) != seen + seen_count) continue;
-          seen[seen_count++] = c;
-          ++border[c];
-          if (v >= kDefaultObstacleThreshold) ++obstacle[c];
-        }
-      }
-    }
-  }
-  std::vector<unsigned char> fill(count, 0);
-  for (int c = 1; c < count; ++c)
-    fill[c] = border[c] > 0 && obstacle[c] >= min_fraction * border[c];
-  for (int l = 0; l < map.rows; ++l) {
-    if (!row_unknown[l]) continue;
-    const int* labels = component.ptr<int>(l);
-    float* row = map.ptr<float>(l);
-    for (int k = 0; k < map.cols; ++k) {
-      if (fill[labels[k]]) row[k] = 1.0f;
-    }
-  }
-}
-
 /// out[k] = 255 where test(in[k]) holds, else 0, for k < n. The pointers must not overlap
 /// (__restrict: a store through unsigned char may otherwise alias anything, and the loop reloads).
 template <typename Test>
@@ -351,6 +291,102 @@ cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
     FillEnclosedUnknown(map, options.fill_unknown_min_obstacle_fraction);
   }
   return map;
+}
+
+void FillEnclosedUnknown(cv::Mat& map, double min_fraction) {
+  const cv::Mat unknown = UnknownMask(map);  // checks the map
+  cv::Mat component;
+  const int count = cv::connectedComponents(unknown, component, 8, CV_32S);
+  std::vector<long> border(count, 0), obstacle(count, 0);
+  // Whether a row has unknown pixels: a known pixel with none in its own or the adjacent rows
+  // borders no region.
+  std::vector<unsigned char> row_unknown(map.rows);
+  for (int l = 0; l < map.rows; ++l) row_unknown[l] = cv::countNonZero(unknown.row(l)) > 0;
+  // Per column of a row: whether it or the rows beside it are unknown there.
+  std::vector<unsigned char> near_unknown(map.cols);
+  for (int l = 0; l < map.rows; ++l) {
+    if (!row_unknown[l] && !(l > 0 && row_unknown[l - 1]) &&
+        !(l + 1 < map.rows && row_unknown[l + 1])) {
+      continue;
+    }
+    const float* row = map.ptr<float>(l);
+    ColumnsAny(unknown.ptr(std::max(l - 1, 0)), unknown.ptr(l),
+               unknown.ptr(std::min(l + 1, map.rows - 1)), map.cols, near_unknown.data());
+    for (int k = 0; k < map.cols; ++k) {
+      const float v = row[k];
+      if (std::isnan(v)) continue;
+      // Each unknown region next to this pixel counts it once; without unknown neighbours: none.
+      if (!(near_unknown[std::max(k - 1, 0)] | near_unknown[k] |
+            near_unknown[std::min(k + 1, map.cols - 1)])) {
+        continue;
+      }
+      int seen[8] = {};
+      int seen_count = 0;
+      for (int dl = -1; dl <= 1; ++dl) {
+        const int ll = l + dl;
+        if (ll < 0 || ll >= map.rows) continue;
+        const int* labels = component.ptr<int>(ll);
+        for (int dk = -1; dk <= 1; ++dk) {
+          const int kk = k + dk;
+          if (kk < 0 || kk >= map.cols) continue;
+          const int c = labels[kk];
+          if (c == 0 || std::find(seen, seen + seen_count, c) != seen + seen_count) continue;
+          seen[seen_count++] = c;
+          ++border[c];
+          if (v >= kDefaultObstacleThreshold) ++obstacle[c];
+        }
+      }
+    }
+  }
+  std::vector<unsigned char> fill(count, 0);
+  for (int c = 1; c < count; ++c)
+    fill[c] = border[c] > 0 && obstacle[c] >= min_fraction * border[c];
+  for (int l = 0; l < map.rows; ++l) {
+    if (!row_unknown[l]) continue;
+    const int* labels = component.ptr<int>(l);
+    float* row = map.ptr<float>(l);
+    for (int k = 0; k < map.cols; ++k) {
+      if (fill[labels[k]]) row[k] = 1.0f;
+    }
+  }
+}
+
+void FillUniformUnknown(cv::Mat& map, const cv::Mat& larger_eigenvalue, double max_eigenvalue,
+                        int min_area_px, int edge_reach_px) {
+  if (larger_eigenvalue.type() != CV_32FC1 || larger_eigenvalue.size() != map.size()) {
+    throw std::invalid_argument(
+        "FillUniformUnknown: larger_eigenvalue must be CV_32FC1 of the map's size");
+  }
+  cv::Mat uniform = UnknownMask(map);
+  for (int l = 0; l < map.rows; ++l) {
+    const float* e = larger_eigenvalue.ptr<float>(l);
+    unsigned char* u = uniform.ptr(l);
+    for (int k = 0; k < map.cols; ++k) u[k] = u[k] && e[k] < max_eigenvalue ? 255 : 0;
+  }
+  cv::Mat component, stats, centroids;
+  cv::connectedComponentsWithStats(uniform, component, stats, centroids, 8, CV_32S);
+  cv::Mat filled(map.size(), CV_8UC1, cv::Scalar(0));
+  for (int l = 0; l < map.rows; ++l) {
+    const int* c = component.ptr<int>(l);
+    unsigned char* f = filled.ptr(l);
+    for (int k = 0; k < map.cols; ++k) {
+      f[k] = c[k] != 0 && stats.at<int>(c[k], cv::CC_STAT_AREA) >= min_area_px ? 255 : 0;
+    }
+  }
+  // The region's rim: the unknown pixels within edge_reach_px of it, where the structure tensor's
+  // window straddles the region's outline.
+  if (edge_reach_px > 0) {
+    cv::dilate(filled, filled,
+               cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                         cv::Size(2 * edge_reach_px + 1, 2 * edge_reach_px + 1)));
+  }
+  for (int l = 0; l < map.rows; ++l) {
+    const unsigned char* f = filled.ptr(l);
+    float* row = map.ptr<float>(l);
+    for (int k = 0; k < map.cols; ++k) {
+      if (f[k] && std::isnan(row[k])) row[k] = 1.0f;
+    }
+  }
 }
 
 cv::Mat ObstacleMask(const cv::Mat& map, double threshold) {

@@ -96,6 +96,20 @@ struct ObstacleMapOptions {
 cv::Mat BasicObstacleMap(const cv::Mat& depth_m, const PinholeCamera& camera,
                          const FloorPlane& floor, const ObstacleMapOptions& options = {});
 
+/// The filling of BasicObstacleMap, in place on a map (CV_32FC1): sets to 1 every 8-connected
+/// unknown (NaN) region at least min_fraction of whose known 8-neighbours are obstacles
+/// (≥ kDefaultObstacleThreshold). Throws std::invalid_argument on an empty or mistyped map.
+void FillEnclosedUnknown(cv::Mat& map, double min_fraction);
+
+/// Sets to 1 (obstacle), in place, every 8-connected region of unknown (NaN) pixels of map whose
+/// larger structure-tensor eigenvalue (TextureEigenvalue's `larger`, CV_32FC1 of the map's size)
+/// is below max_eigenvalue, if it covers at least min_area_px. World model: the floor is
+/// textured, if only along one direction, so a large region uniform in every direction is a
+/// wall or an untextured obstacle; flow gives it no depth (docs/obstacles.md). Throws
+/// std::invalid_argument on mistyped or differently sized inputs.
+void FillUniformUnknown(cv::Mat& map, const cv::Mat& larger_eigenvalue, double max_eigenvalue,
+                        int min_area_px, int edge_reach_px = 0);
+
 /// CV_8UC1, 255 where map (CV_32FC1) ≥ threshold, 0 elsewhere and where it is NaN (unknown).
 /// Throws std::invalid_argument on an empty or mistyped map.
 cv::Mat ObstacleMask(const cv::Mat& map, double threshold = kDefaultObstacleThreshold);

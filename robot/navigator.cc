@@ -272,6 +272,7 @@ std::string NavigatorOptions::Problems() const {
   AppendProblems(p, "floor_motion.", floor_motion);
   AppendProblems(p, "depth.", depth);
   AppendProblems(p, "obstacles.", obstacles);
+  AppendProblems(p, "floor_layer.", floor_layer);
   AppendProblems(p, "enlargement.", enlargement);
   AppendProblems(p, "rcm.", rcm);
   AppendProblems(p, "floor_memory.", floor_memory);
@@ -298,6 +299,14 @@ NavigatorOptions ScaledToImageWidth(const NavigatorOptions& options, int width_p
   o.floor_motion.sample_stride_px = count(o.floor_motion.sample_stride_px);
   o.floor_motion.cauchy_scale_px *= s;
   o.floor_motion.inlier_threshold_px *= s;
+  const auto half = [s](int n) { return static_cast<int>(std::lround(n * s)); };  // 0 stays 0
+  o.floor_layer.search_half_width_px = half(o.floor_layer.search_half_width_px);
+  o.floor_layer.window_half_width_px = half(o.floor_layer.window_half_width_px);
+  o.floor_layer.window_half_height_px = half(o.floor_layer.window_half_height_px);
+  o.floor_layer.uniform_edge_reach_px = half(o.floor_layer.uniform_edge_reach_px);
+  o.floor_layer.uniform_min_area_px =
+      std::max(1, static_cast<int>(std::lround(o.floor_layer.uniform_min_area_px * s * s)));
+  o.floor_layer.uniform_max_eigenvalue /= s * s;
   return o;
 }
 
@@ -336,7 +345,7 @@ void EnlargeAndGrid(const nav::PinholeCamera& model, const nav::FloorPlane& floo
                     const NavigatorOptions& options, nav::ObstacleEnlarger& enlarger,
                     CycleRecord& record) {
   Clock::time_point t = Clock::now();
-  record.enlarged_obstacles = enlarger.Enlarge(record.basic_obstacles);
+  record.enlarged_obstacles = enlarger.Enlarge(record.obstacles);
   record.stage_ms["enlargement"] += MillisecondsSince(t);
   t = Clock::now();
   record.conductivity = nav::RelativeConductivityMap(record.enlarged_obstacles, options.rcm);
@@ -360,6 +369,8 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
   // many short passes keep a second thread only partly busy. Each gives the same bytes on any
   // thread count, so the pair does too.
   cv::Mat texture;
+  nav::PairEvidence pair{record.frame1.image, record.frame2.image, record.flow, {}, {}};
+  const bool check = options.plan_on_checked_obstacles;
   nav::SideBySide(
       record.frame1.image.total(),
       [&] {
@@ -368,15 +379,24 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
       },
       [&] {
         texture = nav::TextureEigenvalue(record.frame1.image, options.depth.texture_window_sigma_px,
-                                         options.depth.texture_presmoothing_sigma_px);
+                                         options.depth.texture_presmoothing_sigma_px,
+                                         check ? &pair.larger_eigenvalue : nullptr);
       });
   record.depth = nav::DepthFromFlowAndTexture(record.flow, std::move(texture), model,
                                               record.motion.X_C2C1, options.depth);
   record.stage_ms["depth"] = MillisecondsSince(t);
 
   t = Clock::now();
-  record.basic_obstacles =
-      nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
+  if (check) {
+    pair.X_C2C1 = record.motion.X_C2C1;
+    record.obstacles =
+        nav::ObstacleMapFromPair(record.depth.depth_m, model, floor_C, pair, options.obstacles,
+                                 options.floor_layer, &record.basic_obstacles);
+  } else {
+    record.basic_obstacles =
+        nav::BasicObstacleMap(record.depth.depth_m, model, floor_C, options.obstacles);
+    record.obstacles = record.basic_obstacles;
+  }
   record.stage_ms["obstacles"] = MillisecondsSince(t);
   EnlargeAndGrid(model, floor_C, options, enlarger, record);
 }

@@ -35,6 +35,7 @@
 
 #include "nav/calibration.h"
 #include "nav/depth.h"
+#include "nav/floor_layer_check.h"
 #include "nav/floor_motion.h"
 #include "nav/floor_plane.h"
 #include "nav/lk_hs_flow.h"
@@ -146,6 +147,15 @@ struct NavigatorOptions {
   nav::FloorMotionOptions floor_motion;
   nav::DepthOptions depth;
   nav::ObstacleMapOptions obstacles;
+  /// Whether the maps are enlarged and planned on (and scored) after stage 4's check against the
+  /// images (nav::ObstacleMapFromPair, nav/floor_layer_check.h), which gives the ramps of false
+  /// obstacles beside every obstacle back to the floor, rather than the basic map. Off: the
+  /// navigator's margins and the floor memory's thresholds were tuned with the basic map's ramps,
+  /// and on the checked map the closed loop collides more (docs/suite.md, "The checked map in the
+  /// loop"). The floor memory and the leg checks take the basic map's contacts either way.
+  bool plan_on_checked_obstacles = false;
+  /// The check's options, used when plan_on_checked_obstacles is set.
+  nav::FloorLayerCheckOptions floor_layer;
   /// Nine moves over the half disc: five cut box corners to about 0.77 of the radius, which
   /// let drives end within a few centimetres of a corner.
   nav::EnlargementOptions enlargement{.half_disc_moves = 9};
@@ -189,11 +199,16 @@ struct CycleRecord {
   nav::FloorMotion motion;  ///< the refined motion the depth used
   cv::Mat prior_flow, flow;
   nav::DepthMap depth;
-  cv::Mat basic_obstacles, enlarged_obstacles;  ///< CV_32FC1, 1 obstacle, NaN unknown
-  cv::Mat conductivity;                         ///< the RCM, CV_64FC1, image size
-  cv::Mat plan_grid;                            ///< the planner's grid (RCM reduced)
-  nav::GridCell source, goal;                   ///< in plan_grid cells
-  bool goal_is_final = false;                   ///< the cycle's goal is the real goal
+  /// The obstacle maps, CV_32FC1, 1 obstacle, NaN unknown: the map that is enlarged, planned on
+  /// and scored (the basic map, or with plan_on_checked_obstacles the map checked against the
+  /// images, nav::ObstacleMapFromPair); the basic map, whose contacts and free floor the floor
+  /// memory and the leg checks take (its ramps beside obstacles bring their contacts nearer, the
+  /// margin those checks were tuned with); the enlarged map.
+  cv::Mat obstacles, basic_obstacles, enlarged_obstacles;
+  cv::Mat conductivity;        ///< the RCM, CV_64FC1, image size
+  cv::Mat plan_grid;           ///< the planner's grid (RCM reduced)
+  nav::GridCell source, goal;  ///< in plan_grid cells
+  bool goal_is_final = false;  ///< the cycle's goal is the real goal
   std::optional<nav::PlanResult> plan;
   std::vector<Eigen::Vector2d> waypoints_W;  ///< the turning points on the floor, odometry W
   /// Where the cycle aimed, odometry W: the goal, or the point the floor memory's plan steers
@@ -234,10 +249,12 @@ inline constexpr int kTunedImageWidth_px = 320;
 /// (plan_downsample, depth.min_parallax_px, depth.texture_window_sigma_px,
 /// depth.texture_presmoothing_sigma_px, obstacles.derivative_step_px,
 /// obstacles.unknown_bottom_rows, floor_motion.sample_stride_px, floor_motion.cauchy_scale_px,
-/// floor_motion.inlier_threshold_px), and depth.min_texture_eigenvalue, a squared derivative
-/// per pixel, ×1/s². At the tuned width it returns `options` unchanged. The flow's options are
-/// not scaled: its pyramid adapts by itself, and its figures at 640×480 (docs/flow.md) are with
-/// its defaults.
+/// floor_motion.inlier_threshold_px; floor_layer's search and window half-sizes and
+/// uniform_edge_reach_px, rounded, 0 staying 0), areas ×s²
+/// (floor_layer.uniform_min_area_px), and depth.min_texture_eigenvalue and
+/// floor_layer.uniform_max_eigenvalue, squared derivatives per pixel, ×1/s². At the tuned width it
+/// returns `options` unchanged. The flow's options are not scaled: its pyramid adapts by itself,
+/// and its figures at 640×480 (docs/flow.md) are with its defaults.
 NavigatorOptions ScaledToImageWidth(const NavigatorOptions& options, int width_px);
 
 class Navigator {

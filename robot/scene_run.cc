@@ -164,7 +164,7 @@ nlohmann::json ScoreCycle(const CycleRecord& record, const sim::RenderedFrame& f
       if (z_gt <= 0.0f || z_gt > kObstacleScoringRange_m) continue;
       const float z = record.depth.depth_m.at<float>(l, k);
       if (z > 0.0f) depth_errors.push_back(std::abs(z - z_gt) / z_gt);
-      const float o = record.basic_obstacles.at<float>(l, k);
+      const float o = record.obstacles.at<float>(l, k);
       if (!std::isfinite(o)) continue;
       const bool truth = IsObstacleLabel(f1.labels.at<std::uint8_t>(l, k));
       const bool found = o >= nav::kDefaultObstacleThreshold;
@@ -219,7 +219,7 @@ std::vector<std::pair<std::string, cv::Mat>> Panels(const CycleRecord& record,
   panels.emplace_back("3 flow",
                       NeedleMap(record.frame1.image, record.flow, kNeedleStep_px, kNeedleScale));
   panels.emplace_back("4 depth", DepthPicture(record.depth.depth_m, kDepthPictureMax_m));
-  panels.emplace_back("5 obstacles", ObstaclePicture(record.basic_obstacles));
+  panels.emplace_back("5 obstacles", ObstaclePicture(record.obstacles));
   cv::Mat rcm;
   record.conductivity.convertTo(rcm, CV_8UC1, 255.0);
   panels.emplace_back("6 RCM", rcm);

@@ -165,11 +165,28 @@ void BM_StageBasicObstacles(benchmark::State& state) {
   }
 }
 
+// As PerceivePair with plan_on_checked_obstacles: the basic map, its check against the images
+// (with the floor's flow under the refined motion) and the fillings (nav/floor_layer_check.h).
+// The larger texture eigenvalue comes with the depth stage's texture test.
+void BM_StageCheckedObstacles(benchmark::State& state) {
+  cv::setNumThreads(1);
+  Bench b;
+  CycleRecord r = b.Perceived();
+  nav::PairEvidence pair{r.frame1.image, r.frame2.image, r.flow, {}, r.motion.X_C2C1};
+  nav::TextureEigenvalue(r.frame1.image, b.options.depth.texture_window_sigma_px,
+                         b.options.depth.texture_presmoothing_sigma_px, &pair.larger_eigenvalue);
+  for (auto _ : state) {
+    r.obstacles =
+        nav::ObstacleMapFromPair(r.depth.depth_m, b.camera, b.floor_C, pair, b.options.obstacles,
+                                 b.options.floor_layer, &r.basic_obstacles);
+  }
+}
+
 void BM_StageEnlargement(benchmark::State& state) {
   cv::setNumThreads(1);
   Bench b;
   CycleRecord r = b.Perceived();
-  for (auto _ : state) r.enlarged_obstacles = b.enlarger.Enlarge(r.basic_obstacles);
+  for (auto _ : state) r.enlarged_obstacles = b.enlarger.Enlarge(r.obstacles);
   state.counters["runs"] = static_cast<double>(b.enlarger.runs());
 }
 
@@ -202,6 +219,9 @@ BENCHMARK(BM_StageRenders)->Name("BM_Stage/renders")->UseRealTime()->Unit(benchm
 BENCHMARK(BM_StageFlow)->Name("BM_Stage/flow")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StageMotionAndDepth)->Name("BM_Stage/motion_depth")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StageBasicObstacles)->Name("BM_Stage/obstacles")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageCheckedObstacles)
+    ->Name("BM_Stage/obstacles_checked")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StageEnlargement)->Name("BM_Stage/enlargement")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StageRcm)->Name("BM_Stage/rcm")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StagePlan)->Name("BM_Stage/plan")->Unit(benchmark::kMillisecond);

@@ -29,6 +29,14 @@ TEST(NavigatorOptions, TheTightMarginLiesBetweenZeroAndTheClearanceMargin) {
   EXPECT_NE(o.Problems().find("tight_clearance_margin_m"), std::string::npos) << o.Problems();
 }
 
+TEST(NavigatorOptions, NamesTheImageChecksOptionsUnderTheirField) {
+  NavigatorOptions o;
+  o.floor_layer.window_half_height_px = -1;
+  EXPECT_NE(o.Problems().find("floor_layer.window_half_height_px must be >= 0, is -1"),
+            std::string::npos)
+      << o.Problems();
+}
+
 TEST(ScaledToImageWidth, LeavesTheTunedWidthAlone) {
   const NavigatorOptions tuned;
   const NavigatorOptions same = ScaledToImageWidth(tuned, kTunedImageWidth_px);
@@ -56,6 +64,15 @@ TEST(ScaledToImageWidth, DoublesPixelLengthsAndQuartersTheSquaredDerivativeAtVga
   EXPECT_DOUBLE_EQ(vga.floor_motion.cauchy_scale_px, 2.0 * tuned.floor_motion.cauchy_scale_px);
   EXPECT_DOUBLE_EQ(vga.floor_motion.inlier_threshold_px,
                    2.0 * tuned.floor_motion.inlier_threshold_px);
+  EXPECT_EQ(vga.floor_layer.search_half_width_px, 2 * tuned.floor_layer.search_half_width_px);
+  EXPECT_EQ(vga.floor_layer.window_half_height_px, 2 * tuned.floor_layer.window_half_height_px);
+  EXPECT_EQ(vga.floor_layer.uniform_min_area_px, 4 * tuned.floor_layer.uniform_min_area_px);
+  EXPECT_DOUBLE_EQ(vga.floor_layer.uniform_max_eigenvalue,
+                   tuned.floor_layer.uniform_max_eigenvalue / 4.0);
+  // Fractions and grey levels are not pixel settings.
+  EXPECT_EQ(vga.floor_layer.max_floor_residual, tuned.floor_layer.max_floor_residual);
+  EXPECT_EQ(vga.floor_layer.min_nearest_parallax_fraction,
+            tuned.floor_layer.min_nearest_parallax_fraction);
   // Metric settings and the flow's are not pixel settings of the navigator.
   EXPECT_EQ(vga.baseline_m, tuned.baseline_m);
   EXPECT_EQ(vga.flow.window_sigma_px, tuned.flow.window_sigma_px);

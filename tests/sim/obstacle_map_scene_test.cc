@@ -170,16 +170,22 @@ TEST_P(ObstacleMapOnScene, DepthFromExactFlowMeetsPrecision) {
   EXPECT_GE(s.precision(), kMinPrecision);
 }
 
-// From estimated depth the recall meets the 0.95 and is asserted; the precision falls
-// short (0.75–0.87, docs/obstacles.md has the figures and why), so it is printed and recorded,
-// not asserted, and no weaker bound is put in its place.
-TEST_P(ObstacleMapOnScene, EstimatedDepthMeetsRecall) {
+// From estimated depth, the map the navigator makes (ObstacleMapFromPair: the basic map checked
+// against the images, nav/floor_layer_check.h). The basic map alone is scored beside it, not
+// asserted: its precision is 0.75–0.87 (the ramps of false obstacles beside every obstacle,
+// docs/obstacles.md).
+TEST_P(ObstacleMapOnScene, EstimatedDepthMeetsPrecisionAndRecall) {
   const ObstaclePair& pair = Pair(GetParam());
-  const cv::Mat map = nav::BasicObstacleMap(pair.estimated.depth_m, pair.camera, pair.floor());
-  const Score s = ScoreAndReport(map, pair, GetParam(), "estimated_depth");
+  const Score basic =
+      ScoreAndReport(nav::BasicObstacleMap(pair.estimated.depth_m, pair.camera, pair.floor()), pair,
+                     GetParam(), "estimated_depth_basic");
+  const Score s =
+      ScoreAndReport(test::EstimatedObstacleMap(pair), pair, GetParam(), "estimated_depth");
   ASSERT_GE(s.obstacle_pixels(), kMinScoredObstaclePixels);
   RecordProperty("precision", std::to_string(s.precision()));
   RecordProperty("recall", std::to_string(s.recall()));
+  RecordProperty("basic_map_precision", std::to_string(basic.precision()));
+  EXPECT_GE(s.precision(), kMinPrecision);
   EXPECT_GE(s.recall(), kMinRecall);
 }
 
@@ -234,7 +240,7 @@ TEST_F(MarkerScene, TheTwoCentimetreMarkerIsFoundFromGroundTruthDepth) {
 }
 
 TEST_F(MarkerScene, TheTwoCentimetreMarkerIsFoundFromEstimatedDepth) {
-  const cv::Mat map = nav::BasicObstacleMap(pair_.estimated.depth_m, pair_.camera, pair_.floor());
+  const cv::Mat map = test::EstimatedObstacleMap(pair_);
   test::MaybeWriteMapPng(map, "marker_estimated_depth");
   const MarkerHits hits = FindMarker(map, pair_);
   std::printf(

@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "nav/depth.h"
+#include "nav/floor_layer_check.h"
 #include "nav/floor_plane.h"
 #include "nav/flow_prior.h"
 #include "nav/lk_hs_flow.h"
@@ -33,19 +34,40 @@ struct ObstaclePair {
   RenderedFrame before, after;
   Eigen::Isometry3d X_C2C1;  ///< ground-truth motion of the camera between the views
   cv::Mat prior;             ///< the floor-prior flow under the odometry's motion
-  nav::DepthMap estimated;   ///< from our flow as the navigator runs it
+  cv::Mat estimated_flow;    ///< our flow as the navigator runs it
+  nav::DepthMap estimated;   ///< from estimated_flow with the ground-truth motion
 
   /// The floor seen from view 1.
   nav::FloorPlane floor() const { return nav::FloorPlane::FromCameraPose(before.X_WC); }
 };
 
+/// Our flow (with the given options; by default those the navigator runs) on the pair.
+inline cv::Mat EstimateFlow(const ObstaclePair& pair, const nav::LkHsFlowOptions& options =
+                                                          nav::LkHsFlowOptions::ForNavigation()) {
+  nav::LkHsFlow flow(options);
+  return flow.Compute(pair.before.image, pair.after.image, &pair.prior);
+}
+
 /// Depth from our flow (with the given options; by default those the navigator runs) on the pair.
 inline nav::DepthMap EstimateDepth(
     const ObstaclePair& pair,
     const nav::LkHsFlowOptions& options = nav::LkHsFlowOptions::ForNavigation()) {
-  nav::LkHsFlow flow(options);
-  const cv::Mat f = flow.Compute(pair.before.image, pair.after.image, &pair.prior);
-  return nav::DepthFromFlow(f, pair.before.image, pair.camera, pair.X_C2C1);
+  return nav::DepthFromFlow(EstimateFlow(pair, options), pair.before.image, pair.camera,
+                            pair.X_C2C1);
+}
+
+/// The obstacle map of the estimated depth as the navigator makes it (ObstacleMapFromPair: the
+/// basic map, its test against the images, the fillings), with the ground-truth motion.
+inline cv::Mat EstimatedObstacleMap(const ObstaclePair& pair,
+                                    const nav::ObstacleMapOptions& options = {},
+                                    const nav::FloorLayerCheckOptions& layer = {}) {
+  nav::PairEvidence evidence{
+      pair.before.image, pair.after.image, pair.estimated_flow, {}, pair.X_C2C1};
+  const nav::DepthOptions depth;
+  nav::TextureEigenvalue(pair.before.image, depth.texture_window_sigma_px,
+                         depth.texture_presmoothing_sigma_px, &evidence.larger_eigenvalue);
+  return nav::ObstacleMapFromPair(pair.estimated.depth_m, pair.camera, pair.floor(), evidence,
+                                  options, layer);
 }
 
 /// Renders the sideways pair of a scene from its start pose.
@@ -63,7 +85,9 @@ inline ObstaclePair RenderSidewaysPair(const Scene& scene) {
   pair.X_C2C1 = pair.after.X_WC.inverse() * pair.before.X_WC;
   pair.prior = nav::FloorPriorFlow(pair.camera, nav::FloorPlane::FromCameraPose(X_WC1_odometry),
                                    X_WC2_odometry.inverse() * X_WC1_odometry);
-  pair.estimated = EstimateDepth(pair);
+  pair.estimated_flow = EstimateFlow(pair);
+  pair.estimated =
+      nav::DepthFromFlow(pair.estimated_flow, pair.before.image, pair.camera, pair.X_C2C1);
   return pair;
 }
 
