@@ -103,7 +103,9 @@ void FillEnclosedUnknown(cv::Mat& map, double min_fraction);
 
 /// Sets to 1 (obstacle), in place, every 8-connected region of unknown (NaN) pixels of map whose
 /// larger structure-tensor eigenvalue (TextureEigenvalue's `larger`, CV_32FC1 of the map's size)
-/// is below max_eigenvalue, if it covers at least min_area_px. World model: the floor is
+/// is below max_eigenvalue, if it covers at least min_area_px, together with its rim: the unknown
+/// pixels within edge_reach_px of it (along the region's outline the structure tensor's window
+/// straddles the edge, so the rim is not uniform). World model: the floor is
 /// textured, if only along one direction, so a large region uniform in every direction is a
 /// wall or an untextured obstacle; flow gives it no depth (docs/obstacles.md). Throws
 /// std::invalid_argument on mistyped or differently sized inputs.
