@@ -170,8 +170,9 @@ TEST_P(ObstacleMapOnScene, DepthFromExactFlowMeetsPrecision) {
   EXPECT_GE(s.precision(), kMinPrecision);
 }
 
-// From estimated depth, the map the navigator makes (ObstacleMapFromPair: the basic map checked
-// against the images, nav/floor_layer_check.h). The basic map alone is scored beside it, not
+// From estimated depth, the map stage 4 makes of the pair (ObstacleMapFromPair: the basic map
+// checked against the images, nav/floor_layer_check.h; the navigator plans on it with
+// NavigatorOptions::plan_on_checked_obstacles). The basic map alone is scored beside it, not
 // asserted: its precision is 0.75–0.87 (the ramps of false obstacles beside every obstacle,
 // docs/obstacles.md).
 TEST_P(ObstacleMapOnScene, EstimatedDepthMeetsPrecisionAndRecall) {

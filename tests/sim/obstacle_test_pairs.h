@@ -56,8 +56,8 @@ inline nav::DepthMap EstimateDepth(
                             pair.X_C2C1);
 }
 
-/// The obstacle map of the estimated depth as the navigator makes it (ObstacleMapFromPair: the
-/// basic map, its test against the images, the fillings), with the ground-truth motion.
+/// The obstacle map stage 4 makes of the estimated depth and the pair (ObstacleMapFromPair: the
+/// basic map, its check against the images, the fillings), with the ground-truth motion.
 inline cv::Mat EstimatedObstacleMap(const ObstaclePair& pair,
                                     const nav::ObstacleMapOptions& options = {},
                                     const nav::FloorLayerCheckOptions& layer = {}) {
