@@ -17,6 +17,7 @@ struct RunArgs {
   std::string out;
   bool quiet = false;
   bool no_panels = false;
+  bool checked_obstacles = false;
   SceneOverrides overrides;
 };
 
@@ -30,9 +31,11 @@ void Run(const RunArgs& args) {
   SceneRunOptions options;
   options.planner = args.planner;
   options.panels = !args.no_panels;
+  options.plan_on_checked_obstacles = args.checked_obstacles;
   if (!args.quiet) {
-    std::printf("%s: planner %s, goal (%.2f, %.2f) m, at most %d cycles\n", scene.name.c_str(),
-                args.planner.c_str(), scene.goal_W.x(), scene.goal_W.y(), scene.expect.max_cycles);
+    std::printf("%s: planner %s%s, goal (%.2f, %.2f) m, at most %d cycles\n", scene.name.c_str(),
+                args.planner.c_str(), args.checked_obstacles ? " on the checked map" : "",
+                scene.goal_W.x(), scene.goal_W.y(), scene.expect.max_cycles);
     std::fflush(stdout);
     options.progress = [](const std::string& line) {
       std::printf("  %s\n", line.c_str());
@@ -72,6 +75,10 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
   cmd->add_flag("--quiet", args->quiet, "Print nothing but errors");
   cmd->add_flag("--no-panels", args->no_panels, "Skip the per-cycle panel pictures");
+  cmd->add_flag("--checked-obstacles", args->checked_obstacles,
+                "Plan on the obstacle map checked against the images rather than the basic map "
+                "(more precise, but the navigator's margins are tuned on the basic map: "
+                "docs/suite.md)");
   args->overrides.AddOptions(*cmd);
   cmd->callback([args] { Run(*args); });
 }

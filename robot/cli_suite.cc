@@ -47,6 +47,7 @@ struct SuiteArgs {
   std::vector<std::string> planners;
   std::vector<std::string> seeds;
   double timeout_s = 0.0;
+  bool checked_obstacles = false;
   std::string out;
 };
 
@@ -266,6 +267,7 @@ void Suite(const SuiteArgs& args) {
       argv.push_back("--seed");
       argv.push_back(std::to_string(*run.seed));
     }
+    if (args.checked_obstacles) argv.push_back("--checked-obstacles");
     jobs.push_back({argv, dir / "stdout.log", dir / "stderr.log", args.timeout_s});
   }
 
@@ -317,6 +319,7 @@ void Suite(const SuiteArgs& args) {
   WriteJson(out.File("suite.json"), {{"shard", args.shard.empty() ? "1/1" : args.shard},
                                      {"planners", planners},
                                      {"seeds", seed_list},
+                                     {"obstacle_map", args.checked_obstacles ? "checked" : "basic"},
                                      {"jobs", args.jobs},
                                      {"wall_time_s", total_time_s},
                                      {"runs_failed", failed},
@@ -373,6 +376,9 @@ void AddSuiteCommand(CLI::App& app) {
       ->allow_extra_args(false);
   cmd->add_option("--out", args->out,
                   "Output folder (written whole or not at all); required unless --list");
+  cmd->add_flag("--checked-obstacles", args->checked_obstacles,
+                "Every run plans on the obstacle map checked against the images (fbn run "
+                "--checked-obstacles)");
   cmd->add_flag("--list", args->list,
                 "Print the runs the other options select (scene file, planner), run nothing");
   cmd->callback([args] { Suite(*args); });

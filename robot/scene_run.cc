@@ -360,6 +360,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
   RecordingRobot robot(backend);
   NavigatorOptions nav_options;
   nav_options.planner = options.planner;
+  nav_options.plan_on_checked_obstacles = options.plan_on_checked_obstacles;
   nav_options.goal_radius_m = kNavigatorGoalRadiusFraction * scene.expect.goal_radius_m;
   nav_options.max_cycles = scene.expect.max_cycles;
   Navigator navigator(camera, robot, {sim::CameraInRobot(scene.camera), scene.robot.radius_m},
@@ -451,6 +452,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
   nlohmann::json metrics = {
       {"scene", scene.name},
       {"planner", options.planner},
+      {"obstacle_map", options.plan_on_checked_obstacles ? "checked" : "basic"},
       {"outcome", ToString(result.outcome)},
       {"success", goal_reached && collisions == 0},
       {"goal_reached", goal_reached},

@@ -20,6 +20,9 @@ namespace fbn::robot {
 
 struct SceneRunOptions {
   std::string planner = "df";
+  /// Plan on the obstacle map checked against the images
+  /// (NavigatorOptions::plan_on_checked_obstacles) rather than the basic map.
+  bool plan_on_checked_obstacles = false;
   /// Write the eight panels of every imaging cycle (cycles/NN/*.png).
   bool panels = true;
   /// Told one line per cycle as it ends (for progress); may be empty.

@@ -44,9 +44,10 @@ struct SceneRun {
   sim::Scene scene;
 };
 
-SceneRun RunScene(const std::string& name, const std::string& flags) {
+SceneRun RunScene(const std::string& name, const std::string& flags,
+                  const std::string& folder = "") {
   const std::string file = FBN_SOURCE_DIR "/scenes/" + name + ".yaml";
-  const fs::path out = FreshDir(name);
+  const fs::path out = FreshDir(folder.empty() ? name : folder);
   test::FbnRun run = test::RunFbn("run " + file + " " + flags + " --out " + out.string());
   return {out, std::move(run), sim::LoadScene(file)};
 }
@@ -120,6 +121,29 @@ TEST(Run, CorridorIsPassedOnTheTightMargin) {
   int tight = 0;
   for (const nlohmann::json& c : m["cycle_metrics"]) tight += c["tight_clearance"].get<bool>();
   EXPECT_GT(tight, 0) << "no cycle needed the tight margin";
+}
+
+/// The run's median obstacle precision over its imaging cycles.
+double MedianPrecision(const nlohmann::json& m) { return m["obstacle_precision"].get<double>(); }
+
+// --checked-obstacles: the paper's room planned on the map checked against the images
+// (nav/floor_layer_check.h) reaches its goal without a touch, metrics.json says which map it
+// planned on, and the run's median obstacle precision is above the basic map's (0.94 against
+// 0.87 on the suite, docs/suite.md).
+TEST(Run, CheckedObstaclesPlanOnTheCheckedMap) {
+  const SceneRun basic = RunScene("paper_room", "--no-panels", "paper_room_basic");
+  const SceneRun checked =
+      RunScene("paper_room", "--no-panels --checked-obstacles", "paper_room_checked");
+  ASSERT_EQ(basic.run.exit_code, 0) << basic.run.output;
+  ASSERT_EQ(checked.run.exit_code, 0) << checked.run.output;
+  const nlohmann::json b = ReadJson(basic.out / "metrics.json");
+  const nlohmann::json c = ReadJson(checked.out / "metrics.json");
+  EXPECT_EQ(b["obstacle_map"], "basic");
+  EXPECT_EQ(c["obstacle_map"], "checked");
+  EXPECT_TRUE(c["success"].get<bool>()) << checked.run.output;
+  EXPECT_EQ(c["collisions"].get<int>(), 0);
+  EXPECT_GT(MedianPrecision(c), MedianPrecision(b) + 0.03)
+      << "checked " << MedianPrecision(c) << ", basic " << MedianPrecision(b);
 }
 
 TEST(Run, OptimalLengthOfAnEmptyRoomIsTheStraightLine) {
