@@ -48,14 +48,6 @@ inline cv::Mat EstimateFlow(const ObstaclePair& pair, const nav::LkHsFlowOptions
   return flow.Compute(pair.before.image, pair.after.image, &pair.prior);
 }
 
-/// Depth from our flow (with the given options; by default those the navigator runs) on the pair.
-inline nav::DepthMap EstimateDepth(
-    const ObstaclePair& pair,
-    const nav::LkHsFlowOptions& options = nav::LkHsFlowOptions::ForNavigation()) {
-  return nav::DepthFromFlow(EstimateFlow(pair, options), pair.before.image, pair.camera,
-                            pair.X_C2C1);
-}
-
 /// The obstacle map stage 4 makes of the estimated depth and the pair (ObstacleMapFromPair: the
 /// basic map, its check against the images, the fillings), with the ground-truth motion.
 inline cv::Mat EstimatedObstacleMap(const ObstaclePair& pair,
