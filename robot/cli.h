@@ -29,6 +29,10 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The value of `--obstacle-map` (fbn run, fbn suite): true for "checked", false for "basic";
+/// throws InputError naming the option otherwise.
+bool PlanOnCheckedObstacles(const std::string& obstacle_map);
+
 /// A command that has done its work and reports its outcome only by the exit status (fbn suite
 /// with unmet expectations exits 1): main() returns status() and prints nothing more.
 class ExitStatus : public std::exception {

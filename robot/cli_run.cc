@@ -17,24 +17,35 @@ struct RunArgs {
   std::string out;
   bool quiet = false;
   bool no_panels = false;
-  bool checked_obstacles = false;
+  std::string obstacle_map = "checked";
   SceneOverrides overrides;
 };
+
+}  // namespace
+
+bool PlanOnCheckedObstacles(const std::string& obstacle_map) {
+  if (obstacle_map == "checked") return true;
+  if (obstacle_map == "basic") return false;
+  throw InputError("--obstacle-map: expected checked or basic, found \"" + obstacle_map + "\"");
+}
+
+namespace {
 
 void Run(const RunArgs& args) {
   if (!MakePlannerByName(args.planner)) {
     throw InputError("--planner: expected df, potential, harmonic or astar, found \"" +
                      args.planner + "\"");
   }
+  const bool checked = PlanOnCheckedObstacles(args.obstacle_map);
   const sim::Scene scene = LoadSceneWithOverrides(args.scene, args.overrides);
   OutputDir out(args.out);
   SceneRunOptions options;
   options.planner = args.planner;
   options.panels = !args.no_panels;
-  options.plan_on_checked_obstacles = args.checked_obstacles;
+  options.plan_on_checked_obstacles = checked;
   if (!args.quiet) {
-    std::printf("%s: planner %s%s, goal (%.2f, %.2f) m, at most %d cycles\n", scene.name.c_str(),
-                args.planner.c_str(), args.checked_obstacles ? " on the checked map" : "",
+    std::printf("%s: planner %s on the %s map, goal (%.2f, %.2f) m, at most %d cycles\n",
+                scene.name.c_str(), args.planner.c_str(), args.obstacle_map.c_str(),
                 scene.goal_W.x(), scene.goal_W.y(), scene.expect.max_cycles);
     std::fflush(stdout);
     options.progress = [](const std::string& line) {
@@ -75,10 +86,9 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
   cmd->add_flag("--quiet", args->quiet, "Print nothing but errors");
   cmd->add_flag("--no-panels", args->no_panels, "Skip the per-cycle panel pictures");
-  cmd->add_flag("--checked-obstacles", args->checked_obstacles,
-                "Plan on the obstacle map checked against the images rather than the basic map "
-                "(more precise, but the navigator's margins are tuned on the basic map: "
-                "docs/suite.md)");
+  cmd->add_option("--obstacle-map", args->obstacle_map,
+                  "checked (default): plan on the obstacle map checked against the images; basic: "
+                  "on the basic map, with the margins it was tuned with (docs/run.md)");
   args->overrides.AddOptions(*cmd);
   cmd->callback([args] { Run(*args); });
 }

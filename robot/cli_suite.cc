@@ -47,7 +47,7 @@ struct SuiteArgs {
   std::vector<std::string> planners;
   std::vector<std::string> seeds;
   double timeout_s = 0.0;
-  bool checked_obstacles = false;
+  std::string obstacle_map = "checked";
   std::string out;
 };
 
@@ -224,6 +224,7 @@ void Suite(const SuiteArgs& args) {
       throw InputError("--junit " + args.junit + ": folder " + parent.string() + " does not exist");
     }
   }
+  PlanOnCheckedObstacles(args.obstacle_map);  // throws on a bad value
   if (args.out.empty() && !args.list) throw InputError("--out is required (unless --list)");
   if (fs::exists(args.out) && !fs::is_directory(args.out)) {
     throw InputError("--out " + args.out + ": exists and is not a folder");
@@ -267,7 +268,8 @@ void Suite(const SuiteArgs& args) {
       argv.push_back("--seed");
       argv.push_back(std::to_string(*run.seed));
     }
-    if (args.checked_obstacles) argv.push_back("--checked-obstacles");
+    argv.push_back("--obstacle-map");
+    argv.push_back(args.obstacle_map);
     jobs.push_back({argv, dir / "stdout.log", dir / "stderr.log", args.timeout_s});
   }
 
@@ -319,7 +321,7 @@ void Suite(const SuiteArgs& args) {
   WriteJson(out.File("suite.json"), {{"shard", args.shard.empty() ? "1/1" : args.shard},
                                      {"planners", planners},
                                      {"seeds", seed_list},
-                                     {"obstacle_map", args.checked_obstacles ? "checked" : "basic"},
+                                     {"obstacle_map", args.obstacle_map},
                                      {"jobs", args.jobs},
                                      {"wall_time_s", total_time_s},
                                      {"runs_failed", failed},
@@ -376,9 +378,9 @@ void AddSuiteCommand(CLI::App& app) {
       ->allow_extra_args(false);
   cmd->add_option("--out", args->out,
                   "Output folder (written whole or not at all); required unless --list");
-  cmd->add_flag("--checked-obstacles", args->checked_obstacles,
-                "Every run plans on the obstacle map checked against the images (fbn run "
-                "--checked-obstacles)");
+  cmd->add_option("--obstacle-map", args->obstacle_map,
+                  "checked (default) or basic: the map every run plans on (fbn run "
+                  "--obstacle-map)");
   cmd->add_flag("--list", args->list,
                 "Print the runs the other options select (scene file, planner), run nothing");
   cmd->callback([args] { Suite(*args); });

@@ -189,6 +189,15 @@ const char* ToString(NavigationOutcome outcome) {
   return "?";
 }
 
+NavigatorOptions NavigatorOptions::ForBasicObstacleMap() {
+  NavigatorOptions o;
+  o.plan_on_checked_obstacles = false;
+  o.clearance_margin_m = 0.06;
+  o.tight_clearance_margin_m = 0.02;
+  o.leg_clearance_m = 0.02;
+  return o;
+}
+
 std::string NavigatorOptions::Problems() const {
   std::ostringstream p;
   auto positive = [&](double v, const char* name) {

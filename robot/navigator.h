@@ -60,15 +60,17 @@ struct NavigatorOptions {
   int max_cycles = 20;
   /// Obstacles are enlarged by the robot's radius plus this, metres: the clearance the next
   /// cycle's sideways baseline move needs wherever a drive ends, and room for the enlargement's
-  /// rounding of box corners. (2 cm opens the 0.44 m corridor and the 0.45 m gap of scenes/,
-  /// but the paper's scene then brushes a box corner on its way through the first pair.)
-  double clearance_margin_m = 0.06;
+  /// rounding of box corners and for the contacts' error from estimated depth. (2 cm opens the
+  /// 0.44 m corridor and the 0.45 m gap of scenes/, but the paper's scene then brushes a box
+  /// corner on its way through the first pair.) The margins here are tuned on the checked map;
+  /// ForBasicObstacleMap() gives the basic map's.
+  double clearance_margin_m = 0.08;
   /// When a view gives no source, or no plan, with clearance_margin_m, it is enlarged again by
   /// the radius plus this (≤ clearance_margin_m) and planned once more, its first leg checked
   /// with leg_clearance_m less the margins' difference (not below 0): a tight gap the robot
   /// stands in or faces is passed with the smaller margins rather than searched around. Equal
   /// to clearance_margin_m: no second try.
-  double tight_clearance_margin_m = 0.02;
+  double tight_clearance_margin_m = 0.03;
   /// Most translation driven per cycle before looking again, metres ...
   double max_drive_per_cycle_m = 1.0;
   /// ... unless no more than this would remain of the plan: then it is driven to its end.
@@ -99,7 +101,7 @@ struct NavigatorOptions {
   /// the image; it is taken only where it keeps the robot's radius plus this from every obstacle
   /// contact remembered from earlier and this cycle's views, and from every contact of the last
   /// imaging cycle's view, low obstacles included, metres.
-  double leg_clearance_m = 0.02;
+  double leg_clearance_m = 0.03;
   /// When the cycle's goal is a stand-in (the reachable cell nearest to where the robot wants
   /// to go, on an obstacle's enlarged edge), the drive stops this short of it, metres.
   double stand_in_backoff_m = 0.2;
@@ -149,11 +151,11 @@ struct NavigatorOptions {
   nav::ObstacleMapOptions obstacles;
   /// Whether the maps are enlarged and planned on (and scored) after stage 4's check against the
   /// images (nav::ObstacleMapFromPair, nav/floor_layer_check.h), which gives the ramps of false
-  /// obstacles beside every obstacle back to the floor, rather than the basic map. Off: the
-  /// navigator's margins and the floor memory's thresholds were tuned with the basic map's ramps,
-  /// and on the checked map the closed loop collides more (docs/suite.md, "The checked map in the
-  /// loop"). The floor memory and the leg checks take the basic map's contacts either way.
-  bool plan_on_checked_obstacles = false;
+  /// obstacles beside every obstacle back to the floor, rather than the basic map. The floor
+  /// memory and the leg checks take the basic map's contacts either way. The margins above are
+  /// the checked map's: without its ramps every obstacle's near side lies 5–10 cm nearer than on
+  /// the basic map (docs/suite.md, "The checked map in the loop").
+  bool plan_on_checked_obstacles = true;
   /// The check's options, used when plan_on_checked_obstacles is set.
   nav::FloorLayerCheckOptions floor_layer;
   /// Nine moves over the half disc: five cut box corners to about 0.77 of the radius, which
@@ -164,6 +166,11 @@ struct NavigatorOptions {
   /// scales them to its camera's width (ScaledToImageWidth), so a VGA camera sees the same
   /// angles and floor areas.
   bool scale_to_image_width = true;
+
+  /// The defaults with plan_on_checked_obstacles off and the margins the basic map was tuned
+  /// with (clearance_margin_m 0.06, tight_clearance_margin_m and leg_clearance_m 0.02): its
+  /// ramps beside obstacles add 5–10 cm to their near sides.
+  static NavigatorOptions ForBasicObstacleMap();
 
   /// Every invalid field with its value, one per line, the stages' options included (prefixed
   /// with their field name); empty when usable.

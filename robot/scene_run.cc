@@ -17,6 +17,7 @@
 #include "robot/sim_backend.h"
 #include "sim/camera_mount.h"
 #include "sim/ground_truth.h"
+#include "sim/obstacle_score.h"
 #include "sim/occupancy_grid.h"
 #include "sim/renderer.h"
 
@@ -142,13 +143,12 @@ double PolylineLength(const std::vector<Eigen::Vector2d>& points) {
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
 
-bool IsObstacleLabel(std::uint8_t label) {
-  return label == sim::kLabelWall || label >= sim::ObstacleLabel(1);
-}
-
-/// Ground-truth scores of one imaging cycle.
+/// Ground-truth scores of one imaging cycle. The obstacle map is scored as the obstacle stage's
+/// bounds are (sim/obstacle_score.h: within kObstacleScoringRange_m, a 2 px band at label
+/// boundaries left out, obstacles lower than 5 cm left out), and on every pixel within range.
 nlohmann::json ScoreCycle(const CycleRecord& record, const sim::RenderedFrame& f1,
-                          const sim::RenderedFrame& f2, const nav::PinholeCamera& camera) {
+                          const sim::RenderedFrame& f2, const nav::PinholeCamera& camera,
+                          const sim::Scene& scene) {
   const cv::Mat flow_gt = sim::FlowFromDepth(f1.depth_m, camera, f1.X_WC, f2.X_WC);
   const cv::Mat visible = sim::OcclusionMask(flow_gt, f1.depth_m, f2.depth_m, camera, f1.X_WC,
                                              f2.X_WC) == sim::kVisible;
@@ -157,22 +157,19 @@ nlohmann::json ScoreCycle(const CycleRecord& record, const sim::RenderedFrame& f
       nav::CompareFlow(flow_gt, record.flow, visible & (f1.labels == sim::kLabelFloor));
 
   std::vector<double> depth_errors;
-  long tp = 0, fp = 0, fn = 0;
   for (int l = 0; l < camera.height_px(); ++l) {
     for (int k = 0; k < camera.width_px(); ++k) {
       const float z_gt = f1.depth_m.at<float>(l, k);
       if (z_gt <= 0.0f || z_gt > kObstacleScoringRange_m) continue;
       const float z = record.depth.depth_m.at<float>(l, k);
       if (z > 0.0f) depth_errors.push_back(std::abs(z - z_gt) / z_gt);
-      const float o = record.obstacles.at<float>(l, k);
-      if (!std::isfinite(o)) continue;
-      const bool truth = IsObstacleLabel(f1.labels.at<std::uint8_t>(l, k));
-      const bool found = o >= nav::kDefaultObstacleThreshold;
-      tp += truth && found;
-      fp += !truth && found;
-      fn += truth && !found;
     }
   }
+  const sim::ObstacleScore score = sim::ScoreObstacleMap(
+      record.obstacles, f1.labels, f1.depth_m, scene, {.range_m = kObstacleScoringRange_m});
+  const sim::ObstacleScore every_pixel = sim::ScoreObstacleMap(
+      record.obstacles, f1.labels, f1.depth_m, scene,
+      {.range_m = kObstacleScoringRange_m, .band_px = 0, .min_obstacle_height_m = 0.0});
   const Eigen::Isometry3d X_C2C1_truth = f2.X_WC.inverse() * f1.X_WC;
   const double rotation_error_rad =
       Eigen::AngleAxisd(X_C2C1_truth.rotation().transpose() * record.motion.X_C2C1.rotation())
@@ -183,8 +180,10 @@ nlohmann::json ScoreCycle(const CycleRecord& record, const sim::RenderedFrame& f
           {"flow_epe_mean_px", NumberOrNull(all.mean_epe_px)},
           {"floor_flow_epe_median_px", NumberOrNull(floor.median_epe_px)},
           {"depth_error_median", NumberOrNull(Median(depth_errors))},
-          {"obstacle_precision", tp + fp > 0 ? nlohmann::json(double(tp) / (tp + fp)) : nullptr},
-          {"obstacle_recall", tp + fn > 0 ? nlohmann::json(double(tp) / (tp + fn)) : nullptr},
+          {"obstacle_precision", NumberOrNull(score.precision())},
+          {"obstacle_recall", NumberOrNull(score.recall())},
+          {"obstacle_precision_every_pixel", NumberOrNull(every_pixel.precision())},
+          {"obstacle_recall_every_pixel", NumberOrNull(every_pixel.recall())},
           {"motion_refined", record.motion.refined},
           {"motion_rotation_error_rad", rotation_error_rad},
           {"motion_translation_error_m", translation_error_m}};
@@ -295,7 +294,8 @@ void WriteReport(const std::filesystem::path& path, const nlohmann::json& metric
           "<body>\n";
   const bool success = metrics["success"].get<bool>();
   html << "<h1>" << Html(metrics["scene"].get<std::string>()) << " — planner "
-       << Html(metrics["planner"].get<std::string>()) << "</h1>\n<p class=\""
+       << Html(metrics["planner"].get<std::string>()) << " on the "
+       << Html(metrics["obstacle_map"].get<std::string>()) << " obstacle map</h1>\n<p class=\""
        << (success ? "ok" : "bad") << "\">" << (success ? "Goal reached" : "Goal not reached")
        << ": " << Html(metrics["outcome"].get<std::string>()) << ", "
        << metrics["cycles"].get<int>() << " cycles, " << metrics["collisions"].get<int>()
@@ -358,9 +358,10 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
   SimBackend backend(scene);
   RecordingCamera camera(backend);
   RecordingRobot robot(backend);
-  NavigatorOptions nav_options;
+  NavigatorOptions nav_options = options.plan_on_checked_obstacles
+                                     ? NavigatorOptions{}
+                                     : NavigatorOptions::ForBasicObstacleMap();
   nav_options.planner = options.planner;
-  nav_options.plan_on_checked_obstacles = options.plan_on_checked_obstacles;
   nav_options.goal_radius_m = kNavigatorGoalRadiusFraction * scene.expect.goal_radius_m;
   nav_options.max_cycles = scene.expect.max_cycles;
   Navigator navigator(camera, robot, {sim::CameraInRobot(scene.camera), scene.robot.radius_m},
@@ -369,7 +370,8 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
 
   nlohmann::json cycles = nlohmann::json::array();
   std::map<std::string, std::vector<double>> stage_samples;
-  std::vector<double> epe, depth_error, precision, recall;
+  std::vector<double> epe, depth_error, precision, recall, precision_every_pixel,
+      recall_every_pixel;
   std::vector<Eigen::Vector2d> planned_W, aims_W;
   const NavigationResult result = navigator.Run(scene.goal_W, [&](const CycleRecord& record) {
     nlohmann::json c = {{"cycle", record.index},
@@ -386,7 +388,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
     if (!record.aim_is_goal) aims_W.push_back(record.aim_W);
     if (!record.frame2.image.empty()) {
       const std::vector<sim::RenderedFrame>& frames = camera.frames();
-      c.update(ScoreCycle(record, frames[frames.size() - 2], frames.back(), model));
+      c.update(ScoreCycle(record, frames[frames.size() - 2], frames.back(), model, scene));
       auto add = [&](std::vector<double>& v, const char* key) {
         if (c[key].is_number()) v.push_back(c[key].get<double>());
       };
@@ -394,6 +396,8 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       add(depth_error, "depth_error_median");
       add(precision, "obstacle_precision");
       add(recall, "obstacle_recall");
+      add(precision_every_pixel, "obstacle_precision_every_pixel");
+      add(recall_every_pixel, "obstacle_recall_every_pixel");
       for (const auto& [stage, ms] : record.stage_ms) stage_samples[stage].push_back(ms);
       c["stage_ms"] = record.stage_ms;
       if (options.panels) {
@@ -470,6 +474,8 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       {"depth_error_median", NumberOrNull(Median(depth_error))},
       {"obstacle_precision", NumberOrNull(Median(precision))},
       {"obstacle_recall", NumberOrNull(Median(recall))},
+      {"obstacle_precision_every_pixel", NumberOrNull(Median(precision_every_pixel))},
+      {"obstacle_recall_every_pixel", NumberOrNull(Median(recall_every_pixel))},
       {"final_ground_truth_W", Pose2Json(final_truth)},
       {"final_odometry_W", Pose2Json(robot.odometry_pose())},
       {"cycle_metrics", cycles}};

@@ -21,8 +21,9 @@ namespace fbn::robot {
 struct SceneRunOptions {
   std::string planner = "df";
   /// Plan on the obstacle map checked against the images
-  /// (NavigatorOptions::plan_on_checked_obstacles) rather than the basic map.
-  bool plan_on_checked_obstacles = false;
+  /// (NavigatorOptions::plan_on_checked_obstacles, the default) rather than the basic map (false:
+  /// NavigatorOptions::ForBasicObstacleMap()).
+  bool plan_on_checked_obstacles = true;
   /// Write the eight panels of every imaging cycle (cycles/NN/*.png).
   bool panels = true;
   /// Told one line per cycle as it ends (for progress); may be empty.

@@ -46,6 +46,9 @@ nav::GridCell FarthestReachable(const cv::Mat& grid, nav::GridCell source) {
 
 /// The paper's room, its first pair's poses and the navigator's stages, as the cycle uses them.
 struct Bench {
+  Bench() = default;
+  explicit Bench(const NavigatorOptions& navigator_options) : options(navigator_options) {}
+
   sim::Scene scene = sim::LoadScene(FBN_SOURCE_DIR "/scenes/paper_room.yaml");
   sim::Renderer renderer{scene};
   const nav::PinholeCamera& camera = renderer.camera();
@@ -75,11 +78,13 @@ struct Bench {
   }
 };
 
-// The argument is OpenCV's thread count (cv::parallel_for_ in the enlargement and OpenCV's own
-// filters); the navigator's stages give the same bytes with any.
+// The arguments: OpenCV's thread count (cv::parallel_for_ in the stages and OpenCV's own
+// filters; the navigator's stages give the same bytes with any), and the map planned on: 1 the
+// checked map of the defaults, 0 the basic map (NavigatorOptions::ForBasicObstacleMap(), whose
+// smaller margin also shortens the enlargement's sweeps).
 void BM_FullCycle(benchmark::State& state) {
   cv::setNumThreads(static_cast<int>(state.range(0)));
-  Bench b;
+  Bench b(state.range(1) != 0 ? NavigatorOptions{} : NavigatorOptions::ForBasicObstacleMap());
   std::map<std::string, std::vector<double>> stage_ms;
   std::uint64_t seed = 1;
   nav::PlanStatus status = nav::PlanStatus::kOk;
@@ -115,9 +120,11 @@ void BM_FullCycle(benchmark::State& state) {
 }
 
 BENCHMARK(BM_FullCycle)
-    ->ArgName("threads")
-    ->Arg(1)
-    ->Arg(2)
+    ->ArgNames({"threads", "checked"})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Args({2, 0})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
@@ -182,9 +189,10 @@ void BM_StageCheckedObstacles(benchmark::State& state) {
   }
 }
 
+// The argument as BM_FullCycle's second: the basic map's options enlarge by a smaller radius.
 void BM_StageEnlargement(benchmark::State& state) {
   cv::setNumThreads(1);
-  Bench b;
+  Bench b(state.range(0) != 0 ? NavigatorOptions{} : NavigatorOptions::ForBasicObstacleMap());
   CycleRecord r = b.Perceived();
   for (auto _ : state) r.enlarged_obstacles = b.enlarger.Enlarge(r.obstacles);
   state.counters["runs"] = static_cast<double>(b.enlarger.runs());
@@ -222,7 +230,12 @@ BENCHMARK(BM_StageBasicObstacles)->Name("BM_Stage/obstacles")->Unit(benchmark::k
 BENCHMARK(BM_StageCheckedObstacles)
     ->Name("BM_Stage/obstacles_checked")
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_StageEnlargement)->Name("BM_Stage/enlargement")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageEnlargement)
+    ->Name("BM_Stage/enlargement")
+    ->ArgName("checked")
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StageRcm)->Name("BM_Stage/rcm")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StagePlan)->Name("BM_Stage/plan")->Unit(benchmark::kMillisecond);
 

@@ -29,6 +29,24 @@ TEST(NavigatorOptions, TheTightMarginLiesBetweenZeroAndTheClearanceMargin) {
   EXPECT_NE(o.Problems().find("tight_clearance_margin_m"), std::string::npos) << o.Problems();
 }
 
+// The defaults plan on the checked map; the basic map's options differ only in that and in the
+// margins it was tuned with, the wider ones of the checked map.
+TEST(NavigatorOptions, TheBasicMapsOptionsKeepItsMargins) {
+  const NavigatorOptions checked;
+  const NavigatorOptions basic = NavigatorOptions::ForBasicObstacleMap();
+  EXPECT_TRUE(checked.plan_on_checked_obstacles);
+  EXPECT_FALSE(basic.plan_on_checked_obstacles);
+  EXPECT_EQ(basic.Problems(), "");
+  EXPECT_DOUBLE_EQ(basic.clearance_margin_m, 0.06);
+  EXPECT_DOUBLE_EQ(basic.tight_clearance_margin_m, 0.02);
+  EXPECT_DOUBLE_EQ(basic.leg_clearance_m, 0.02);
+  EXPECT_GT(checked.clearance_margin_m, basic.clearance_margin_m);
+  EXPECT_GT(checked.tight_clearance_margin_m, basic.tight_clearance_margin_m);
+  EXPECT_GE(checked.leg_clearance_m, basic.leg_clearance_m);
+  EXPECT_EQ(checked.planner, basic.planner);
+  EXPECT_EQ(checked.max_cycles, basic.max_cycles);
+}
+
 TEST(NavigatorOptions, NamesTheImageChecksOptionsUnderTheirField) {
   NavigatorOptions o;
   o.floor_layer.window_half_height_px = -1;

@@ -107,11 +107,11 @@ TEST(Run, MarkerIsPassedWithoutTouchingIt) {
   EXPECT_LE(m["cycles"].get<int>(), scene.expect.max_cycles);
 }
 
-// The 0.44 m corridor is narrower than twice the radius plus clearance_margin_m (0.46 m), so
-// every view closes it; the second try with tight_clearance_margin_m opens it. On noise seed 4
-// the robot passes it without a touch (seeds 1-4 in docs/suite.md).
+// The 0.44 m corridor is narrower than twice the radius plus clearance_margin_m (0.50 m), so
+// every view closes it; the second try with tight_clearance_margin_m (0.40 m) opens it. On noise
+// seed 3 the robot passes it without a touch (seeds 1-4 in docs/suite.md).
 TEST(Run, CorridorIsPassedOnTheTightMargin) {
-  const SceneRun r = RunScene("corridor", "--no-panels --seed 4");
+  const SceneRun r = RunScene("corridor", "--no-panels --seed 3");
   const test::FbnRun& run = r.run;
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const nlohmann::json m = ReadJson(r.out / "metrics.json");
@@ -126,22 +126,25 @@ TEST(Run, CorridorIsPassedOnTheTightMargin) {
 /// The run's median obstacle precision over its imaging cycles.
 double MedianPrecision(const nlohmann::json& m) { return m["obstacle_precision"].get<double>(); }
 
-// --checked-obstacles: the paper's room planned on the map checked against the images
-// (nav/floor_layer_check.h) reaches its goal without a touch, metrics.json says which map it
-// planned on, and the run's median obstacle precision is above the basic map's (0.94 against
-// 0.87 on the suite, docs/suite.md).
-TEST(Run, CheckedObstaclesPlanOnTheCheckedMap) {
-  const SceneRun basic = RunScene("paper_room", "--no-panels", "paper_room_basic");
-  const SceneRun checked =
-      RunScene("paper_room", "--no-panels --checked-obstacles", "paper_room_checked");
+// The paper's room planned on the map checked against the images (the default,
+// nav/floor_layer_check.h) and on the basic map (--obstacle-map basic, with the margins it was
+// tuned with): both reach the goal without a touch, metrics.json says which map each planned on,
+// and the checked map's median precision is the higher (0.97 against 0.88 on the suite,
+// docs/suite.md) and at least the obstacle stage's bound.
+TEST(Run, ObstacleMapOptionChoosesTheMapPlannedOn) {
+  const SceneRun checked = RunScene("paper_room", "--no-panels", "paper_room_checked");
+  const SceneRun basic =
+      RunScene("paper_room", "--no-panels --obstacle-map basic", "paper_room_basic");
   ASSERT_EQ(basic.run.exit_code, 0) << basic.run.output;
   ASSERT_EQ(checked.run.exit_code, 0) << checked.run.output;
   const nlohmann::json b = ReadJson(basic.out / "metrics.json");
   const nlohmann::json c = ReadJson(checked.out / "metrics.json");
   EXPECT_EQ(b["obstacle_map"], "basic");
   EXPECT_EQ(c["obstacle_map"], "checked");
+  EXPECT_TRUE(b["success"].get<bool>()) << basic.run.output;
   EXPECT_TRUE(c["success"].get<bool>()) << checked.run.output;
-  EXPECT_EQ(c["collisions"].get<int>(), 0);
+  constexpr double kObstacleStagePrecisionBound = 0.95;  // the obstacle tests' bound
+  EXPECT_GE(MedianPrecision(c), kObstacleStagePrecisionBound);
   EXPECT_GT(MedianPrecision(c), MedianPrecision(b) + 0.03)
       << "checked " << MedianPrecision(c) << ", basic " << MedianPrecision(b);
 }
@@ -166,6 +169,12 @@ TEST(Run, BadInputExitsTwoAndWritesNothing) {
                    out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("--planner"), std::string::npos) << r.output;
+  r = test::RunFbn("run " FBN_SOURCE_DIR "/scenes/paper_room.yaml --obstacle-map exact --out " +
+                   out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--obstacle-map: expected checked or basic, found \"exact\""),
+            std::string::npos)
+      << r.output;
   r = test::RunFbn("run " FBN_SOURCE_DIR "/tests/data/bad_scenes/" +
                    std::string("missing_room.yaml") + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;

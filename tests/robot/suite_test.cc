@@ -520,8 +520,8 @@ TEST(SuiteJobs, UnstartableProgramThrows) {
 TEST(SuiteCli, HelpNamesTheOptions) {
   const fbn::test::FbnRun r = fbn::test::RunFbn("suite --help");
   EXPECT_EQ(r.exit_code, kExitOk) << r.output;
-  for (const char* option :
-       {"--jobs", "--shard", "--junit", "--planner", "--seed", "--timeout", "--out"}) {
+  for (const char* option : {"--jobs", "--shard", "--junit", "--planner", "--seed", "--timeout",
+                             "--obstacle-map", "--out"}) {
     EXPECT_NE(r.output.find(option), std::string::npos) << option << "\n" << r.output;
   }
 }
@@ -540,6 +540,7 @@ TEST(SuiteCli, BadInputExitsTwoNamingItAndWritesNothing) {
       {scene + " --jobs 0", "--jobs"},
       {scene + " --jobs two", "--jobs"},
       {scene + " --timeout -1", "--timeout"},
+      {scene + " --obstacle-map exact", "--obstacle-map: expected checked or basic"},
       {scene + " --seed 3-1", "--seed \"3-1\""},
       {scene + " --seed x", "--seed \"x\""},
       {scene + " --seed 1,", "--seed \"1,\""},

@@ -2,13 +2,14 @@
 // image, from ground-truth depth and from depth estimated by our flow (the paper's 5 cm sideways
 // pair, eq. 2.4). docs/obstacles.md defines the scores and records the figures.
 //
-// Score. Pixels with a ground-truth depth in (0, kRange_m], not within kBandPx of a label
-// boundary (a pixel whose (2·kBandPx + 1)² neighbourhood holds another label), labelled floor,
-// wall or an obstacle at least kMinObstacleHeight_m tall. Truth: wall or obstacle (walls block
-// the robot as much as boxes do). Detected: map ≥ kDefaultObstacleThreshold; unknown (NaN) is
-// not detected — an obstacle left unknown is a miss, unknown floor is no false alarm (the RCM
-// lets unknown conduct by default, so this is what the planner sees). Obstacles lower than
-// kMinObstacleHeight_m and their bands are left out.
+// Score (sim/obstacle_score.h; fbn run's metrics take the same). Pixels with a ground-truth
+// depth in (0, kRange_m], not within kBandPx of a label boundary (a pixel whose
+// (2·kBandPx + 1)² neighbourhood holds another label), labelled floor, wall or an obstacle at
+// least kMinObstacleHeight_m tall. Truth: wall or obstacle (walls block the robot as much as
+// boxes do). Detected: map ≥ kDefaultObstacleThreshold; unknown (NaN) is not detected — an
+// obstacle left unknown is a miss, unknown floor is no false alarm (the RCM lets unknown conduct
+// by default, so this is what the planner sees). Obstacles lower than kMinObstacleHeight_m and
+// their bands are left out.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include "nav/obstacle_map.h"
 #include "obstacle_test_pairs.h"
 #include "sim/ground_truth.h"
+#include "sim/obstacle_score.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
 
@@ -46,18 +48,6 @@ constexpr int kMarkerControlShiftPx = 40;
 /// The marker's label must not be smaller than this, or the scene is not what the test expects.
 constexpr int kMinMarkerLabelPixels = 20;
 
-double ObstacleHeight_m(const ObstacleSpec& o) {
-  switch (o.shape) {
-    case ShapeType::kBox:
-      return o.size_m.z();
-    case ShapeType::kCylinder:
-      return o.lying ? 2.0 * o.radius_m : o.length_m;
-    case ShapeType::kSphere:
-      return 2.0 * o.radius_m;
-  }
-  return 0.0;
-}
-
 /// One rendered pair per scene, shared by the tests of this binary.
 const ObstaclePair& Pair(const std::string& scene_name) {
   static auto* cache = new std::map<std::string, ObstaclePair>;
@@ -68,50 +58,17 @@ const ObstaclePair& Pair(const std::string& scene_name) {
   return it->second;
 }
 
-struct Score {
-  long true_positive = 0, false_positive = 0, false_negative = 0, true_negative = 0;
-  long unknown_obstacle = 0, unknown_floor = 0;
-  double precision() const {
-    return static_cast<double>(true_positive) / std::max(1L, true_positive + false_positive);
-  }
-  double recall() const {
-    return static_cast<double>(true_positive) / std::max(1L, true_positive + false_negative);
-  }
-  long obstacle_pixels() const { return true_positive + false_negative; }
-};
+using Score = ObstacleScore;
 
-/// The score defined at the top of this file, with a band of band_px. Writes a picture (white
-/// hit, blue miss, red false alarm, black correct floor, grey not scored) as name_score.png.
+/// The score defined at the top of this file (sim/obstacle_score.h), with a band of band_px.
+/// Writes its picture as name_score.png.
 Score ScoreMap(const cv::Mat& map, const ObstaclePair& pair, const std::string& name,
                int band_px = kBandPx) {
-  cv::Mat label_max, label_min;
-  const cv::Mat kernel = cv::Mat::ones(2 * band_px + 1, 2 * band_px + 1, CV_8U);
-  cv::dilate(pair.before.labels, label_max, kernel);
-  cv::erode(pair.before.labels, label_min, kernel);
-  std::map<int, bool> tall;  // obstacle label → counts in the score
-  for (const ObstacleSpec& o : pair.scene.obstacles) {
-    tall[ObstacleLabel(o.id)] = ObstacleHeight_m(o) >= kMinObstacleHeight_m;
-  }
-  cv::Mat picture(map.size(), CV_8UC3, cv::Scalar(64, 64, 64));
-  Score s;
-  for (int l = 0; l < map.rows; ++l) {
-    for (int k = 0; k < map.cols; ++k) {
-      const float z = pair.before.depth_m.at<float>(l, k);
-      const unsigned char label = pair.before.labels.at<unsigned char>(l, k);
-      if (z == nav::kInvalidDepth_m || z > kRange_m || label == kLabelNone) continue;
-      if (label_max.at<unsigned char>(l, k) != label_min.at<unsigned char>(l, k)) continue;
-      if (label >= kLabelObstacle0 && !tall.at(label)) continue;
-      const bool truth = label != kLabelFloor;
-      const float v = map.at<float>(l, k);
-      const bool detected = v >= nav::kDefaultObstacleThreshold;  // false for NaN
-      if (std::isnan(v)) ++(truth ? s.unknown_obstacle : s.unknown_floor);
-      ++(truth ? (detected ? s.true_positive : s.false_negative)
-               : (detected ? s.false_positive : s.true_negative));
-      picture.at<cv::Vec3b>(l, k) =
-          truth ? (detected ? cv::Vec3b(255, 255, 255) : cv::Vec3b(255, 0, 0))
-                : (detected ? cv::Vec3b(0, 0, 255) : cv::Vec3b(0, 0, 0));
-    }
-  }
+  cv::Mat picture;
+  const Score s = ScoreObstacleMap(
+      map, pair.before.labels, pair.before.depth_m, pair.scene,
+      {.range_m = kRange_m, .band_px = band_px, .min_obstacle_height_m = kMinObstacleHeight_m},
+      &picture);
   test::MaybeWritePng(picture, name + "_score");
   return s;
 }
