@@ -9,6 +9,13 @@
 #include "robot/scene_run.h"
 
 namespace fbn::robot {
+
+bool PlanOnCheckedObstacles(const std::string& obstacle_map) {
+  if (obstacle_map == "checked") return true;
+  if (obstacle_map == "basic") return false;
+  throw InputError("--obstacle-map: expected checked or basic, found \"" + obstacle_map + "\"");
+}
+
 namespace {
 
 struct RunArgs {
@@ -20,16 +27,6 @@ struct RunArgs {
   std::string obstacle_map = "checked";
   SceneOverrides overrides;
 };
-
-}  // namespace
-
-bool PlanOnCheckedObstacles(const std::string& obstacle_map) {
-  if (obstacle_map == "checked") return true;
-  if (obstacle_map == "basic") return false;
-  throw InputError("--obstacle-map: expected checked or basic, found \"" + obstacle_map + "\"");
-}
-
-namespace {
 
 void Run(const RunArgs& args) {
   if (!MakePlannerByName(args.planner)) {

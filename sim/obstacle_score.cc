@@ -9,6 +9,7 @@
 
 #include "nav/obstacle_map.h"
 #include "sim/renderer.h"
+#include "sim/scene_geometry.h"
 
 namespace fbn::sim {
 
@@ -23,18 +24,6 @@ double ObstacleScore::recall() const {
   return truth > 0 ? static_cast<double>(true_positive) / static_cast<double>(truth) : std::nan("");
 }
 
-double ObstacleHeight_m(const ObstacleSpec& obstacle) {
-  switch (obstacle.shape) {
-    case ShapeType::kBox:
-      return obstacle.size_m.z();
-    case ShapeType::kCylinder:
-      return obstacle.lying ? 2.0 * obstacle.radius_m : obstacle.length_m;
-    case ShapeType::kSphere:
-      return 2.0 * obstacle.radius_m;
-  }
-  return 0.0;
-}
-
 ObstacleScore ScoreObstacleMap(const cv::Mat& map, const cv::Mat& labels, const cv::Mat& depth_m,
                                const Scene& scene, const ObstacleScoreOptions& options,
                                cv::Mat* picture) {
@@ -46,10 +35,12 @@ ObstacleScore ScoreObstacleMap(const cv::Mat& map, const cv::Mat& labels, const 
   if (options.band_px < 0 || !(options.range_m > 0.0)) {
     throw std::invalid_argument("ScoreObstacleMap: band_px must be >= 0 and range_m > 0");
   }
-  cv::Mat label_max, label_min;
-  const cv::Mat kernel = cv::Mat::ones(2 * options.band_px + 1, 2 * options.band_px + 1, CV_8U);
-  cv::dilate(labels, label_max, kernel);
-  cv::erode(labels, label_min, kernel);
+  cv::Mat label_max, label_min;  // the band's test: empty for band_px 0
+  if (options.band_px > 0) {
+    const cv::Mat kernel = cv::Mat::ones(2 * options.band_px + 1, 2 * options.band_px + 1, CV_8U);
+    cv::dilate(labels, label_max, kernel);
+    cv::erode(labels, label_min, kernel);
+  }
   // tall[label]: whether the obstacle of that label counts in the score.
   std::vector<char> known(256, 0), tall(256, 0);
   for (const ObstacleSpec& o : scene.obstacles) {
@@ -73,7 +64,10 @@ ObstacleScore ScoreObstacleMap(const cv::Mat& map, const cv::Mat& labels, const 
                                     std::to_string(k) + ", " + std::to_string(l) +
                                     ") is of no obstacle of the scene");
       }
-      if (label_max.at<std::uint8_t>(l, k) != label_min.at<std::uint8_t>(l, k)) continue;
+      if (!label_max.empty() &&
+          label_max.at<std::uint8_t>(l, k) != label_min.at<std::uint8_t>(l, k)) {
+        continue;
+      }
       if (label >= kLabelObstacle0 && !tall[label]) continue;
       const bool truth = label != kLabelFloor;
       const float v = map_row[k];

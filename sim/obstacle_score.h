@@ -34,9 +34,6 @@ struct ObstacleScore {
   long obstacle_pixels() const { return true_positive + false_negative; }
 };
 
-/// The full height of an obstacle above the floor, metres.
-double ObstacleHeight_m(const ObstacleSpec& obstacle);
-
 /// Scores `map` (CV_32FC1, 1 obstacle, NaN unknown) of the view whose ground truth is `labels`
 /// (CV_8UC1, kLabel*) and `depth_m` (CV_32FC1), in `scene`. With `picture`, also draws the score
 /// (CV_8UC3, BGR): white hit, blue miss, red false alarm, black correct floor, grey not scored.

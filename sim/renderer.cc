@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "sim/floor_texture.h"
+#include "sim/scene_geometry.h"
 
 namespace fbn::sim {
 namespace {
@@ -424,18 +425,7 @@ class RoundedGaussian {
 }  // namespace
 
 Eigen::Isometry3d ObstacleInWorld(const ObstacleSpec& o) {
-  double centre_z_m = 0.0;
-  switch (o.shape) {
-    case ShapeType::kBox:
-      centre_z_m = 0.5 * o.size_m.z();
-      break;
-    case ShapeType::kCylinder:
-      centre_z_m = o.lying ? o.radius_m : 0.5 * o.length_m;
-      break;
-    case ShapeType::kSphere:
-      centre_z_m = o.radius_m;
-      break;
-  }
+  const double centre_z_m = 0.5 * ObstacleHeight_m(o);  // resting on the floor
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
   X_WO.linear() = Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   X_WO.translation() = Eigen::Vector3d(o.position_W.x(), o.position_W.y(), centre_z_m);

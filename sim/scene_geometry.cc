@@ -31,6 +31,18 @@ double FootprintSignedDistance_m(const ObstacleSpec& obstacle, const Eigen::Vect
   return outside_m + inside_m;
 }
 
+double ObstacleHeight_m(const ObstacleSpec& obstacle) {
+  switch (obstacle.shape) {
+    case ShapeType::kBox:
+      return obstacle.size_m.z();
+    case ShapeType::kCylinder:
+      return obstacle.lying ? 2.0 * obstacle.radius_m : obstacle.length_m;
+    case ShapeType::kSphere:
+      return 2.0 * obstacle.radius_m;
+  }
+  return 0.0;
+}
+
 AlignedBox2 FootprintBounds_W(const ObstacleSpec& obstacle) {
   Eigen::Vector2d half_W;
   if (IsRectangle(obstacle)) {

@@ -38,6 +38,9 @@ struct AlignedBox2 {
 /// by r (a Minkowski sum with a disc) is exactly {p : FootprintSignedDistance_m(o, p) ≤ r}.
 double FootprintSignedDistance_m(const ObstacleSpec& obstacle, const Eigen::Vector2d& p_W);
 
+/// The obstacle's full height above the floor it rests on, metres (a lying cylinder's diameter).
+double ObstacleHeight_m(const ObstacleSpec& obstacle);
+
 /// The tightest axis-aligned box in W around the obstacle's footprint.
 AlignedBox2 FootprintBounds_W(const ObstacleSpec& obstacle);
 

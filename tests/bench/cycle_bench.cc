@@ -44,6 +44,11 @@ nav::GridCell FarthestReachable(const cv::Mat& grid, nav::GridCell source) {
   return source;
 }
 
+/// The navigator's options on the checked map (the defaults) or on the basic map.
+NavigatorOptions OptionsFor(bool checked) {
+  return checked ? NavigatorOptions{} : NavigatorOptions::ForBasicObstacleMap();
+}
+
 /// The paper's room, its first pair's poses and the navigator's stages, as the cycle uses them.
 struct Bench {
   Bench() = default;
@@ -84,7 +89,7 @@ struct Bench {
 // smaller margin also shortens the enlargement's sweeps).
 void BM_FullCycle(benchmark::State& state) {
   cv::setNumThreads(static_cast<int>(state.range(0)));
-  Bench b(state.range(1) != 0 ? NavigatorOptions{} : NavigatorOptions::ForBasicObstacleMap());
+  Bench b(OptionsFor(state.range(1) != 0));
   std::map<std::string, std::vector<double>> stage_ms;
   std::uint64_t seed = 1;
   nav::PlanStatus status = nav::PlanStatus::kOk;
@@ -192,7 +197,7 @@ void BM_StageCheckedObstacles(benchmark::State& state) {
 // The argument as BM_FullCycle's second: the basic map's options enlarge by a smaller radius.
 void BM_StageEnlargement(benchmark::State& state) {
   cv::setNumThreads(1);
-  Bench b(state.range(0) != 0 ? NavigatorOptions{} : NavigatorOptions::ForBasicObstacleMap());
+  Bench b(OptionsFor(state.range(0) != 0));
   CycleRecord r = b.Perceived();
   for (auto _ : state) r.enlarged_obstacles = b.enlarger.Enlarge(r.obstacles);
   state.counters["runs"] = static_cast<double>(b.enlarger.runs());

@@ -26,6 +26,7 @@
 #include "sim/obstacle_score.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
+#include "sim/scene_geometry.h"
 
 namespace fbn::sim {
 namespace {
