@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_set>
@@ -270,6 +271,16 @@ std::string NavigatorOptions::Problems() const {
   if (memory_no_path_cycles < 1) {
     p << "memory_no_path_cycles must be >= 1, is " << memory_no_path_cycles << "\n";
   }
+  if (!(face_min_height_m >= 0.0 && face_min_height_m < face_max_height_m) ||
+      !std::isfinite(face_max_height_m)) {
+    p << "face_min_height_m and face_max_height_m must satisfy 0 <= min < max < inf, are "
+      << face_min_height_m << " and " << face_max_height_m << "\n";
+  }
+  if (!(face_range_m > 0.0 && face_range_m <= plan_range_m)) {
+    p << "face_range_m must lie in (0, plan_range_m], is " << face_range_m << "\n";
+  }
+  if (face_stride_px < 1) p << "face_stride_px must be >= 1, is " << face_stride_px << "\n";
+  if (face_min_points < 1) p << "face_min_points must be >= 1, is " << face_min_points << "\n";
   if (!MakePlannerByName(planner)) {
     p << "planner must be df, potential, harmonic or astar, is \"" << planner << "\"\n";
   }
@@ -306,6 +317,7 @@ NavigatorOptions ScaledToImageWidth(const NavigatorOptions& options, int width_p
   o.obstacles.derivative_step_px = count(o.obstacles.derivative_step_px);
   o.obstacles.unknown_bottom_rows = count(o.obstacles.unknown_bottom_rows);
   o.floor_motion.sample_stride_px = count(o.floor_motion.sample_stride_px);
+  o.face_stride_px = count(o.face_stride_px);
   o.floor_motion.cauchy_scale_px *= s;
   o.floor_motion.inlier_threshold_px *= s;
   const auto half = [s](int n) { return static_cast<int>(std::lround(n * s)); };  // 0 stays 0
@@ -445,6 +457,9 @@ struct Navigator::Impl {
   std::vector<Eigen::Vector2d> last_view_W;
   /// What the views, the bumps and the drives said about the floor, odometry W.
   FloorMemory floor_map;
+  /// The floor memory's evidence and the obstacles' faces, from every imaging cycle
+  /// (NavigatorOptions::face_min_points): it alone judges that the goal is enclosed.
+  FloorMemory enclosure_map;
   int memory_updates = 0;     ///< imaging cycles the floor memory has taken in
   int enclosed_streak = 0;    ///< of which the last ones showed the goal enclosed
   int enclosed_seen_at = -1;  ///< memory_updates at the last enclosed verdict
@@ -483,7 +498,8 @@ struct Navigator::Impl {
         floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)),
         enlarger(c.model(), floor_C, s.robot_radius_m + options.clearance_margin_m,
                  options.enlargement),
-        floor_map(o.floor_memory) {
+        floor_map(o.floor_memory),
+        enclosure_map(o.floor_memory) {
     TabulateCellFloor();
   }
 
@@ -498,8 +514,10 @@ struct Navigator::Impl {
     if (result.outcome == MotionOutcome::kDone) {
       const nav::Pose2 after = robot.odometry_pose();
       Forget({before.x_m, before.y_m}, {after.x_m, after.y_m});
-      floor_map.MarkSwept({before.x_m, before.y_m}, {after.x_m, after.y_m},
-                          setup.robot_radius_m - kSweptMargin_m);
+      for (FloorMemory* map : {&floor_map, &enclosure_map}) {
+        map->MarkSwept({before.x_m, before.y_m}, {after.x_m, after.y_m},
+                       setup.robot_radius_m - kSweptMargin_m);
+      }
     }
     if (result.outcome == MotionOutcome::kBumped) {
       ++bumps;
@@ -560,7 +578,9 @@ struct Navigator::Impl {
   // obstacle if a neighbouring column has one within kMemoryNeighbour_m (an obstacle's edge is
   // a line, a speck of noise a point). Above the contact the column shows the obstacle's face,
   // whose pixels the obstacle map may call free: their floor points lie behind it, unseen.
-  void Remember(const CycleRecord& record, const nav::Pose2& pose1) {
+  // Without a refined motion (`refined` false: a view mostly of obstacles, whose depth has the
+  // odometry's motion) only the enclosure memory takes the view, with the faces (FaceCells).
+  void Remember(const CycleRecord& record, const nav::Pose2& pose1, bool refined) {
     const cv::Mat& o = record.basic_obstacles;
     const Eigen::Isometry3d X_WC = sim::RobotInWorld(pose1) * setup.X_BC;
     std::vector<Eigen::Vector2d> free_W;
@@ -576,7 +596,9 @@ struct Navigator::Impl {
         }
         if (run < kMemoryMinRun_px) continue;
         const int contact_l = l + kMemoryMinRun_px - 1;  // the run's lowest pixel
-        if (const auto p = FloorPoint_W(X_WC, k, contact_l, options.plan_range_m)) AddContact(*p);
+        if (const auto p = FloorPoint_W(X_WC, k, contact_l, options.plan_range_m); p && refined) {
+          AddContact(*p);
+        }
         if (const auto p = FloorPoint_W(X_WC, k, contact_l, options.memory_range_m)) {
           base_W[k / 2].push_back(*p);
         }
@@ -601,6 +623,12 @@ struct Navigator::Impl {
         if (supported) obstacle_W.push_back(p);
       }
     }
+    const std::vector<Eigen::Vector2d> faces_W = FaceCells(record, X_WC);
+    std::vector<Eigen::Vector2d> enclosure_W = obstacle_W;
+    enclosure_W.insert(enclosure_W.end(), faces_W.begin(), faces_W.end());
+    enclosure_map.Observe(free_W, enclosure_W);
+    enclosure_map.Observe({}, faces_W);  // a face seen whole counts as two views' contact
+    if (!refined) return;
     floor_map.Observe(free_W, obstacle_W);
     ++memory_updates;
     // A remembered contact where the views have since seen free floor more often than an
@@ -611,6 +639,40 @@ struct Navigator::Impl {
     });
   }
 
+  // The centres of the enclosure memory's cells that hold at least face_min_points points of
+  // obstacle faces in this view (NavigatorOptions::face_min_height_m): the points X_W = X_WC·Z·p
+  // (eq. 2.3) of the planned-on obstacle map's obstacle pixels with a valid depth, in every
+  // face_stride_px-th row and column, face_min_height_m to face_max_height_m above the floor and
+  // within face_range_m of the camera on the floor.
+  std::vector<Eigen::Vector2d> FaceCells(const CycleRecord& record,
+                                         const Eigen::Isometry3d& X_WC) const {
+    const cv::Mat& o = record.obstacles;
+    const cv::Mat& depth_m = record.depth.depth_m;
+    const Eigen::Vector2d camera_W = X_WC.translation().head<2>();
+    std::map<std::pair<int, int>, int> points;  // ordered: the same bytes on every run
+    const int stride = options.face_stride_px;
+    for (int l = 0; l < o.rows; l += stride) {
+      for (int k = 0; k < o.cols; k += stride) {
+        if (!IsObstacle(o.at<float>(l, k))) continue;
+        const float z = depth_m.at<float>(l, k);
+        if (z == nav::kInvalidDepth_m || !(z > 0.0f)) continue;
+        const Eigen::Vector3d X_W =
+            X_WC * (static_cast<double>(z) * camera.model().Normalized(k, l));
+        if (X_W.z() < options.face_min_height_m || X_W.z() > options.face_max_height_m) continue;
+        if ((X_W.head<2>() - camera_W).norm() > options.face_range_m) continue;
+        if (const std::optional<FloorCell> c = enclosure_map.CellOf(X_W.head<2>())) {
+          ++points[{c->x, c->y}];
+        }
+      }
+    }
+    std::vector<Eigen::Vector2d> cells_W;
+    for (const auto& [cell, n] : points) {
+      if (n >= options.face_min_points)
+        cells_W.push_back(enclosure_map.CentreOf({cell.first, cell.second}));
+    }
+    return cells_W;
+  }
+
   // The memory's window for a clearance, with the robot's and the goal's cells moved to the
   // nearest conducting cell (the robot may stand within the clearance of a remembered obstacle:
   // drives end on enlarged edges; the goal may lie beside one, within goal_radius_m); nullopt
@@ -619,10 +681,10 @@ struct Navigator::Impl {
     FloorWindow window;
     std::optional<nav::GridCell> start, goal;
   };
-  MemoryGrid MemoryWindow(const Eigen::Vector2d& here_W, const Eigen::Vector2d& goal_W,
-                          double clearance_m) const {
-    MemoryGrid g{floor_map.ConductivityWindow(here_W, goal_W, options.memory_margin_m, clearance_m,
-                                              options.memory_unknown_conductivity),
+  MemoryGrid MemoryWindow(const FloorMemory& map, const Eigen::Vector2d& here_W,
+                          const Eigen::Vector2d& goal_W, double clearance_m) const {
+    MemoryGrid g{map.ConductivityWindow(here_W, goal_W, options.memory_margin_m, clearance_m,
+                                        options.memory_unknown_conductivity),
                  std::nullopt, std::nullopt};
     const FloorWindow& w = g.window;
     const int reach = static_cast<int>(std::ceil(std::max(clearance_m, 0.0) / w.cell_m)) + 1;
@@ -637,7 +699,8 @@ struct Navigator::Impl {
   // plan in a straight line of sight (through the memory's conducting cells) from the robot, or
   // the plan's point memory_min_aim_m along it when that is nearer. The plan keeps the robot's
   // radius plus clearance_margin_m from the memory's obstacles. Sets the record's aim_W,
-  // aim_is_goal and memory_path_W. The verdict: kEnclosed when the memory shows no way to the goal
+  // aim_is_goal and memory_path_W. The verdict: kEnclosed when the enclosure memory (the floor
+  // memory's evidence and the obstacles' faces, FaceCells) shows no way to the goal
   // even through unknown floor, for a robot a cell narrower than it is (the memory's cells lie up
   // to half a cell off the obstacles' faces on either side of a gap); kWay when it shows one;
   // kNoJudgement without a memory, or with the robot or the goal in no conducting cell.
@@ -648,7 +711,8 @@ struct Navigator::Impl {
     if (!options.use_floor_memory || floor_map.Empty()) return MemoryVerdict::kNoJudgement;
     const Eigen::Vector2d here_W(here.x_m, here.y_m);
     const double cell_m = floor_map.options().cell_m;
-    const MemoryGrid enclosure = MemoryWindow(here_W, goal_W, setup.robot_radius_m - cell_m);
+    const MemoryGrid enclosure =
+        MemoryWindow(enclosure_map, here_W, goal_W, setup.robot_radius_m - cell_m);
     MemoryVerdict verdict = MemoryVerdict::kNoJudgement;
     if (enclosure.start && enclosure.goal) {
       if (!Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal)) {
@@ -658,7 +722,7 @@ struct Navigator::Impl {
     }
     if (!steer) return verdict;
     const MemoryGrid g =
-        MemoryWindow(here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m);
+        MemoryWindow(floor_map, here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m);
     const FloorWindow& w = g.window;
     const std::optional<nav::GridCell> start = g.start, goal = g.goal;
     if (!start || !goal || *start == *goal) return verdict;  // no steering
@@ -718,6 +782,7 @@ struct Navigator::Impl {
     AddContact(contact);
     bumps_W.push_back(contact);
     floor_map.MarkBump(contact);
+    enclosure_map.MarkBump(contact);
   }
 
   void AddContact(const Eigen::Vector2d& p_W) {
@@ -980,7 +1045,7 @@ struct Navigator::Impl {
       // Source and goal cells. Plans are made in view one's robot frame B1.
       t = Clock::now();
       const cv::Size grid = record.plan_grid.size();
-      if (record.motion.refined) Remember(record, pose1);
+      Remember(record, pose1, record.motion.refined);
       BlockBumps(record.plan_grid, pose1);
       const nav::Pose2 here = robot.odometry_pose();
       const Eigen::Vector2d here_W(here.x_m, here.y_m);

@@ -20,7 +20,8 @@
 /// A floor memory (robot/floor_memory.h) accumulates the views' free floor and obstacle contacts
 /// in W. It steers only when the run stalls (the way round lies outside the view): the cycle then
 /// aims at a point of the memory's plan instead of the goal, and the per-view plan drives there.
-/// When the memory shows no way to the goal, even through unknown floor, the run reports no path.
+/// When the enclosure memory (the floor memory's evidence and the obstacles' faces) shows no way
+/// to the goal, even through unknown floor, the run reports no path.
 /// docs/run.md describes the whole policy (sources, search turns, obstacle and floor memory).
 
 #include <functional>
@@ -140,6 +141,20 @@ struct NavigatorOptions {
   /// Imaging cycles in a row in which the floor memory shows the goal enclosed (no way to it
   /// even through unknown floor) before reporting no path.
   int memory_no_path_cycles = 2;
+  /// The enclosure memory, which alone judges that the goal is enclosed, takes the floor
+  /// memory's evidence and also the obstacles' faces: the points (eq. 2.3 with the estimated
+  /// depth Z, X = Z·p) of obstacle pixels, in every face_stride_px-th row and column, that stand
+  /// face_min_height_m to face_max_height_m above the floor within face_range_m of the camera. A
+  /// cell with face_min_points of them in one view counts as two views' obstacle: a face seen
+  /// whole and near is where it stands, while a contact seen from near the face lies behind it
+  /// (docs/run.md, "The enclosure memory"). Floor points (height near 0, also where the obstacle
+  /// map errs) and the boxes' tops and their smear onto what lies behind (above
+  /// face_max_height_m) are left out.
+  double face_min_height_m = 0.05;
+  double face_max_height_m = 0.40;
+  double face_range_m = 1.5;
+  int face_stride_px = 2;
+  int face_min_points = 20;
 
   FloorMemoryOptions floor_memory;
 

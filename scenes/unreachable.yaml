@@ -1,5 +1,7 @@
 # The goal stands inside a ring of eight boxes (radius 0.6 m); the gaps between them (at most
 # 0.12 m) are narrower than the robot (0.34 m). The run must end reporting that there is no path.
+# A sound "no path" needs the ring seen from every side (unseen floor counts as passable), so the
+# robot has to drive round it: 30 to 37 cycles on noise seeds 1-8 (docs/suite.md), hence 40.
 name: unreachable
 description: The goal is enclosed by a ring of eight boxes; no path exists.
 room:
@@ -18,4 +20,4 @@ obstacles:
 robot:
   start: {x_m: -2.5, y_m: 0.0, yaw_deg: 0}
 goal: {x_m: 2.0, y_m: 0.0}
-expect: {goal_reachable: false, max_collisions: 0, max_cycles: 20}
+expect: {goal_reachable: false, max_collisions: 0, max_cycles: 40}

@@ -47,6 +47,23 @@ TEST(NavigatorOptions, TheBasicMapsOptionsKeepItsMargins) {
   EXPECT_EQ(checked.max_cycles, basic.max_cycles);
 }
 
+TEST(NavigatorOptions, TheFacesHeightBandRangeAndCountsAreChecked) {
+  NavigatorOptions o;
+  o.face_min_height_m = o.face_max_height_m;
+  EXPECT_NE(o.Problems().find("face_min_height_m and face_max_height_m must satisfy"),
+            std::string::npos)
+      << o.Problems();
+  o = NavigatorOptions();
+  o.face_range_m = o.plan_range_m + 0.1;
+  EXPECT_NE(o.Problems().find("face_range_m must lie in (0, plan_range_m]"), std::string::npos)
+      << o.Problems();
+  o = NavigatorOptions();
+  o.face_stride_px = 0;
+  o.face_min_points = 0;
+  EXPECT_NE(o.Problems().find("face_stride_px must be >= 1, is 0"), std::string::npos);
+  EXPECT_NE(o.Problems().find("face_min_points must be >= 1, is 0"), std::string::npos);
+}
+
 TEST(NavigatorOptions, NamesTheImageChecksOptionsUnderTheirField) {
   NavigatorOptions o;
   o.floor_layer.window_half_height_px = -1;
@@ -79,6 +96,9 @@ TEST(ScaledToImageWidth, DoublesPixelLengthsAndQuartersTheSquaredDerivativeAtVga
   EXPECT_EQ(vga.obstacles.derivative_step_px, 2 * tuned.obstacles.derivative_step_px);
   EXPECT_EQ(vga.obstacles.unknown_bottom_rows, 2 * tuned.obstacles.unknown_bottom_rows);
   EXPECT_EQ(vga.floor_motion.sample_stride_px, 2 * tuned.floor_motion.sample_stride_px);
+  // The faces' points keep their density on the floor, so face_min_points keeps its meaning.
+  EXPECT_EQ(vga.face_stride_px, 2 * tuned.face_stride_px);
+  EXPECT_EQ(vga.face_min_points, tuned.face_min_points);
   EXPECT_DOUBLE_EQ(vga.floor_motion.cauchy_scale_px, 2.0 * tuned.floor_motion.cauchy_scale_px);
   EXPECT_DOUBLE_EQ(vga.floor_motion.inlier_threshold_px,
                    2.0 * tuned.floor_motion.inlier_threshold_px);

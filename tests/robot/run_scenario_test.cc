@@ -123,6 +123,22 @@ TEST(Run, CorridorIsPassedOnTheTightMargin) {
   EXPECT_GT(tight, 0) << "no cycle needed the tight margin";
 }
 
+// The goal inside a ring of eight boxes whose gaps are narrower than the robot: the run ends
+// reporting no path, which the enclosure memory may judge only once the ring's faces are seen
+// all round (unseen floor counts as passable), and touches nothing on the way round.
+TEST(Run, EnclosedGoalEndsWithNoPath) {
+  const SceneRun r = RunScene("unreachable", "--no-panels");
+  const test::FbnRun& run = r.run;
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  ASSERT_LT(OptimalPathLength_m(r.scene, 0.02), 0.0) << "the scene's goal must be unreachable";
+  const nlohmann::json m = ReadJson(r.out / "metrics.json");
+  EXPECT_EQ(m["outcome"], "no_path") << run.output;
+  EXPECT_TRUE(m["no_path_reported"].get<bool>()) << run.output;
+  EXPECT_EQ(m["collisions"].get<int>(), 0) << run.output;
+  EXPECT_LE(m["cycles"].get<int>(), r.scene.expect.max_cycles);
+  EXPECT_FALSE(m["goal_reached"].get<bool>());
+}
+
 /// The run's median obstacle precision over its imaging cycles.
 double MedianPrecision(const nlohmann::json& m) { return m["obstacle_precision"].get<double>(); }
 
