@@ -232,6 +232,47 @@ bool Connected(const cv::Mat& grid, nav::GridCell start, nav::GridCell goal) {
   return found;
 }
 
+FloorMemory FloorMemory::KeepingObstacles(
+    const std::function<bool(const Eigen::Vector2d&)>& keep) const {
+  FloorMemory copy = *this;
+  copy.score_ = score_.clone();
+  copy.state_ = state_.clone();
+  for (int y = 0; y < size_; ++y) {
+    for (int x = 0; x < size_; ++x) {
+      if (copy.state_.at<std::uint8_t>(y, x) !=
+          static_cast<std::uint8_t>(FloorCellState::kObstacle))
+        continue;
+      if (keep(CentreOf({x, y}))) continue;
+      copy.score_.at<std::int32_t>(y, x) = 0;
+      copy.state_.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(FloorCellState::kUnknown);
+    }
+  }
+  return copy;
+}
+
+MemoryGrid MemoryGridBetween(const FloorMemory& memory, const Eigen::Vector2d& a_W,
+                             const Eigen::Vector2d& b_W, double clearance_m, double margin_m,
+                             double unknown_conductivity, double b_radius_m) {
+  MemoryGrid g{memory.ConductivityWindow(a_W, b_W, margin_m, clearance_m, unknown_conductivity),
+               std::nullopt, std::nullopt};
+  const FloorWindow& w = g.window;
+  const int reach = static_cast<int>(std::ceil(std::max(clearance_m, 0.0) / w.cell_m)) + 1;
+  g.start = NearestConducting(w.conductivity, w.CellOf(a_W), reach);
+  g.goal = NearestConducting(w.conductivity, w.CellOf(b_W),
+                             static_cast<int>(std::ceil(b_radius_m / w.cell_m)));
+  return g;
+}
+
+MemoryVerdict JudgeEnclosure(const FloorMemory& memory, const Eigen::Vector2d& a_W,
+                             const Eigen::Vector2d& b_W, double clearance_m, double margin_m,
+                             double unknown_conductivity, double b_radius_m) {
+  const MemoryGrid g =
+      MemoryGridBetween(memory, a_W, b_W, clearance_m, margin_m, unknown_conductivity, b_radius_m);
+  if (!g.start || !g.goal) return MemoryVerdict::kNoJudgement;
+  return Connected(g.window.conductivity, *g.start, *g.goal) ? MemoryVerdict::kWay
+                                                             : MemoryVerdict::kEnclosed;
+}
+
 std::optional<nav::GridCell> NearestConducting(const cv::Mat& grid, nav::GridCell cell,
                                                int max_cells) {
   std::optional<nav::GridCell> best;

@@ -103,6 +103,10 @@ class FloorMemory {
                                  double margin_m, double clearance_m,
                                  double unknown_conductivity) const;
 
+  /// A copy in which every obstacle cell whose centre `keep` rejects is unknown (score 0), for
+  /// judging which evidence a verdict rests on.
+  FloorMemory KeepingObstacles(const std::function<bool(const Eigen::Vector2d&)>& keep) const;
+
   /// The whole grid's states, CV_8UC1 (FloorCellState values), row y along W's +y.
   const cv::Mat& states() const { return state_; }
   const FloorMemoryOptions& options() const { return options_; }
@@ -122,6 +126,27 @@ class FloorMemory {
   bool observed_ = false;
   FloorCell min_seen_{0, 0}, max_seen_{0, 0};  ///< bounding box of observed cells
 };
+
+/// A memory's planner grid for a clearance (FloorMemory::ConductivityWindow with margin_m and
+/// unknown_conductivity), with a_W's cell moved to the nearest conducting cell within the
+/// clearance plus a cell (the robot may stand within the clearance of a remembered obstacle:
+/// drives end on enlarged edges) and b_W's within b_radius_m (the goal may lie beside one);
+/// nullopt for either when there is none.
+struct MemoryGrid {
+  FloorWindow window;
+  std::optional<nav::GridCell> start, goal;
+};
+MemoryGrid MemoryGridBetween(const FloorMemory& memory, const Eigen::Vector2d& a_W,
+                             const Eigen::Vector2d& b_W, double clearance_m, double margin_m,
+                             double unknown_conductivity, double b_radius_m);
+
+/// What a memory says of the way from a_W to b_W: kEnclosed when MemoryGridBetween, with the
+/// obstacles grown by clearance_m, has no way between the two cells even through unknown floor;
+/// kWay when it has one; kNoJudgement when either has no conducting cell.
+enum class MemoryVerdict { kWay, kEnclosed, kNoJudgement };
+MemoryVerdict JudgeEnclosure(const FloorMemory& memory, const Eigen::Vector2d& a_W,
+                             const Eigen::Vector2d& b_W, double clearance_m, double margin_m,
+                             double unknown_conductivity, double b_radius_m);
 
 /// Visits the conducting cells of `grid` 8-connected to `start` (no corner cutting, as
 /// nav/planner.h's paths), breadth first, `start` first, until `visit` returns false; visits

@@ -422,9 +422,6 @@ void PerceivePair(const nav::PinholeCamera& model, const nav::FloorPlane& floor_
   EnlargeAndGrid(model, floor_C, options, enlarger, record);
 }
 
-/// What the floor memory says of the way from the robot to the goal.
-enum class MemoryVerdict { kWay, kEnclosed, kNoJudgement };
-
 struct Navigator::Impl {
   Camera& camera;
   Robot& robot;
@@ -673,25 +670,10 @@ struct Navigator::Impl {
     return cells_W;
   }
 
-  // The memory's window for a clearance, with the robot's and the goal's cells moved to the
-  // nearest conducting cell (the robot may stand within the clearance of a remembered obstacle:
-  // drives end on enlarged edges; the goal may lie beside one, within goal_radius_m); nullopt
-  // for either when there is none.
-  struct MemoryGrid {
-    FloorWindow window;
-    std::optional<nav::GridCell> start, goal;
-  };
-  MemoryGrid MemoryWindow(const FloorMemory& map, const Eigen::Vector2d& here_W,
-                          const Eigen::Vector2d& goal_W, double clearance_m) const {
-    MemoryGrid g{map.ConductivityWindow(here_W, goal_W, options.memory_margin_m, clearance_m,
-                                        options.memory_unknown_conductivity),
-                 std::nullopt, std::nullopt};
-    const FloorWindow& w = g.window;
-    const int reach = static_cast<int>(std::ceil(std::max(clearance_m, 0.0) / w.cell_m)) + 1;
-    g.start = NearestConducting(w.conductivity, w.CellOf(here_W), reach);
-    g.goal = NearestConducting(w.conductivity, w.CellOf(goal_W),
-                               static_cast<int>(std::ceil(options.goal_radius_m / w.cell_m)));
-    return g;
+  // The enclosure test's clearance: a robot a cell narrower than this one (the memory's cells lie
+  // up to half a cell off the obstacles' faces on either side of a gap).
+  double EnclosureClearance_m() const {
+    return setup.robot_radius_m - enclosure_map.options().cell_m;
   }
 
   // Where to aim this cycle: the goal, unless `steer` is set and the floor memory's plan from
@@ -710,19 +692,14 @@ struct Navigator::Impl {
     record.aim_is_goal = true;
     if (!options.use_floor_memory || floor_map.Empty()) return MemoryVerdict::kNoJudgement;
     const Eigen::Vector2d here_W(here.x_m, here.y_m);
-    const double cell_m = floor_map.options().cell_m;
-    const MemoryGrid enclosure =
-        MemoryWindow(enclosure_map, here_W, goal_W, setup.robot_radius_m - cell_m);
-    MemoryVerdict verdict = MemoryVerdict::kNoJudgement;
-    if (enclosure.start && enclosure.goal) {
-      if (!Connected(enclosure.window.conductivity, *enclosure.start, *enclosure.goal)) {
-        return MemoryVerdict::kEnclosed;
-      }
-      verdict = MemoryVerdict::kWay;
-    }
+    const MemoryVerdict verdict = JudgeEnclosure(
+        enclosure_map, here_W, goal_W, EnclosureClearance_m(), options.memory_margin_m,
+        options.memory_unknown_conductivity, options.goal_radius_m);
+    if (verdict == MemoryVerdict::kEnclosed) return verdict;
     if (!steer) return verdict;
-    const MemoryGrid g =
-        MemoryWindow(floor_map, here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m);
+    const MemoryGrid g = MemoryGridBetween(
+        floor_map, here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m,
+        options.memory_margin_m, options.memory_unknown_conductivity, options.goal_radius_m);
     const FloorWindow& w = g.window;
     const std::optional<nav::GridCell> start = g.start, goal = g.goal;
     if (!start || !goal || *start == *goal) return verdict;  // no steering
@@ -1235,5 +1212,14 @@ NavigationResult Navigator::Run(const Eigen::Vector2d& goal_W,
 }
 
 const FloorMemory& Navigator::floor_memory() const { return impl_->floor_map; }
+
+const FloorMemory& Navigator::enclosure_memory() const { return impl_->enclosure_map; }
+
+MemoryVerdict Navigator::JudgeEnclosureOf(const FloorMemory& memory, const Eigen::Vector2d& here_W,
+                                          const Eigen::Vector2d& goal_W) const {
+  return JudgeEnclosure(memory, here_W, goal_W, impl_->EnclosureClearance_m(),
+                        impl_->options.memory_margin_m, impl_->options.memory_unknown_conductivity,
+                        impl_->options.goal_radius_m);
+}
 
 }  // namespace fbn::robot

@@ -154,7 +154,7 @@ struct NavigatorOptions {
   double face_max_height_m = 0.40;
   double face_range_m = 1.5;
   int face_stride_px = 2;
-  int face_min_points = 20;
+  int face_min_points = 10;
 
   FloorMemoryOptions floor_memory;
 
@@ -295,6 +295,13 @@ class Navigator {
 
   /// What the runs so far accumulated about the floor (odometry W).
   const FloorMemory& floor_memory() const;
+  /// The floor memory's evidence and the obstacles' faces, which alone judges that the goal is
+  /// enclosed (NavigatorOptions::face_min_points).
+  const FloorMemory& enclosure_memory() const;
+  /// What the navigator's enclosure test says of `memory` between here_W and goal_W (its
+  /// clearance, margin and goal radius): for checking a verdict against ground truth.
+  MemoryVerdict JudgeEnclosureOf(const FloorMemory& memory, const Eigen::Vector2d& here_W,
+                                 const Eigen::Vector2d& goal_W) const;
 
  private:
   struct Impl;

@@ -31,6 +31,10 @@ constexpr double kOptimalGridResolution_m = 0.02;
 /// drift (the scene's expectation is judged on the true pose).
 constexpr double kNavigatorGoalRadiusFraction = 0.5;
 constexpr double kDepthPictureMax_m = 5.0;
+/// An enclosure memory obstacle cell is supported by the ground truth when its centre lies
+/// within this of an obstacle or a wall: half a 4 cm cell, the odometry's drift over a run and
+/// the faces' depth error.
+constexpr double kEnclosureSupport_m = 0.08;
 constexpr int kNeedleStep_px = 10;
 constexpr double kNeedleScale = 3.0;
 constexpr int kPanelColumns = 4;
@@ -42,6 +46,22 @@ const cv::Scalar kAimColour(200, 0, 200);
 const cv::Vec3b kMemoryFreeColour(150, 230, 150);
 const cv::Vec3b kMemoryObstacleColour(60, 60, 230);
 constexpr double kMemoryTint = 0.5;
+/// The enclosure memory's obstacle cells that no obstacle of the ground truth supports.
+const cv::Scalar kUnsupportedColour(0, 140, 255);
+
+// The pixels of the top-down picture (grid's frame, pixels_per_m) that show the memory cell
+// centred at centre_W, clipped to the picture.
+cv::Rect MemoryCellRect(const cv::Mat& topdown, const sim::OccupancyGrid& grid,
+                        const FloorMemory& memory, const Eigen::Vector2d& centre_W,
+                        double pixels_per_m) {
+  const Eigen::Vector2d lo = centre_W.array() - 0.5 * memory.options().cell_m;
+  const Eigen::Vector2d hi = lo.array() + memory.options().cell_m;
+  const cv::Rect r(cv::Point(static_cast<int>((lo.x() - grid.x_min_m) * pixels_per_m),
+                             static_cast<int>((grid.y_max_m - hi.y()) * pixels_per_m)),
+                   cv::Point(static_cast<int>((hi.x() - grid.x_min_m) * pixels_per_m),
+                             static_cast<int>((grid.y_max_m - lo.y()) * pixels_per_m)));
+  return r & cv::Rect(0, 0, topdown.cols, topdown.rows);
+}
 
 // Tints the top-down picture (grid's frame, pixels_per_m) with the floor memory's states; the
 // memory is in the odometry frame, which starts at the scene's start pose (drift shows as an
@@ -53,13 +73,8 @@ void DrawFloorMemory(cv::Mat& topdown, const sim::OccupancyGrid& grid, const Flo
     for (int x = 0; x < states.cols; ++x) {
       const auto state = static_cast<FloorCellState>(states.at<std::uint8_t>(y, x));
       if (state == FloorCellState::kUnknown) continue;
-      const Eigen::Vector2d lo = memory.CentreOf({x, y}).array() - 0.5 * memory.options().cell_m;
-      const Eigen::Vector2d hi = lo.array() + memory.options().cell_m;
-      const cv::Rect r(cv::Point(static_cast<int>((lo.x() - grid.x_min_m) * pixels_per_m),
-                                 static_cast<int>((grid.y_max_m - hi.y()) * pixels_per_m)),
-                       cv::Point(static_cast<int>((hi.x() - grid.x_min_m) * pixels_per_m),
-                                 static_cast<int>((grid.y_max_m - lo.y()) * pixels_per_m)));
-      const cv::Rect cell = r & cv::Rect(0, 0, topdown.cols, topdown.rows);
+      const cv::Rect cell =
+          MemoryCellRect(topdown, grid, memory, memory.CentreOf({x, y}), pixels_per_m);
       if (cell.empty()) continue;
       const cv::Vec3b tint =
           state == FloorCellState::kFree ? kMemoryFreeColour : kMemoryObstacleColour;
@@ -306,7 +321,14 @@ void WriteReport(const std::filesystem::path& path, const nlohmann::json& metric
     html << "<tr><th>" << key << "</th><td>" << Cell(metrics[key]) << "</td></tr>\n";
   }
   html << "</table>\n<h2>Top-down (ground truth green, odometry red, plans orange)</h2>\n"
-       << "<img src=\"topdown.png\" alt=\"top-down map\">\n";
+       << "<img src=\"topdown.png\" alt=\"top-down map\">\n"
+       << "<h2>Enclosure memory at the end (free green, obstacles red, obstacles no true obstacle "
+          "supports orange)</h2>\n<p>"
+       << metrics["enclosure_obstacle_cells"].get<int>() << " obstacle cells, "
+       << metrics["enclosure_unsupported_cells"].get<int>()
+       << " unsupported; the goal enclosed on the supported cells alone: "
+       << (metrics["enclosed_on_supported_cells"].get<bool>() ? "yes" : "no")
+       << ".</p>\n<img src=\"enclosure.png\" alt=\"enclosure memory\">\n";
   html << "<h2>Stage times (median per imaging cycle, ms)</h2>\n<table><tr>";
   for (const auto& [stage, ms] : metrics["stage_time_ms"].items())
     html << "<th>" << stage << "</th>";
@@ -441,6 +463,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
   const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
+  const cv::Mat bare_topdown = DrawTopDown(scene, grid, {}, kTopDownPixelsPerMetre);
   cv::Mat topdown = DrawTopDown(scene, grid,
                                 {{robot.truth_W(), kGroundTruthColour, "ground truth", 4},
                                  {robot.odometry_W(), kOdometryColour, "odometry", 2},
@@ -453,6 +476,34 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
     cv::drawMarker(topdown, p, kAimColour, cv::MARKER_DIAMOND, 10, 2);
   }
   WriteImage(out.File("topdown.png"), topdown);
+
+  // The enclosure memory's obstacle cells against the ground truth, and whether the verdict
+  // "enclosed" still holds on the supported cells alone (a no_path resting on false obstacles
+  // would be unsound).
+  const sim::OccupancyGrid support =
+      sim::MakeOccupancyGrid(scene, kOptimalGridResolution_m, kEnclosureSupport_m);
+  int enclosure_cells = 0;
+  std::vector<Eigen::Vector2d> unsupported_W;
+  const FloorMemory& enclosure = navigator.enclosure_memory();
+  const FloorMemory supported = enclosure.KeepingObstacles([&](const Eigen::Vector2d& p_W) {
+    ++enclosure_cells;
+    const Eigen::Vector2i c = support.CellOf(p_W);
+    const bool ok = !support.Contains(c) || support.IsOccupied(c);
+    if (!ok) unsupported_W.push_back(p_W);
+    return ok;
+  });
+  cv::Mat enclosure_picture = bare_topdown.clone();
+  DrawFloorMemory(enclosure_picture, grid, enclosure, kTopDownPixelsPerMetre);
+  for (const Eigen::Vector2d& p_W : unsupported_W) {
+    enclosure_picture(MemoryCellRect(enclosure_picture, grid, enclosure, p_W,
+                                     kTopDownPixelsPerMetre)) = kUnsupportedColour;
+  }
+  WriteImage(out.File("enclosure.png"), enclosure_picture);
+  const nav::Pose2 last = robot.odometry_pose();
+  const bool enclosed_on_supported =
+      navigator.JudgeEnclosureOf(supported, {last.x_m, last.y_m}, scene.goal_W) ==
+      MemoryVerdict::kEnclosed;
+
   nlohmann::json metrics = {
       {"scene", scene.name},
       {"planner", options.planner},
@@ -461,6 +512,9 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       {"success", goal_reached && collisions == 0},
       {"goal_reached", goal_reached},
       {"no_path_reported", result.outcome == NavigationOutcome::kNoPath},
+      {"enclosure_obstacle_cells", enclosure_cells},
+      {"enclosure_unsupported_cells", static_cast<int>(unsupported_W.size())},
+      {"enclosed_on_supported_cells", enclosed_on_supported},
       {"final_distance_to_goal_m", final_distance_m},
       {"collisions", collisions},
       {"bumps", result.bumps},

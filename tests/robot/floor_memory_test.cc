@@ -126,6 +126,41 @@ TEST(FloorMemory, RingEnclosesTheGoal) {
   EXPECT_TRUE(ring(1.2 / kRingRadius_m));
 }
 
+// JudgeEnclosure on the same ring: enclosed, a way once a sector of its cells is forgotten
+// (KeepingObstacles), and no judgement with the goal inside an obstacle's clearance.
+TEST(FloorMemory, JudgeEnclosureAndKeepingObstacles) {
+  constexpr double kRingRadius_m = 0.6, kClearance_m = 0.13, kGoalRadius_m = 0.05;
+  const Eigen::Vector2d goal(2.0, 0.0), start(-1.0, 0.0);
+  FloorMemory m = Memory();
+  std::vector<Eigen::Vector2d> points;
+  for (double a = 0.0; a < 2.0 * M_PI; a += 0.01) {
+    points.emplace_back(goal + kRingRadius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
+  }
+  m.Observe({}, points);
+  m.Observe({}, points);
+  auto judge = [&](const FloorMemory& memory, const Eigen::Vector2d& to) {
+    return JudgeEnclosure(memory, start, to, kClearance_m, 1.0, kUnknown, kGoalRadius_m);
+  };
+  EXPECT_EQ(judge(m, goal), MemoryVerdict::kEnclosed);
+  // Forget the cells of the ring's western sector (within 0.3 m of its west point): a way opens.
+  const Eigen::Vector2d west = goal - Eigen::Vector2d(kRingRadius_m, 0.0);
+  int kept = 0, forgotten = 0;
+  const FloorMemory opened = m.KeepingObstacles([&](const Eigen::Vector2d& p) {
+    const bool keep = (p - west).norm() > 0.3;
+    (keep ? kept : forgotten) += 1;
+    return keep;
+  });
+  EXPECT_GT(kept, 0);
+  EXPECT_GT(forgotten, 0);
+  EXPECT_EQ(judge(opened, goal), MemoryVerdict::kWay);
+  EXPECT_EQ(opened.State(west), FloorCellState::kUnknown);
+  // The copy is deep: the original still holds the sector and still encloses the goal.
+  EXPECT_EQ(m.State(west), FloorCellState::kObstacle);
+  EXPECT_EQ(judge(m, goal), MemoryVerdict::kEnclosed);
+  // A goal on the ring itself lies within the clearance of its cells: no judgement.
+  EXPECT_EQ(judge(m, goal + Eigen::Vector2d(0.0, kRingRadius_m)), MemoryVerdict::kNoJudgement);
+}
+
 TEST(FloorMemory, NearestConductingCell) {
   cv::Mat grid(5, 5, CV_64FC1, cv::Scalar(0.0));
   grid.at<double>(1, 4) = 1.0;

@@ -137,6 +137,12 @@ TEST(Run, EnclosedGoalEndsWithNoPath) {
   EXPECT_EQ(m["collisions"].get<int>(), 0) << run.output;
   EXPECT_LE(m["cycles"].get<int>(), r.scene.expect.max_cycles);
   EXPECT_FALSE(m["goal_reached"].get<bool>());
+  // The verdict rests on real obstacles: with every enclosure memory cell farther than 8 cm from
+  // the ground truth's obstacles forgotten, the goal is still enclosed.
+  EXPECT_TRUE(m["enclosed_on_supported_cells"].get<bool>()) << run.output;
+  EXPECT_GT(m["enclosure_obstacle_cells"].get<int>(), 0);
+  EXPECT_LT(m["enclosure_unsupported_cells"].get<int>(), m["enclosure_obstacle_cells"].get<int>());
+  EXPECT_TRUE(fs::exists(r.out / "enclosure.png"));
 }
 
 /// The run's median obstacle precision over its imaging cycles.
