@@ -305,7 +305,9 @@ void WriteReport(const std::filesystem::path& path, const nlohmann::json& metric
        << "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
           "padding:2px 8px;text-align:right}th{background:#eee}\n"
        << ".ok{color:#070}.bad{color:#b00}img{max-width:100%;image-rendering:pixelated}\n"
-       << "section{margin:1.5em 0;padding-top:0.5em;border-top:1px solid #ccc}\n</style></head>"
+       << "section{margin:1.5em 0;padding-top:0.5em;border-top:1px solid #ccc}\n"
+       << ".maps{display:flex;gap:1em}.maps figure{margin:0;flex:1}figcaption{font-size:90%}\n"
+          "</style></head>"
           "<body>\n";
   const bool success = metrics["success"].get<bool>();
   html << "<h1>" << Html(metrics["scene"].get<std::string>()) << " — planner "
@@ -320,15 +322,17 @@ void WriteReport(const std::filesystem::path& path, const nlohmann::json& metric
         "depth_error_median", "obstacle_precision", "obstacle_recall", "wall_time_s"}) {
     html << "<tr><th>" << key << "</th><td>" << Cell(metrics[key]) << "</td></tr>\n";
   }
-  html << "</table>\n<h2>Top-down (ground truth green, odometry red, plans orange)</h2>\n"
-       << "<img src=\"topdown.png\" alt=\"top-down map\">\n"
-       << "<h2>Enclosure memory at the end (free green, obstacles red, obstacles no true obstacle "
-          "supports orange)</h2>\n<p>"
+  html << "</table>\n<div class=\"maps\"><figure><h2>Top-down</h2><img src=\"topdown.png\" "
+          "alt=\"top-down map\"><figcaption>Ground truth green, odometry red, plans orange; the "
+          "floor memory at the end (free green, obstacles red).</figcaption></figure>\n"
+       << "<figure><h2>Enclosure memory</h2><img src=\"enclosure.png\" alt=\"enclosure "
+          "memory\"><figcaption>At the end: free green, obstacles red, obstacles no true obstacle "
+          "supports orange. "
        << metrics["enclosure_obstacle_cells"].get<int>() << " obstacle cells, "
        << metrics["enclosure_unsupported_cells"].get<int>()
        << " unsupported; the goal enclosed on the supported cells alone: "
        << (metrics["enclosed_on_supported_cells"].get<bool>() ? "yes" : "no")
-       << ".</p>\n<img src=\"enclosure.png\" alt=\"enclosure memory\">\n";
+       << ".</figcaption></figure></div>\n";
   html << "<h2>Stage times (median per imaging cycle, ms)</h2>\n<table><tr>";
   for (const auto& [stage, ms] : metrics["stage_time_ms"].items())
     html << "<th>" << stage << "</th>";

@@ -89,7 +89,12 @@ TEST(Run, PaperRoomReachesTheGoalWithoutCollision) {
     EXPECT_NE(report.find(c["panels"].get<std::string>()), std::string::npos);
   }
   EXPECT_GT(imaging_cycles, 0);
-  EXPECT_TRUE(fs::exists(out / "topdown.png"));
+  for (const char* map : {"topdown.png", "enclosure.png"}) {
+    EXPECT_TRUE(fs::exists(out / map)) << map;
+    EXPECT_NE(report.find(std::string("src=\"") + map), std::string::npos) << map;
+  }
+  // A reachable goal: the enclosure test does not find it enclosed on the supported cells.
+  EXPECT_FALSE(m["enclosed_on_supported_cells"].get<bool>());
 }
 
 // The 2 cm marker 1.5 m ahead: seen, then below the view when the robot is close. The first leg
