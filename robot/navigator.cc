@@ -457,9 +457,9 @@ struct Navigator::Impl {
   /// The floor memory's evidence and the obstacles' faces, from every imaging cycle
   /// (NavigatorOptions::face_min_points): it alone judges that the goal is enclosed.
   FloorMemory enclosure_map;
-  int memory_updates = 0;     ///< imaging cycles the floor memory has taken in
+  int enclosure_updates = 0;  ///< imaging cycles the enclosure memory has taken in
   int enclosed_streak = 0;    ///< of which the last ones showed the goal enclosed
-  int enclosed_seen_at = -1;  ///< memory_updates at the last enclosed verdict
+  int enclosed_seen_at = -1;  ///< enclosure_updates at the last enclosed verdict
   HalStatus record_status;    ///< the fault of the last failed motion
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
@@ -625,9 +625,9 @@ struct Navigator::Impl {
     enclosure_W.insert(enclosure_W.end(), faces_W.begin(), faces_W.end());
     enclosure_map.Observe(free_W, enclosure_W);
     enclosure_map.Observe({}, faces_W);  // a face seen whole counts as two views' contact
+    ++enclosure_updates;
     if (!refined) return;
     floor_map.Observe(free_W, obstacle_W);
-    ++memory_updates;
     // A remembered contact where the views have since seen free floor more often than an
     // obstacle was a speck (a tile's grout line seen as an edge from afar): it would keep
     // blocking the first legs and baseline moves that cross it.
@@ -926,8 +926,8 @@ struct Navigator::Impl {
       // views count toward enclosure (a turn adds no evidence).
       const MemoryVerdict memory = AimFromMemory(record.odometry_start_W, goal_W, stalled, record);
       if (memory == MemoryVerdict::kEnclosed) {
-        if (enclosed_seen_at != memory_updates) {
-          enclosed_seen_at = memory_updates;
+        if (enclosed_seen_at != enclosure_updates) {
+          enclosed_seen_at = enclosure_updates;
           if (++enclosed_streak >= options.memory_no_path_cycles) {
             record.kind = CycleKind::kNoPath;
             emit();

@@ -138,8 +138,8 @@ struct NavigatorOptions {
   /// The floor memory takes floor seen within this distance, metres (≤ plan_range_m): farther,
   /// the obstacle map's specks outnumber its obstacles.
   double memory_range_m = 2.5;
-  /// Imaging cycles in a row in which the floor memory shows the goal enclosed (no way to it
-  /// even through unknown floor) before reporting no path.
+  /// Imaging cycles in a row in which the enclosure memory shows the goal enclosed (no way to
+  /// it even through unknown floor) before reporting no path.
   int memory_no_path_cycles = 2;
   /// The enclosure memory, which alone judges that the goal is enclosed, takes the floor
   /// memory's evidence and also the obstacles' faces: the points (eq. 2.3 with the estimated
