@@ -104,7 +104,8 @@ class FloorMemory {
                                  double unknown_conductivity) const;
 
   /// A copy in which every obstacle cell whose centre `keep` rejects is unknown (score 0), for
-  /// judging which evidence a verdict rests on.
+  /// judging which evidence a verdict rests on. `keep` is asked once for each obstacle cell, in
+  /// row-major order.
   FloorMemory KeepingObstacles(const std::function<bool(const Eigen::Vector2d&)>& keep) const;
 
   /// The whole grid's states, CV_8UC1 (FloorCellState values), row y along W's +y.

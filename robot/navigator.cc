@@ -676,6 +676,28 @@ struct Navigator::Impl {
     return setup.robot_radius_m - enclosure_map.options().cell_m;
   }
 
+  // The enclosure memory's verdict on the way from here_W to the goal; kNoJudgement without a
+  // floor memory or before its first view.
+  MemoryVerdict EnclosureVerdict(const Eigen::Vector2d& here_W,
+                                 const Eigen::Vector2d& goal_W) const {
+    if (!options.use_floor_memory || enclosure_map.Empty()) return MemoryVerdict::kNoJudgement;
+    return JudgeEnclosure(enclosure_map, here_W, goal_W, EnclosureClearance_m(),
+                          options.memory_margin_m, options.memory_unknown_conductivity,
+                          options.goal_radius_m);
+  }
+
+  // Counts an enclosed verdict toward memory_no_path_cycles once per new view of the enclosure
+  // memory (a turn adds no evidence); any other verdict ends the streak. True once it is reached.
+  bool EnclosedLongEnough(MemoryVerdict verdict) {
+    if (verdict != MemoryVerdict::kEnclosed) {
+      enclosed_streak = 0;
+      return false;
+    }
+    if (enclosed_seen_at == enclosure_updates) return false;
+    enclosed_seen_at = enclosure_updates;
+    return ++enclosed_streak >= options.memory_no_path_cycles;
+  }
+
   // Where to aim this cycle: the goal, unless `steer` is set and the floor memory's plan from
   // `here` to the goal bends around something the memory holds; then the farthest point of that
   // plan in a straight line of sight (through the memory's conducting cells) from the robot, or
@@ -690,12 +712,9 @@ struct Navigator::Impl {
                               CycleRecord& record) {
     record.aim_W = goal_W;
     record.aim_is_goal = true;
-    if (!options.use_floor_memory || floor_map.Empty()) return MemoryVerdict::kNoJudgement;
     const Eigen::Vector2d here_W(here.x_m, here.y_m);
-    const MemoryVerdict verdict = JudgeEnclosure(
-        enclosure_map, here_W, goal_W, EnclosureClearance_m(), options.memory_margin_m,
-        options.memory_unknown_conductivity, options.goal_radius_m);
-    if (verdict == MemoryVerdict::kEnclosed) return verdict;
+    const MemoryVerdict verdict = EnclosureVerdict(here_W, goal_W);
+    if (verdict == MemoryVerdict::kEnclosed || floor_map.Empty()) return verdict;
     if (!steer) return verdict;
     const MemoryGrid g = MemoryGridBetween(
         floor_map, here_W, goal_W, setup.robot_radius_m + options.clearance_margin_m,
@@ -922,20 +941,12 @@ struct Navigator::Impl {
         last_progress_cycle = cycle;
       }
       const bool stalled = cycle - last_progress_cycle >= options.memory_stall_cycles;
-      // The floor memory: where to aim when stalled, and whether the goal is enclosed. Only new
-      // views count toward enclosure (a turn adds no evidence).
+      // The floor memory: where to aim when stalled, and whether the goal is enclosed.
       const MemoryVerdict memory = AimFromMemory(record.odometry_start_W, goal_W, stalled, record);
-      if (memory == MemoryVerdict::kEnclosed) {
-        if (enclosed_seen_at != enclosure_updates) {
-          enclosed_seen_at = enclosure_updates;
-          if (++enclosed_streak >= options.memory_no_path_cycles) {
-            record.kind = CycleKind::kNoPath;
-            emit();
-            return finish(NavigationOutcome::kNoPath, cycle + 1);
-          }
-        }
-      } else {
-        enclosed_streak = 0;
+      if (EnclosedLongEnough(memory)) {
+        record.kind = CycleKind::kNoPath;
+        emit();
+        return finish(NavigationOutcome::kNoPath, cycle + 1);
       }
       const Eigen::Vector2d aim_W = record.aim_W;
       const Eigen::Vector2d goal_B = WorldToBase(record.odometry_start_W, aim_W);
@@ -1026,6 +1037,13 @@ struct Navigator::Impl {
       BlockBumps(record.plan_grid, pose1);
       const nav::Pose2 here = robot.odometry_pose();
       const Eigen::Vector2d here_W(here.x_m, here.y_m);
+      // The new view may complete the enclosure: say so now rather than drive this cycle's plan.
+      if (EnclosedLongEnough(EnclosureVerdict(here_W, goal_W))) {
+        record.kind = CycleKind::kNoPath;
+        record.stage_ms["plan"] = MillisecondsSince(t);
+        emit();
+        return finish(NavigationOutcome::kNoPath, cycle + 1);
+      }
       // The first leg's clearance from remembered contacts; the tight try takes off the margin's
       // difference too.
       double leg_clearance_m = options.leg_clearance_m;

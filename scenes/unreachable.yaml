@@ -1,7 +1,7 @@
 # The goal stands inside a ring of eight boxes (radius 0.6 m); the gaps between them (at most
 # 0.12 m) are narrower than the robot (0.34 m). The run must end reporting that there is no path.
 # A sound "no path" needs the ring seen from every side (unseen floor counts as passable), so the
-# robot has to drive round it: 15 to 36 cycles on noise seeds 1-8, 21 on its own (docs/suite.md).
+# robot has to drive round it: 14 to 35 cycles on noise seeds 1-8, 20 on its own (docs/suite.md).
 name: unreachable
 description: The goal is enclosed by a ring of eight boxes; no path exists.
 room:
