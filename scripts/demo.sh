@@ -20,9 +20,11 @@ out_abs="$(cd "$out" && pwd)"
 cat <<TXT
 
 Done. Results are in $out_abs/run
-  report.html               open this: outcome, metrics, the top-down map and every cycle's panels
+  report.html               open this: outcome, metrics, the top-down maps and every cycle's panels
   topdown.png               the room from above: obstacles, ground-truth (green), odometry (red)
                             and planned waypoints (orange)
+  enclosure.png             the enclosure memory at the end, which judges "no path" (obstacle
+                            cells no true obstacle supports in orange)
   cycles/NN/panels.png      the paper's eight panels of cycle NN (left, right, flow, depth,
                             obstacles, RCM, dynamic field, motion path); each also as its own PNG
   metrics.json              success, collisions, bumps, path and optimal length, per-stage times,
