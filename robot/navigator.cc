@@ -676,14 +676,13 @@ struct Navigator::Impl {
     return setup.robot_radius_m - enclosure_map.options().cell_m;
   }
 
-  // The enclosure memory's verdict on the way from here_W to the goal; kNoJudgement without a
-  // floor memory or before its first view.
-  MemoryVerdict EnclosureVerdict(const Eigen::Vector2d& here_W,
+  // The enclosure test's verdict on `map` (the enclosure memory, or a copy of it) on the way
+  // from here_W to the goal; kNoJudgement without a floor memory or before the first view.
+  MemoryVerdict EnclosureVerdict(const FloorMemory& map, const Eigen::Vector2d& here_W,
                                  const Eigen::Vector2d& goal_W) const {
-    if (!options.use_floor_memory || enclosure_map.Empty()) return MemoryVerdict::kNoJudgement;
-    return JudgeEnclosure(enclosure_map, here_W, goal_W, EnclosureClearance_m(),
-                          options.memory_margin_m, options.memory_unknown_conductivity,
-                          options.goal_radius_m);
+    if (!options.use_floor_memory || map.Empty()) return MemoryVerdict::kNoJudgement;
+    return JudgeEnclosure(map, here_W, goal_W, EnclosureClearance_m(), options.memory_margin_m,
+                          options.memory_unknown_conductivity, options.goal_radius_m);
   }
 
   // Counts an enclosed verdict toward memory_no_path_cycles once per new view of the enclosure
@@ -713,7 +712,7 @@ struct Navigator::Impl {
     record.aim_W = goal_W;
     record.aim_is_goal = true;
     const Eigen::Vector2d here_W(here.x_m, here.y_m);
-    const MemoryVerdict verdict = EnclosureVerdict(here_W, goal_W);
+    const MemoryVerdict verdict = EnclosureVerdict(enclosure_map, here_W, goal_W);
     if (verdict == MemoryVerdict::kEnclosed || floor_map.Empty()) return verdict;
     if (!steer) return verdict;
     const MemoryGrid g = MemoryGridBetween(
@@ -1038,7 +1037,7 @@ struct Navigator::Impl {
       const nav::Pose2 here = robot.odometry_pose();
       const Eigen::Vector2d here_W(here.x_m, here.y_m);
       // The new view may complete the enclosure: say so now rather than drive this cycle's plan.
-      if (EnclosedLongEnough(EnclosureVerdict(here_W, goal_W))) {
+      if (EnclosedLongEnough(EnclosureVerdict(enclosure_map, here_W, goal_W))) {
         record.kind = CycleKind::kNoPath;
         record.stage_ms["plan"] = MillisecondsSince(t);
         emit();
@@ -1235,9 +1234,7 @@ const FloorMemory& Navigator::enclosure_memory() const { return impl_->enclosure
 
 MemoryVerdict Navigator::JudgeEnclosureOf(const FloorMemory& memory, const Eigen::Vector2d& here_W,
                                           const Eigen::Vector2d& goal_W) const {
-  return JudgeEnclosure(memory, here_W, goal_W, impl_->EnclosureClearance_m(),
-                        impl_->options.memory_margin_m, impl_->options.memory_unknown_conductivity,
-                        impl_->options.goal_radius_m);
+  return impl_->EnclosureVerdict(memory, here_W, goal_W);
 }
 
 }  // namespace fbn::robot

@@ -17,6 +17,16 @@ constexpr double kUnknown = 0.6;
 
 FloorMemory Memory() { return FloorMemory(FloorMemoryOptions{.cell_m = kCell_m, .extent_m = 8.0}); }
 
+/// Points every 0.01 rad on a circle round `centre`, leaving out an arc of gap_rad centred on +x.
+std::vector<Eigen::Vector2d> RingPoints(const Eigen::Vector2d& centre, double radius_m,
+                                        double gap_rad) {
+  std::vector<Eigen::Vector2d> points;
+  for (double a = gap_rad / 2; a < 2.0 * M_PI - gap_rad / 2; a += 0.01) {
+    points.emplace_back(centre + radius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
+  }
+  return points;
+}
+
 TEST(FloorMemory, CellCentresRoundTrip) {
   const FloorMemory m = Memory();
   const Eigen::Vector2d p(1.234, -0.567);
@@ -111,10 +121,7 @@ TEST(FloorMemory, RingEnclosesTheGoal) {
   const Eigen::Vector2d goal(2.0, 0.0), start(-1.0, 0.0);
   auto ring = [&](double gap_rad) {
     FloorMemory m = Memory();
-    std::vector<Eigen::Vector2d> points;
-    for (double a = gap_rad / 2; a < 2.0 * M_PI - gap_rad / 2; a += 0.01) {
-      points.emplace_back(goal + kRingRadius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
-    }
+    const std::vector<Eigen::Vector2d> points = RingPoints(goal, kRingRadius_m, gap_rad);
     m.Observe({}, points);
     m.Observe({}, points);
     const FloorWindow w = m.ConductivityWindow(start, goal, 1.0, kClearance_m, kUnknown);
@@ -132,10 +139,7 @@ TEST(FloorMemory, JudgeEnclosureAndKeepingObstacles) {
   constexpr double kRingRadius_m = 0.6, kClearance_m = 0.13, kGoalRadius_m = 0.05;
   const Eigen::Vector2d goal(2.0, 0.0), start(-1.0, 0.0);
   FloorMemory m = Memory();
-  std::vector<Eigen::Vector2d> points;
-  for (double a = 0.0; a < 2.0 * M_PI; a += 0.01) {
-    points.emplace_back(goal + kRingRadius_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
-  }
+  const std::vector<Eigen::Vector2d> points = RingPoints(goal, kRingRadius_m, 0.0);
   m.Observe({}, points);
   m.Observe({}, points);
   auto judge = [&](const FloorMemory& memory, const Eigen::Vector2d& to) {
