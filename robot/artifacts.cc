@@ -1,7 +1,8 @@
 #include "robot/artifacts.h"
 
-#include <fstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -44,31 +45,40 @@ nlohmann::json CameraJson(const nav::PinholeCamera& camera) {
           {"hfov_rad", camera.hfov_rad()},     {"vfov_rad", camera.vfov_rad()}};
 }
 
-void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
+std::string EncodeImage(const std::filesystem::path& name, const cv::Mat& image) {
+  std::vector<unsigned char> bytes;
   bool ok = false;
   try {
-    ok = cv::imwrite(path.string(), image);
+    ok = cv::imencode(name.extension().string(), image, bytes);
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(path.string() + ": image write failed: " + e.what());
+    throw std::runtime_error(name.string() + ": image encoding failed: " + e.what());
   }
-  if (!ok) throw std::runtime_error(path.string() + ": image write failed");
+  if (!ok) throw std::runtime_error(name.string() + ": image encoding failed");
+  return {bytes.begin(), bytes.end()};
 }
 
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) {
-  std::ofstream out(path);
-  out << json.dump(2) << "\n";
-  if (!out) throw std::runtime_error(path.string() + ": write failed");
+void WriteImage(const OutputDir& out, const std::filesystem::path& relative, const cv::Mat& image) {
+  out.Write(relative, EncodeImage(relative, image));
 }
 
-void WriteFrame(const std::filesystem::path& folder, const sim::RenderedFrame& frame,
-                const nav::PinholeCamera& camera, const FrameInfo& info) {
-  std::filesystem::create_directories(folder);
-  WriteImage(folder / "image.png", frame.image);
-  sim::WriteDepthPng(folder / "depth_mm.png", frame.depth_m);
-  WriteImage(folder / "depth_m.tiff", frame.depth_m);
-  WriteImage(folder / "labels.png", frame.labels);
-  WriteImage(folder / "labels_color.png", ColourLabels(frame.labels));
-  WriteJson(folder / "pose.json",
+void WriteJson(const OutputDir& out, const std::filesystem::path& relative,
+               const nlohmann::json& json) {
+  out.Write(relative, json.dump(2) + "\n");
+}
+
+void WriteText(const OutputDir& out, const std::filesystem::path& relative, std::string_view text) {
+  out.Write(relative, text);
+}
+
+void WriteFrame(const OutputDir& out, const std::filesystem::path& folder,
+                const sim::RenderedFrame& frame, const nav::PinholeCamera& camera,
+                const FrameInfo& info) {
+  WriteImage(out, folder / "image.png", frame.image);
+  WriteImage(out, folder / "depth_mm.png", sim::DepthToMillimetres(frame.depth_m));
+  WriteImage(out, folder / "depth_m.tiff", frame.depth_m);
+  WriteImage(out, folder / "labels.png", frame.labels);
+  WriteImage(out, folder / "labels_color.png", ColourLabels(frame.labels));
+  WriteJson(out, folder / "pose.json",
             {{"camera", CameraJson(camera)},
              {"X_WC", PoseJson(frame.X_WC)},
              {"X_WB", PoseJson(info.X_WB)},

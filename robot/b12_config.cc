@@ -7,6 +7,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "nav/input_file.h"
+
 namespace fbn::robot {
 namespace {
 
@@ -82,9 +84,9 @@ std::string ValidateB12Config(const B12Config& c) {
 B12Config LoadB12Config(const std::string& path) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw B12ConfigError(path + ": cannot open the B12 configuration file");
+    root = YAML::Load(nav::ReadInputFile(path, nav::kMaxTextFileBytes));
+  } catch (const nav::InputFileError& e) {
+    throw B12ConfigError(path + ": cannot read the B12 configuration file: " + e.reason());
   } catch (const YAML::Exception& e) {
     throw B12ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
@@ -97,8 +99,11 @@ B12Config LoadB12Config(const std::string& path) {
   const std::map<std::string, Setter> setters = Setters();
   std::map<std::string, int> line_of;
   for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
     const int line = entry.first.Mark().line + 1;
+    if (!entry.first.IsScalar()) {
+      throw B12ConfigError(path + ":" + std::to_string(line) + ": expected a key name");
+    }
+    const std::string key = entry.first.Scalar();
     const std::string where = path + ":" + std::to_string(line) + ": " + key;
     const auto setter = setters.find(key);
     if (setter == setters.end()) throw B12ConfigError(where + ": unknown key");

@@ -40,7 +40,8 @@ std::string ValidateB12Config(const B12Config& config);
 
 /// Reads a YAML map of the B12Config keys (snake case, as the fields); missing keys keep their
 /// defaults. Throws B12ConfigError naming file:line and the key for an unknown key, a value that
-/// is not a number, or a field ValidateB12Config rejects, and for a file that does not parse.
+/// is not a number, or a field ValidateB12Config rejects, and for a file that does not parse or
+/// is not a regular file of at most nav::kMaxTextFileBytes (nav/input_file.h).
 B12Config LoadB12Config(const std::string& path);
 
 }  // namespace fbn::robot

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <pty.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -22,6 +24,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 #include <thread>
 
 #include "robot/b12_protocol.h"
@@ -44,7 +47,6 @@ constexpr auto kLoopPoll = std::chrono::milliseconds(2);
 /// At most this many physics steps per turn of the loop, so a stalled machine catches up
 /// gradually instead of freezing the line.
 constexpr int kMaxStepsPerTurn = 240;
-constexpr std::size_t kMaxCommandLength = 64;
 
 /// Report items of SD's mask [S3 mcpStatus.h], in the base's order.
 struct ReportItem {
@@ -81,6 +83,193 @@ char GarbageByte(std::mt19937_64& rng) {
     const char c = static_cast<char>(byte(rng));
     if (c != '\r' && c != '\n' && c != '*' && c != '%') return c;
   }
+}
+
+/// Appends to a bounded history: the oldest goes once it holds kB12EventHistory.
+template <typename T>
+void PushBounded(std::deque<T>& history, T value) {
+  if (history.size() >= kB12EventHistory) history.pop_front();
+  history.push_back(std::move(value));
+}
+
+// ---- the link ----
+
+/// What lstat finds at a --link path; never follows a symlink.
+struct PathFound {
+  enum Kind { kAbsent, kStaleLink, kLiveLink, kOther } kind = kAbsent;
+  std::string what;  ///< "a regular file (5 bytes)", "a link to the live pty /dev/pts/3", …
+  struct stat st {};
+};
+
+/// True for "/dev/pts/N", the only kind of target the emulator's links have.
+bool IsPtyPath(const std::string& target) {
+  constexpr std::string_view kPrefix = "/dev/pts/";
+  if (target.size() <= kPrefix.size() || target.compare(0, kPrefix.size(), kPrefix) != 0) {
+    return false;
+  }
+  return std::all_of(target.begin() + static_cast<std::ptrdiff_t>(kPrefix.size()), target.end(),
+                     [](char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; });
+}
+
+std::string ReadLink(const std::string& path) {
+  std::array<char, 4096> buffer{};
+  const ssize_t n = ::readlink(path.c_str(), buffer.data(), buffer.size() - 1);
+  return n < 0 ? std::string() : std::string(buffer.data(), static_cast<std::size_t>(n));
+}
+
+/// A symlink to a pty that is gone, or to `own_pty` (the pty was freed and is ours now), is
+/// stale; to another pty that exists, live.
+PathFound DescribeSymlink(const std::string& path, const struct stat& st,
+                          const std::string& own_pty) {
+  PathFound found{PathFound::kOther, "", st};
+  const std::string target = ReadLink(path);
+  if (!IsPtyPath(target)) {
+    found.what = "a symbolic link to " + target + " (not an emulator's)";
+    return found;
+  }
+  struct stat target_st {};
+  if (target == own_pty || (::stat(target.c_str(), &target_st) != 0 && errno == ENOENT)) {
+    found.kind = PathFound::kStaleLink;
+    found.what = "a stale link to " + target + " (its emulator is gone)";
+  } else {
+    found.kind = PathFound::kLiveLink;
+    found.what = "a link to the live pty " + target + ", another b12-emulator's (in use)";
+  }
+  return found;
+}
+
+PathFound Inspect(const std::string& path, const std::string& own_pty) {
+  PathFound found;
+  if (::lstat(path.c_str(), &found.st) != 0) {
+    const int err = errno;
+    found.kind = err == ENOENT ? PathFound::kAbsent : PathFound::kOther;
+    found.what = err == ENOENT
+                     ? "nothing"
+                     : "something lstat cannot see (" + std::string(std::strerror(err)) + ")";
+    return found;
+  }
+  const mode_t mode = found.st.st_mode;
+  found.kind = PathFound::kOther;
+  if (S_ISLNK(mode)) return DescribeSymlink(path, found.st, own_pty);
+  if (S_ISREG(mode)) {
+    found.what = "a regular file (" + std::to_string(found.st.st_size) + " bytes)";
+  } else if (S_ISDIR(mode)) {
+    found.what = "a folder";
+  } else if (S_ISFIFO(mode)) {
+    found.what = "a FIFO";
+  } else if (S_ISCHR(mode)) {
+    found.what = "a character device";
+  } else if (S_ISBLK(mode)) {
+    found.what = "a block device";
+  } else if (S_ISSOCK(mode)) {
+    found.what = "a socket";
+  } else {
+    found.what = "a file of unknown type";
+  }
+  return found;
+}
+
+bool SameFile(const struct stat& a, const struct stat& b) {
+  return a.st_dev == b.st_dev && a.st_ino == b.st_ino;
+}
+
+std::string LinkRefusal(const std::string& path, const std::string& what) {
+  return "--link " + path + ": there is " + what +
+         "; b12-emulator makes its link only where nothing is or over a stale link of its own, "
+         "and leaves this untouched: remove it or choose another path";
+}
+
+/// The error for symlink(2) failing with `err` at `path` other than EEXIST: B12LinkError for
+/// what the path's user can fix, runtime_error otherwise.
+[[noreturn]] void ThrowLinkFailure(const std::string& path, int err) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  const std::string where = "--link " + path + ": cannot make the link: ";
+  switch (err) {
+    case ENOENT: {
+      struct stat folder_st {};
+      if (!folder.empty() && ::stat(folder.c_str(), &folder_st) != 0) {
+        throw B12LinkError(where + "its folder " + folder.string() + " does not exist");
+      }
+      throw B12LinkError(where + std::strerror(err));
+    }
+    case ENOTDIR:
+      throw B12LinkError(where + "part of " + folder.string() + " is not a folder");
+    case EACCES:
+    case EPERM:
+    case EROFS:
+    case ENAMETOOLONG:
+    case ELOOP:
+      throw B12LinkError(where + std::strerror(err));
+    default:
+      throw std::runtime_error(where + std::strerror(err));
+  }
+}
+
+/// A name beside `path` for a link under construction: same folder, so rename is atomic.
+std::string TemporaryBeside(const std::string& path) {
+  static std::atomic<unsigned> serial{0};
+  const std::filesystem::path p(path);
+  const std::string name = "." + p.filename().string() + ".b12-emulator-" +
+                           std::to_string(::getpid()) + "-" + std::to_string(serial++);
+  return (p.parent_path() / name).string();
+}
+
+/// Replaces the stale link `stale` found at `path` with a link to `target`, atomically: the new
+/// link is made beside it and exchanged with what is at `path`; if that is no longer the stale
+/// link (replaced meanwhile), it is exchanged back and nothing is lost.
+void ReplaceStaleLink(const std::string& target, const std::string& path, const PathFound& stale) {
+  const std::string temporary = TemporaryBeside(path);
+  if (::symlink(target.c_str(), temporary.c_str()) != 0) ThrowLinkFailure(temporary, errno);
+  if (::renameat2(AT_FDCWD, temporary.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) != 0) {
+    const int err = errno;
+    ::unlink(temporary.c_str());
+    throw B12LinkError(LinkRefusal(path, stale.what) +
+                       " (it cannot be replaced atomically here: " + std::strerror(err) + ")");
+  }
+  struct stat swapped {};
+  if (::lstat(temporary.c_str(), &swapped) == 0 && SameFile(swapped, stale.st)) {
+    ::unlink(temporary.c_str());
+    return;
+  }
+  // Something else came in meanwhile: give it its place back.
+  if (::renameat2(AT_FDCWD, temporary.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) != 0) {
+    throw std::runtime_error("--link " + path +
+                             ": changed while its stale link was replaced; "
+                             "what came in is now at " +
+                             temporary + ": " + std::strerror(errno));
+  }
+  ::unlink(temporary.c_str());
+  throw B12LinkError("--link " + path + ": changed while its stale link was replaced; left as is");
+}
+
+/// Makes `path` a symlink to `target` where nothing is or over a stale link; returns its
+/// identity (for removing it later only if it is still this one). Throws B12LinkError.
+struct stat MakeLink(const std::string& target, const std::string& path) {
+  constexpr int kAttempts = 3;  // what was there may vanish between symlink(2) and lstat(2)
+  for (int attempt = 1;; ++attempt) {
+    if (::symlink(target.c_str(), path.c_str()) == 0) break;
+    const int err = errno;
+    if (err != EEXIST) ThrowLinkFailure(path, err);
+    const PathFound found = Inspect(path, target);
+    if (found.kind == PathFound::kAbsent && attempt < kAttempts) continue;
+    if (found.kind != PathFound::kStaleLink) throw B12LinkError(LinkRefusal(path, found.what));
+    ReplaceStaleLink(target, path, found);
+    break;
+  }
+  struct stat made {};
+  if (::lstat(path.c_str(), &made) != 0) {
+    throw std::runtime_error("--link " + path +
+                             ": the link vanished as it was made: " + std::strerror(errno));
+  }
+  return made;
+}
+
+/// Removes the link at `path` if it is still the one made (same inode, same target).
+void RemoveOwnLink(const std::string& path, const struct stat& made, const std::string& target) {
+  struct stat now {};
+  if (::lstat(path.c_str(), &now) != 0 || !S_ISLNK(now.st_mode) || !SameFile(now, made)) return;
+  if (ReadLink(path) != target) return;
+  ::unlink(path.c_str());
 }
 
 }  // namespace
@@ -120,10 +309,7 @@ struct B12Emulator::Impl {
   }
   ~Impl() {
     ClosePty();
-    if (!options.link_path.empty()) {
-      std::error_code ignored;
-      std::filesystem::remove(options.link_path, ignored);
-    }
+    RemoveLink();
   }
 
   void OpenPty() {
@@ -148,13 +334,11 @@ struct B12Emulator::Impl {
     slave_fd = slave;
     slave_name = name;
     if (!options.link_path.empty()) {
-      std::error_code ec;
-      std::filesystem::remove(options.link_path, ec);
-      std::filesystem::create_symlink(slave_name, options.link_path, ec);
-      if (ec) {
+      try {
+        link_made = MakeLink(slave_name, options.link_path);
+      } catch (...) {
         ClosePty();
-        throw std::runtime_error("b12 emulator: cannot link " + options.link_path + " -> " +
-                                 slave_name + ": " + ec.message());
+        throw;
       }
     }
   }
@@ -162,6 +346,12 @@ struct B12Emulator::Impl {
     if (master_fd >= 0) ::close(master_fd);
     if (slave_fd >= 0) ::close(slave_fd);
     master_fd = slave_fd = -1;
+  }
+  /// Removes the link if it is still the one OpenPty made.
+  void RemoveLink() {
+    if (!link_made) return;
+    RemoveOwnLink(options.link_path, *link_made, slave_name);
+    link_made.reset();
   }
 
   void SetFaults(const B12FaultOptions& faults) {
@@ -196,11 +386,9 @@ struct B12Emulator::Impl {
   void CutLine() {
     ClosePty();
     command.clear();
-    if (!options.link_path.empty()) {
-      std::error_code ignored;
-      std::filesystem::remove(options.link_path, ignored);
-    }
-    line_cuts.push_back(Now_s());
+    RemoveLink();
+    PushBounded(line_cuts, Now_s());
+    ++counters.line_cuts;
   }
 
   /// close_line_at_s and line_down_s, checked every turn.
@@ -224,53 +412,103 @@ struct B12Emulator::Impl {
 
   double Now_s() const { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-  // ---- host-bound output ----
-  void Send(const std::string& bytes) {
-    outbox.push_back({Now_s() + options.faults.reply_delay_s, bytes});
+  // ---- the log ----
+  static std::size_t LogCharge(const B12LogEntry& entry) {
+    return sizeof(B12LogEntry) + entry.bytes.size();
   }
-  void SendLine(const std::string& line) { Send(line + "\r\n"); }
-  void Flush() {
-    if (master_fd < 0) {
-      outbox.clear();  // nobody is listening: the bytes are lost
-      return;
-    }
-    const double now = Now_s();
-    while (!outbox.empty() && outbox.front().due_s <= now) {
-      const std::string bytes = Mangle(outbox.front().bytes);
-      std::size_t done = 0;
-      while (done < bytes.size()) {
-        const ssize_t n = ::write(master_fd, bytes.data() + done, bytes.size() - done);
-        if (n > 0) {
-          done += static_cast<std::size_t>(n);
-        } else if (n < 0 && errno == EINTR) {
-          continue;
-        } else {
-          break;  // the line is full or gone: drop the rest, as a real line would
-        }
-      }
-      log.push_back({now, false, bytes.substr(0, done)});
-      outbox.pop_front();
+  void Log(B12LogEntry entry) {
+    if (entry.bytes.empty()) return;
+    log_charge += LogCharge(entry);
+    log.push_back(std::move(entry));
+    while (log_charge > kB12LogCapacityBytes && log.size() > 1) {
+      log_charge -= LogCharge(log.front());
+      log.pop_front();
+      ++counters.log_entries_discarded;
     }
   }
 
-  // ---- host → base ----
-  void Receive() {
-    if (master_fd < 0) return;
-    std::array<char, 512> buffer{};
-    while (true) {
-      const ssize_t n = ::read(master_fd, buffer.data(), buffer.size());
-      if (n <= 0) break;
-      const std::string bytes(buffer.data(), static_cast<std::size_t>(n));
-      log.push_back({Now_s(), true, bytes});
-      for (char c : bytes) {
-        if (c == '\r' || c == '\n') {
-          if (!command.empty()) Execute(command);
-          command.clear();
-        } else if (command.size() < kMaxCommandLength) {
-          command.push_back(c);
-        }
+  // ---- host-bound output ----
+  struct Pending {
+    double due_s;
+    std::string bytes;
+  };
+  static std::size_t OutboxCharge(const std::string& bytes) {
+    return sizeof(Pending) + bytes.size();
+  }
+
+  /// Queues bytes for the host. Without a reply delay everything is due at once and joins one
+  /// chunk; held-back bytes beyond kB12HeldBackCapacityBytes are dropped.
+  void Send(const std::string& bytes) {
+    const double delay_s = options.faults.reply_delay_s;
+    if (delay_s <= 0.0 && !outbox.empty() && outbox.back().due_s <= Now_s()) {
+      if (outbox_charge + bytes.size() > kB12HeldBackCapacityBytes) return Drop(bytes.size());
+      outbox.back().bytes += bytes;
+      outbox_charge += bytes.size();
+      return;
+    }
+    if (outbox_charge + OutboxCharge(bytes) > kB12HeldBackCapacityBytes) return Drop(bytes.size());
+    outbox.push_back({Now_s() + delay_s, bytes});
+    outbox_charge += OutboxCharge(bytes);
+  }
+  void SendLine(const std::string& line) { Send(line + "\r\n"); }
+  void Drop(std::size_t bytes) {
+    counters.bytes_to_host_dropped += static_cast<std::int64_t>(bytes);
+  }
+
+  /// Writes what is due; what the pty does not take now is lost, as on a line without flow
+  /// control.
+  void Flush() {
+    const double now = Now_s();
+    std::string written;
+    while (!outbox.empty() && (master_fd < 0 || outbox.front().due_s <= now)) {
+      const std::string bytes = master_fd < 0 ? outbox.front().bytes : Mangle(outbox.front().bytes);
+      const std::size_t done = master_fd < 0 ? 0 : WriteSome(bytes);
+      written.append(bytes, 0, done);
+      Drop(bytes.size() - done);
+      outbox_charge -= OutboxCharge(outbox.front().bytes);
+      outbox.pop_front();
+    }
+    counters.bytes_to_host += static_cast<std::int64_t>(written.size());
+    Log({now, false, std::move(written)});
+  }
+  /// Writes as much of `bytes` as the pty takes without blocking; returns how much.
+  std::size_t WriteSome(const std::string& bytes) {
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::write(master_fd, bytes.data() + done, bytes.size() - done);
+      if (n > 0) {
+        done += static_cast<std::size_t>(n);
+      } else if (n < 0 && errno == EINTR) {
+        continue;
+      } else {
+        break;  // full (EAGAIN) or gone
       }
     }
+    return done;
+  }
+
+  // ---- host → base ----
+  /// Reads at most kB12ReadPerTurnBytes and executes the commands completed.
+  void Receive() {
+    if (master_fd < 0) return;
+    std::array<char, kB12ReadPerTurnBytes> buffer{};
+    ssize_t n = 0;
+    do {
+      n = ::read(master_fd, buffer.data(), buffer.size());
+    } while (n < 0 && errno == EINTR);
+    if (n <= 0) return;
+    const double read_s = Now_s();
+    std::string bytes(buffer.data(), static_cast<std::size_t>(n));
+    counters.bytes_from_host += n;
+    for (char c : bytes) {
+      if (c == '\r' || c == '\n') {
+        if (!command.empty()) Execute(command);
+        command.clear();
+      } else if (command.size() < kB12MaxCommandLength) {
+        command.push_back(c);
+      }
+    }
+    Log({read_s, true, std::move(bytes)});
   }
 
   double CountsPerRad() const {
@@ -279,6 +517,7 @@ struct B12Emulator::Impl {
   double CountsPerM() const { return options.config.translate_counts_per_m; }
 
   void Execute(const std::string& line) {
+    ++counters.commands;
     if (!half_duplex) SendLine(line);
     std::string mnemonic = line.substr(0, 2);
     for (char& c : mnemonic) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
@@ -299,7 +538,7 @@ struct B12Emulator::Impl {
     }
     if (ok && *bits > 0 && !argument) ok = false;
     if (!ok) {
-      ++rejected;
+      ++counters.rejected_commands;
       Send("*");
       return;
     }
@@ -339,13 +578,13 @@ struct B12Emulator::Impl {
       world.RunRotate(world.rotate_velocity_limit_radps());
     else if (m == "TH") {
       world.HaltTranslate();
-      halts.push_back({Now_s(), m});
+      Halted(Now_s(), m);
     } else if (m == "RH") {
       world.HaltRotate();
-      halts.push_back({Now_s(), m});
+      Halted(Now_s(), m);
     } else if (m == "KI") {
       world.Halt();
-      halts.push_back({Now_s(), m});
+      Halted(Now_s(), m);
     } else if (m == "TW")
       SendLine(Hex("TW", TranslateCounts(), 8));
     else if (m == "RW")
@@ -371,6 +610,11 @@ struct B12Emulator::Impl {
       watchdog_armed = arg != 0;
     }
     // Everything else the base knows (JD, BE, LP, …) is accepted and has no effect here.
+  }
+
+  void Halted(double time_s, const std::string& cause) {
+    PushBounded(halts, B12HaltEvent{time_s, cause});
+    ++counters.halts;
   }
 
   std::uint32_t TranslateCounts() const {
@@ -453,8 +697,9 @@ struct B12Emulator::Impl {
       if (watchdog_armed && now_s > last_watchdog_s + watchdog_period_s) {
         world.Halt();
         watchdog_armed = false;
-        watchdog_firings.push_back(now_s);
-        halts.push_back({now_s, "WD"});
+        PushBounded(watchdog_firings, now_s);
+        ++counters.watchdog_firings;
+        Halted(now_s, "WD");
         SendLine("%WDT motors stopped");
       }
       if (report_period_s > 0.0 && report_mask != 0 && now_s >= next_report_s) {
@@ -494,25 +739,25 @@ struct B12Emulator::Impl {
   int slave_fd = -1;
   std::string slave_name;
 
+  std::optional<struct stat> link_made;  ///< the link OpenPty made, while it is there
+
   mutable std::mutex mutex;
-  std::vector<B12LogEntry> log;
-  struct Pending {
-    double due_s;
-    std::string bytes;
-  };
+  std::deque<B12LogEntry> log;
+  std::size_t log_charge = 0;  ///< LogCharge of the entries in log
   std::deque<Pending> outbox;
+  std::size_t outbox_charge = 0;  ///< OutboxCharge of the chunks in outbox
+  B12LineCounters counters;
   std::string command;
   bool half_duplex = false;
-  int rejected = 0;
   std::uint32_t report_mask = 0;
   double report_period_s = 0.0;
   double next_report_s = 0.0;
   bool watchdog_armed = false;
   double watchdog_period_s = 0.0;
   double last_watchdog_s = -1.0;
-  std::vector<double> watchdog_firings;
-  std::vector<B12HaltEvent> halts;
-  std::vector<double> line_cuts;
+  std::deque<double> watchdog_firings;
+  std::deque<B12HaltEvent> halts;
+  std::deque<double> line_cuts;
   std::mt19937_64 rng;
   std::optional<double> line_down_since_s;  ///< set while a scheduled cut holds the line down
   std::uint8_t latched_bumps = 0;
@@ -563,19 +808,24 @@ void B12Emulator::SetFaults(const B12FaultOptions& faults) {
 
 std::vector<B12HaltEvent> B12Emulator::halts() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->halts;
+  return {impl_->halts.begin(), impl_->halts.end()};
 }
 
 std::vector<double> B12Emulator::line_cuts_s() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->line_cuts;
+  return {impl_->line_cuts.begin(), impl_->line_cuts.end()};
 }
 
 std::chrono::steady_clock::time_point B12Emulator::start_time() const { return impl_->start; }
 
 std::vector<B12LogEntry> B12Emulator::log() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->log;
+  return {impl_->log.begin(), impl_->log.end()};
+}
+
+B12LineCounters B12Emulator::counters() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->counters;
 }
 
 std::string B12Emulator::host_bytes() const {
@@ -587,14 +837,14 @@ std::string B12Emulator::host_bytes() const {
   return out;
 }
 
-int B12Emulator::rejected_commands() const {
+std::int64_t B12Emulator::rejected_commands() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->rejected;
+  return impl_->counters.rejected_commands;
 }
 
 std::vector<double> B12Emulator::watchdog_firings_s() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->watchdog_firings;
+  return {impl_->watchdog_firings.begin(), impl_->watchdog_firings.end()};
 }
 
 double B12Emulator::last_watchdog_refresh_s() const {

@@ -57,13 +57,21 @@ void AddB12EmulatorCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);    ///< robot/cli_run.cc
 void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli_suite.cc, docs/suite.md)
 
+/// The --help text of every --out output folder (docs/cli.md, "Output guarantees").
+inline constexpr const char* kOutFolderHelp =
+    "Output folder, written whole or not at all; replaces an earlier fbn result whole, refuses a "
+    "folder holding other files";
+
 /// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
 std::pair<int, int> ParseSize(const std::string& text, const std::string& what);
 
 /// Command-line overrides of a scene's camera and noise, shared by the commands that render.
+/// LoadSceneWithOverrides() checks them as a scene file's values are checked: the resolution one
+/// of sim::kSupportedResolutions, the seed a whole number in [0, 2^64 − 1] (as text, so "-1"
+/// cannot wrap), the noise in [0, sim::kMaxImageSigma].
 struct SceneOverrides {
-  std::string resolution;  ///< "WxH"; empty keeps the scene's
-  std::optional<std::uint64_t> seed;
+  std::optional<std::string> resolution;  ///< "WxH"; absent keeps the scene's
+  std::optional<std::string> seed;        ///< absent keeps the scene's noise.seed
   std::optional<double> image_sigma;
   /// Registers --resolution, --seed and --noise on `command`.
   void AddOptions(CLI::App& command);

@@ -1,4 +1,7 @@
 // fbn b12-emulator: a simulated RWI B12 on a pseudo-terminal, for the B12 driver to talk to.
+#include <signal.h>
+
+#include <array>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -24,6 +27,33 @@ std::atomic<bool> g_stop{false};
 
 extern "C" void StopOnSignal(int) { g_stop = true; }
 
+/// SIGINT, SIGTERM and SIGHUP (its terminal closed) set g_stop while this lives, overriding
+/// fbn's process-wide handlers, which it puts back: the emulator stops cooperatively and removes
+/// its link.
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction action {};
+    action.sa_handler = StopOnSignal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = 0;  // no SA_RESTART: a blocking call returns at once with EINTR
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      ::sigaction(kSignals[i], &action, &previous_[i]);
+    }
+  }
+  ~StopSignals() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      ::sigaction(kSignals[i], &previous_[i], nullptr);
+    }
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  static constexpr std::array<int, 3> kSignals = {SIGINT, SIGTERM, SIGHUP};
+  std::array<struct sigaction, kSignals.size()> previous_{};
+};
+
 void RunEmulator(const EmulatorArgs& args) {
   if (args.link.empty()) throw InputError("--link must name a path for the pty symlink");
   if (const std::string problems = ValidateB12FaultOptions(args.faults); !problems.empty()) {
@@ -47,15 +77,25 @@ void RunEmulator(const EmulatorArgs& args) {
   }
   options.link_path = args.link;
   options.faults = args.faults;
-  B12Emulator emulator(scene, options);
-  std::signal(SIGINT, StopOnSignal);
-  std::signal(SIGTERM, StopOnSignal);
-  std::printf("b12-emulator: %s -> %s, scene %s; SIGINT or SIGTERM stops it\n", args.link.c_str(),
-              emulator.slave_path().c_str(), scene.name.c_str());
+  const StopSignals signals;  // before the link exists, so a signal never strands it
+  std::unique_ptr<B12Emulator> emulator;
+  try {
+    emulator = std::make_unique<B12Emulator>(scene, options);
+  } catch (const B12LinkError& e) {
+    throw InputError(std::string("b12-emulator ") + e.what());
+  }
+  std::printf("b12-emulator: %s -> %s, scene %s; SIGINT, SIGTERM or SIGHUP stops it\n",
+              args.link.c_str(), emulator->slave_path().c_str(), scene.name.c_str());
   std::fflush(stdout);
-  emulator.Run(g_stop);
-  std::printf("b12-emulator: stopped, %zu watchdog firings, %d rejected commands\n",
-              emulator.watchdog_firings_s().size(), emulator.rejected_commands());
+  emulator->Run(g_stop);
+  const B12LineCounters c = emulator->counters();
+  emulator.reset();  // closes the pty, removes the link
+  std::printf(
+      "b12-emulator: stopped; %lld commands (%lld rejected), %lld bytes in, %lld out, %lld "
+      "dropped, %lld watchdog firings\n",
+      static_cast<long long>(c.commands), static_cast<long long>(c.rejected_commands),
+      static_cast<long long>(c.bytes_from_host), static_cast<long long>(c.bytes_to_host),
+      static_cast<long long>(c.bytes_to_host_dropped), static_cast<long long>(c.watchdog_firings));
 }
 
 }  // namespace
@@ -66,8 +106,9 @@ void AddB12EmulatorCommand(CLI::App& app) {
       "b12-emulator", "Emulate an RWI B12 base on a pseudo-terminal, driving the simulator");
   cmd->footer(
       "Opens a pty, links --link to its slave and speaks the B12 command language on it "
-      "(docs/b12.md), moving a simulated B12 in wall-clock time. Runs until SIGINT/SIGTERM; the "
-      "link is removed on exit.\n"
+      "(docs/b12.md), moving a simulated B12 in wall-clock time. Runs until SIGINT/SIGTERM/SIGHUP; "
+      "the link is removed on exit. --link must be absent or a stale link of a stopped emulator: "
+      "anything else there is left untouched and refused (exit 2).\n"
       "Exit status: 0 success, 2 bad input, 1 internal failure.");
   cmd->add_option("--link", args->link, "Path of the symlink to the pty slave, e.g. /tmp/b12")
       ->required();

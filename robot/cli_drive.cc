@@ -103,7 +103,11 @@ void Drive(const DriveArgs& args) {
   if ((kind != "sim" && kind != "b12") || target.empty()) {
     throw InputError("--robot " + args.robot + ": expected sim:SCENE_FILE or b12:DEVICE");
   }
-  if (!(args.step_timeout_s > 0.0)) throw InputError("--step-timeout must be positive seconds");
+  if (!(args.step_timeout_s > 0.0 && args.step_timeout_s <= kMaxStepTimeout_s)) {
+    throw InputError("--step-timeout: expected seconds in (0, " +
+                     std::to_string(static_cast<int>(kMaxStepTimeout_s)) + "], found " +
+                     std::to_string(args.step_timeout_s));
+  }
   const std::vector<sim::MotionStep> steps = ParseMotionOption(args.script, "script");
   if (kind == "sim") {
     DriveSim(args, target, steps);
@@ -132,7 +136,8 @@ void AddDriveCommand(CLI::App& app) {
                   "Motion script, e.g. \"translate 1.0; rotate 90deg; wait 1s; halt\"")
       ->required();
   cmd->add_option("--step-timeout", args->step_timeout_s,
-                  "Seconds a translate, rotate or halt may take")
+                  "Seconds a translate, rotate or halt may take, at most " +
+                      std::to_string(static_cast<int>(kMaxStepTimeout_s)))
       ->capture_default_str();
   cmd->add_option("--b12-config", args->b12_config,
                   "B12 calibration file (robot/b12.yaml; default: built-in values)");

@@ -19,6 +19,7 @@
 #include "nav/flow_color.h"
 #include "nav/flow_io.h"
 #include "nav/flow_prior.h"
+#include "nav/input_file.h"
 #include "nav/opencv_flow.h"
 #include "robot/artifacts.h"
 #include "robot/cli.h"
@@ -34,18 +35,26 @@ namespace fs = std::filesystem;
 constexpr double kDepthPictureMax_m = 5.0;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
+/// An input image as 8-bit grey: an accepted format of nav/input_file.h, at most
+/// nav::kMaxFlowPixels (checked from its header before it is decoded).
 cv::Mat ReadGrey(const std::string& path) {
-  if (!fs::exists(path)) throw InputError(path + ": no such file");
-  const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (image.empty()) throw InputError(path + ": not an image OpenCV can read");
-  return image;
+  try {
+    return nav::ReadImageFile(path, nav::kMaxFlowPixels, cv::IMREAD_GRAYSCALE);
+  } catch (const nav::InputFileError& e) {
+    throw InputError(e.what());
+  }
 }
 
+/// A JSON input file (a regular file of at most nav::kMaxTextFileBytes).
 nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": no such file");
+  std::string text;
   try {
-    return nlohmann::json::parse(in);
+    text = nav::ReadInputFile(path, nav::kMaxTextFileBytes);
+  } catch (const nav::InputFileError& e) {
+    throw InputError(e.what());
+  }
+  try {
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": not valid JSON: " + e.what());
   }
@@ -142,14 +151,17 @@ void Flow(const FlowArgs& a) {
     }
     prior = FloorPrior(a.camera, a.motion_json, i1, a.image1);
   }
+  OutputFile out(a.out);
   const cv::Mat flow =
       RunFlow(*estimator, i1, a.image1, i2, a.image2, use_prior ? &prior : nullptr);
-  nav::WriteFlo(a.out, flow);
+  out.Commit(nav::EncodeFlo(flow));
   std::printf("%s flow %s -> %s (%dx%d, %s) written to %s\n", estimator->name().c_str(),
               a.image1.c_str(), a.image2.c_str(), flow.cols, flow.rows,
               use_prior ? "floor prior" : "no prior", a.out.c_str());
 }
 
+/// A .flo input (nav::ReadFlo: a regular file whose size matches its header, at most
+/// nav::kMaxFlowPixels).
 cv::Mat ReadFloInput(const std::string& path) {
   try {
     return nav::ReadFlo(path);
@@ -194,16 +206,16 @@ void Depth(const DepthArgs& a) {
   const nav::PinholeCamera camera = CameraFromJson(pose, pose_path);
   const Eigen::Isometry3d X_C2C1 = PoseFromJson(ReadJson(motion_path), "X_C2C1", motion_path);
   const cv::Mat prior = FloorPrior(pose_path, motion_path, i1, image1_path);
+  OutputDir out(a.out);
   const cv::Mat flow =
       RunFlow(*estimator, i1, image1_path, i2, image2_path, a.method == "fbn" ? &prior : nullptr);
   const nav::DepthMap depth = nav::DepthFromFlow(flow, i1, camera, X_C2C1);
-  OutputDir out(a.out);
-  sim::WriteDepthPng(out.File("depth_mm.png"), depth.depth_m);
-  WriteImage(out.File("depth_m.tiff"), depth.depth_m);
-  WriteImage(out.File("confidence.tiff"), depth.confidence);
-  WriteImage(out.File("depth.png"), DepthPicture(depth.depth_m));
-  nav::WriteFlo(out.File("flow.flo"), flow);
-  WriteImage(out.File("flow.png"), nav::FlowToColor(flow));
+  WriteImage(out, "depth_mm.png", sim::DepthToMillimetres(depth.depth_m));
+  WriteImage(out, "depth_m.tiff", depth.depth_m);
+  WriteImage(out, "confidence.tiff", depth.confidence);
+  WriteImage(out, "depth.png", DepthPicture(depth.depth_m));
+  out.Write("flow.flo", nav::EncodeFlo(flow));
+  WriteImage(out, "flow.png", nav::FlowToColor(flow));
   out.Commit();
   const int valid = cv::countNonZero(depth.depth_m != nav::kInvalidDepth_m);
   std::printf("depth of %s (%s flow, baseline %.4f m): %d of %d pixels valid, written to %s\n",
@@ -224,7 +236,9 @@ void AddFlowCommands(CLI::App& app) {
       "farneback) take no prior.\nExit status: 0 success, 2 bad input, 1 internal failure.");
   cmd->add_option("image1", flow->image1, "First image")->required();
   cmd->add_option("image2", flow->image2, "Second image")->required();
-  cmd->add_option("--out", flow->out, "Output flow file (.flo, Middlebury)")->required();
+  cmd->add_option("--out", flow->out,
+                  "Output flow file (.flo, Middlebury), written whole or not at all")
+      ->required();
   cmd->add_option("--method", flow->method, "fbn (default), dis-fast, dis-medium or farneback");
   cmd->add_flag("--no-prior", flow->no_prior, "fbn: start from zero flow, not the floor prior");
   cmd->add_option("--motion-json", flow->motion_json, "motion.json with X_C2C1 (for the prior)");
@@ -250,7 +264,7 @@ void AddFlowCommands(CLI::App& app) {
       "eigenvalue), depth.png (picture, black = invalid), flow.flo and flow.png.\n"
       "Exit status: 0 success, 2 bad input (nothing is written), 1 internal failure.");
   dcmd->add_option("pair", depth->pair, "Folder of a rendered pair")->required();
-  dcmd->add_option("--out", depth->out, "Output folder (written whole or not at all)")->required();
+  dcmd->add_option("--out", depth->out, kOutFolderHelp)->required();
   dcmd->add_option("--method", depth->method, "fbn (default), dis-fast, dis-medium or farneback");
   dcmd->callback([depth] { Depth(*depth); });
 }

@@ -99,7 +99,7 @@ void Plan(const PlanArgs& args) {
   const double time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
-  WriteJson(out.File("path.json"),
+  WriteJson(out, "path.json",
             {{"status", std::string(nav::StatusName(result.status))},
              {"planner", std::string(planner->name())},
              {"map", args.map},
@@ -123,7 +123,7 @@ void Plan(const PlanArgs& args) {
   cv::Mat field = Upscaled(
       ends_ok && args.planner == "df" ? CurrentFieldPicture(rho, start, goal) : base, scale);
   DrawCells(field, result.field_points, scale, cv::Scalar(255, 160, 0), 1);
-  WriteImage(out.File("field.png"), field);
+  WriteImage(out, "field.png", field);
 
   cv::Mat path = Upscaled(base, scale);
   DrawCells(path, result.field_points, scale, cv::Scalar(255, 160, 0), 1);
@@ -134,7 +134,7 @@ void Plan(const PlanArgs& args) {
   cv::circle(path, Centre(start, scale), std::max(3, scale), cv::Scalar(0, 200, 0), 2);
   cv::drawMarker(path, Centre(goal, scale), cv::Scalar(0, 0, 255), cv::MARKER_CROSS,
                  std::max(8, 3 * scale), 2);
-  WriteImage(out.File("path.png"), path);
+  WriteImage(out, "path.png", path);
   out.Commit();
   std::printf("%s: %s, length %.2f cells, %zu turning points, %.2f ms, into %s\n",
               std::string(planner->name()).c_str(),
@@ -159,7 +159,7 @@ void AddPlanCommand(CLI::App& app) {
   cmd->add_option("--start", args->start, "Start cell X,Y (column,row)")->required();
   cmd->add_option("--goal", args->goal, "Goal cell X,Y (column,row)")->required();
   cmd->add_option("--planner", args->planner, "df (default), potential, harmonic or astar");
-  cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
+  cmd->add_option("--out", args->out, kOutFolderHelp)->required();
   cmd->callback([args] { Plan(*args); });
 }
 

@@ -12,6 +12,7 @@
 #include "robot/artifacts.h"
 #include "robot/cli.h"
 #include "robot/output_dir.h"
+#include "robot/whole_number.h"
 #include "sim/camera_mount.h"
 #include "sim/ground_truth.h"
 #include "sim/motion_script.h"
@@ -25,6 +26,7 @@ struct RenderArgs {
   std::string scene;
   std::string out;
   std::string motion;
+  bool motion_given = false;  ///< --motion was on the command line (even as "")
   SceneOverrides overrides;
 };
 
@@ -70,7 +72,7 @@ sim::RenderedFrame RenderNow(sim::Renderer& renderer, const sim::World& world,
 void Render(const RenderArgs& args) {
   const sim::Scene scene = LoadSceneWithOverrides(args.scene, args.overrides);
   std::vector<sim::MotionStep> steps;
-  if (!args.motion.empty()) steps = ParseMotionOption(args.motion, "--motion");
+  if (args.motion_given) steps = ParseMotionOption(args.motion, "--motion");
   OutputDir out(args.out);
 
   sim::World world(scene);
@@ -80,7 +82,7 @@ void Render(const RenderArgs& args) {
   const sim::RenderedFrame before = RenderNow(renderer, world, seed0);
 
   if (steps.empty()) {
-    WriteFrame(out.File("."), before, camera, InfoOf(world, seed0));
+    WriteFrame(out, "", before, camera, InfoOf(world, seed0));
     out.Commit();
     std::printf("rendered %s (%dx%d, %s) into %s\n", scene.name.c_str(), camera.width_px(),
                 camera.height_px(), renderer.gl_renderer().c_str(), out.target().c_str());
@@ -91,15 +93,15 @@ void Render(const RenderArgs& args) {
   const std::vector<sim::MotionStepResult> results = sim::RunMotionScript(world, steps);
   const std::uint64_t seed1 = FrameNoiseSeed(scene.noise.seed, 1);
   const sim::RenderedFrame after = RenderNow(renderer, world, seed1);
-  WriteFrame(out.File("before"), before, camera, info0);
-  WriteFrame(out.File("after"), after, camera, InfoOf(world, seed1));
+  WriteFrame(out, "before", before, camera, info0);
+  WriteFrame(out, "after", after, camera, InfoOf(world, seed1));
 
   const cv::Mat flow = sim::FlowFromDepth(before.depth_m, camera, before.X_WC, after.X_WC);
   const cv::Mat occluded =
       sim::OcclusionMask(flow, before.depth_m, after.depth_m, camera, before.X_WC, after.X_WC);
-  nav::WriteFlo(out.File("flow_gt.flo"), flow);
-  WriteImage(out.File("flow_gt.png"), nav::FlowToColor(flow));
-  WriteImage(out.File("occlusion.png"), occluded);
+  out.Write("flow_gt.flo", nav::EncodeFlo(flow));
+  WriteImage(out, "flow_gt.png", nav::FlowToColor(flow));
+  WriteImage(out, "occlusion.png", occluded);
 
   // The motion between the views as the navigation core sees it: X₂ = R·X₁ + T.
   const Eigen::Isometry3d X_C2C1 = after.X_WC.inverse() * before.X_WC;
@@ -118,7 +120,7 @@ void Render(const RenderArgs& args) {
     }
     step_json.push_back(j);
   }
-  WriteJson(out.File("motion.json"),
+  WriteJson(out, "motion.json",
             {{"script", args.motion},
              {"steps", step_json},
              {"completed", results.size() == steps.size() && !bumped},
@@ -135,27 +137,46 @@ void Render(const RenderArgs& args) {
 
 void SceneOverrides::AddOptions(CLI::App& command) {
   command.add_option("--resolution", resolution,
-                     "Camera image size WIDTHxHEIGHT (default: the scene's, e.g. 320x240)");
-  command.add_option("--seed", seed, "Noise seed (default: the scene's noise.seed)");
+                     "Camera image size WIDTHxHEIGHT, one of " + sim::SupportedResolutionsText() +
+                         " (default: the scene's)");
+  command.add_option("--seed", seed,
+                     "Noise seed, a whole number in [0, 2^64 - 1] (default: the scene's "
+                     "noise.seed)");
   command.add_option("--noise", image_sigma,
-                     "Image noise sigma in grey levels (default: the scene's; 0 = noise-free)");
+                     "Image noise sigma in grey levels, 0 to 255 (default: the scene's; 0 = "
+                     "noise-free)");
 }
 
 sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides& overrides) {
-  sim::Scene scene = sim::LoadScene(file);
-  if (!overrides.resolution.empty()) {
-    const auto [w, h] = ParseSize(overrides.resolution, "--resolution");
-    scene.camera.width_px = w;
-    scene.camera.height_px = h;
-  }
-  if (overrides.seed) scene.noise.seed = *overrides.seed;
-  if (overrides.image_sigma) {
-    if (!(*overrides.image_sigma >= 0.0) || !std::isfinite(*overrides.image_sigma)) {
-      throw InputError("--noise: expected a non-negative number of grey levels, found " +
-                       std::to_string(*overrides.image_sigma));
+  std::optional<std::pair<int, int>> size;
+  if (overrides.resolution) {
+    size = ParseSize(*overrides.resolution, "--resolution");
+    if (!sim::IsSupportedResolution(size->first, size->second)) {
+      throw InputError("--resolution: expected one of " + sim::SupportedResolutionsText() +
+                       " (the sizes a scene file allows), found '" + *overrides.resolution + "'");
     }
-    scene.noise.image_sigma = *overrides.image_sigma;
   }
+  std::optional<std::uint64_t> seed;
+  if (overrides.seed) {
+    seed = ParseWholeNumber<std::uint64_t>(*overrides.seed);
+    if (!seed) {
+      throw InputError("--seed: expected a whole number in [0, 2^64 - 1], found '" +
+                       *overrides.seed + "'");
+    }
+  }
+  if (overrides.image_sigma &&
+      !(*overrides.image_sigma >= 0.0 && *overrides.image_sigma <= sim::kMaxImageSigma)) {
+    throw InputError("--noise: expected a number of grey levels in [0, " +
+                     std::to_string(static_cast<int>(sim::kMaxImageSigma)) + "], found " +
+                     std::to_string(*overrides.image_sigma));
+  }
+  sim::Scene scene = sim::LoadScene(file);
+  if (size) {
+    scene.camera.width_px = size->first;
+    scene.camera.height_px = size->second;
+  }
+  if (seed) scene.noise.seed = *seed;
+  if (overrides.image_sigma) scene.noise.image_sigma = *overrides.image_sigma;
   return scene;
 }
 
@@ -180,12 +201,17 @@ void AddRenderCommand(CLI::App& app) {
       "(exact flow before -> after, Middlebury), flow_gt.png, occlusion.png and motion.json.\n"
       "Exit status: 0 success, 2 bad input (nothing is written), 1 internal failure.");
   cmd->add_option("scene", args->scene, "Scene YAML file")->required();
-  cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
-  cmd->add_option("--motion", args->motion,
-                  "Motion script between the two frames, e.g. \"rotate -90deg; translate 0.05; "
-                  "rotate 90deg\" (translate in m, cm or mm; rotate in deg or rad, CCW positive)");
+  cmd->add_option("--out", args->out, kOutFolderHelp)->required();
+  CLI::Option* motion =
+      cmd->add_option("--motion", args->motion,
+                      "Motion script between the two frames, e.g. \"rotate -90deg; translate "
+                      "0.05; rotate 90deg\" (translate in m, cm or mm; rotate in deg or rad, CCW "
+                      "positive)");
   args->overrides.AddOptions(*cmd);
-  cmd->callback([args] { Render(*args); });
+  cmd->callback([args, motion] {
+    args->motion_given = motion->count() > 0;
+    Render(*args);
+  });
 }
 
 }  // namespace fbn::robot

@@ -80,7 +80,7 @@ void AddRunCommand(CLI::App& app) {
       "(nothing is written), 1 internal failure.");
   cmd->add_option("scene", args->scene, "Scene file (.yaml)")->required();
   cmd->add_option("--planner", args->planner, "df (default), potential, harmonic or astar");
-  cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
+  cmd->add_option("--out", args->out, kOutFolderHelp)->required();
   cmd->add_flag("--quiet", args->quiet, "Print nothing but errors");
   cmd->add_flag("--no-panels", args->no_panels, "Skip the per-cycle panel pictures");
   cmd->add_option("--obstacle-map", args->obstacle_map,

@@ -66,8 +66,8 @@ void Simulate(const SimulateArgs& args) {
   std::vector<std::string> captions;
   std::vector<Eigen::Vector2d> truth_W;
   std::vector<Eigen::Vector2d> odometry_W;
-  std::ofstream csv(out.File("trajectory.csv"));
-  csv << "step,time_s,gt_x_m,gt_y_m,gt_yaw_rad,odom_x_m,odom_y_m,odom_yaw_rad,bump_mask\n";
+  std::string csv =
+      "step,time_s,gt_x_m,gt_y_m,gt_yaw_rad,odom_x_m,odom_y_m,odom_yaw_rad,bump_mask\n";
   nlohmann::json step_json = nlohmann::json::array();
 
   auto record = [&](int index, const std::string& caption) {
@@ -78,7 +78,7 @@ void Simulate(const SimulateArgs& args) {
     char folder[32];
     std::snprintf(folder, sizeof folder, "frames/%02d", index);
     WriteFrame(
-        out.File(folder), frame, camera,
+        out, folder, frame, camera,
         {world.ground_truth_pose(), world.odometry_pose(), world.X_WB(), world.time_s(), seed});
     images.push_back(frame.image);
     captions.push_back(caption);
@@ -90,7 +90,7 @@ void Simulate(const SimulateArgs& args) {
     std::snprintf(line, sizeof line, "%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%u\n", index,
                   world.time_s(), gt.x_m, gt.y_m, gt.yaw_rad, odo.x_m, odo.y_m, odo.yaw_rad,
                   static_cast<unsigned>(world.bump_mask()));
-    csv << line;
+    csv += line;
   };
 
   record(0, "00 start");
@@ -123,19 +123,18 @@ void Simulate(const SimulateArgs& args) {
                         {"odometry_W", Pose2Json(r.odometry_pose_W)}};
     step_json.push_back(j);
   });
-  csv.close();
-  if (!csv) throw std::runtime_error("trajectory.csv: write failed");
+  WriteText(out, "trajectory.csv", csv);
 
   const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
-  WriteImage(out.File("topdown.png"),
+  WriteImage(out, "topdown.png",
              DrawTopDown(scene, grid,
                          {{truth_W, kGroundTruthColour, "ground truth", kGroundTruthWidth_px},
                           {odometry_W, kOdometryColour, "odometry", kOdometryWidth_px}},
                          kTopDownPixelsPerMetre));
-  WriteImage(out.File("contact_sheet.png"), ContactSheet(images, captions, kContactSheetColumns));
+  WriteImage(out, "contact_sheet.png", ContactSheet(images, captions, kContactSheetColumns));
   const sim::Pose2 gt = world.ground_truth_pose();
   const sim::Pose2 odo = world.odometry_pose();
-  WriteJson(out.File("summary.json"),
+  WriteJson(out, "summary.json",
             {{"scene", scene.name},
              {"script", args.script},
              {"steps", step_json},
@@ -168,7 +167,7 @@ void AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--script", args->script,
                   "Motion script, e.g. \"translate 1.0; rotate 90deg; translate 0.5\"")
       ->required();
-  cmd->add_option("--out", args->out, "Output folder (written whole or not at all)")->required();
+  cmd->add_option("--out", args->out, kOutFolderHelp)->required();
   args->overrides.AddOptions(*cmd);
   cmd->callback([args] { Simulate(*args); });
 }

@@ -1,16 +1,20 @@
 // fbn suite: scenes × planners through `fbn run` in parallel processes, checked against each
 // scene's expectations (docs/suite.md).
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -33,6 +37,8 @@ using Clock = std::chrono::steady_clock;
 constexpr int kExitExpectationsUnmet = 1;
 // Stopped by signal S: exit status kExitSignalBase + S, as shells report it.
 constexpr int kExitSignalBase = 128;
+// The folder of the suite's output where the runs' logs are kept while they run.
+constexpr const char* kLogFolder = ".logs";
 // Width of the progress bar on a terminal, in characters.
 constexpr int kBarWidth = 30;
 // How often the progress bar is redrawn while no run finishes.
@@ -117,17 +123,31 @@ std::vector<SceneEntry> LoadScenes(const std::vector<fs::path>& files) {
   return entries;
 }
 
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  if (!out.flush()) throw std::runtime_error(path.string() + ": cannot write");
+// Removes what a run killed by a signal may have left beside its folder `run_dir` (its staging
+// and lock: a SIGKILL gives it no time to remove them), so the suite's result holds none.
+void RemoveRunLeftovers(const fs::path& run_dir) {
+  const std::string prefix = "." + run_dir.filename().string() + ".";
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(run_dir.parent_path(), ec);
+       !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix + "partial-", 0) == 0 || name == prefix + "lock") {
+      RemoveTreeNow(it->path().c_str());
+    }
+  }
 }
 
-// Writes `text` to `path` whole or not at all (a temporary file beside it, then a rename).
-void WriteTextAtomically(const fs::path& path, const std::string& text) {
-  const fs::path temporary = path.string() + ".partial-" + std::to_string(getpid());
-  WriteText(temporary, text);
-  fs::rename(temporary, path);
+// Moves a finished run's logs from the suite's log folder into the run's own folder (made if
+// the run left none), where the report says they are.
+void FileRunLogs(const OutputDir& out, const SuiteRun& run, const Job& job) {
+  for (const auto& [log, name] :
+       {std::pair{job.stdout_file, "stdout.log"}, std::pair{job.stderr_file, "stderr.log"}}) {
+    const fs::path destination = out.File(run.out_dir / name);
+    if (std::rename(log.c_str(), destination.c_str()) != 0) {
+      throw OutputError(destination.string() +
+                        ": cannot move the run's log there: " + std::strerror(errno));
+    }
+  }
 }
 
 // Progress on stdout: on a terminal one line redrawn in place, otherwise one line per run.
@@ -258,9 +278,13 @@ void Suite(const SuiteArgs& args) {
     return;
   }
   OutputDir out(args.out);
+  std::optional<OutputFile> junit_out;
+  if (!args.junit.empty()) junit_out.emplace(args.junit);
   std::vector<Job> jobs;
-  for (const SuiteRun& run : runs) {
-    const fs::path dir = out.File(run.out_dir / "stderr.log").parent_path();
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const SuiteRun& run = runs[i];
+    const fs::path dir = out.staging_folder() / run.out_dir;
+    const fs::path logs = out.File(fs::path(kLogFolder) / std::to_string(i)).parent_path();
     std::vector<std::string> argv = {executable.string(), "run",       run.scene_file.string(),
                                      "--planner",         run.planner, "--out",
                                      dir.string(),        "--quiet"};
@@ -270,7 +294,8 @@ void Suite(const SuiteArgs& args) {
     }
     argv.push_back("--obstacle-map");
     argv.push_back(args.obstacle_map);
-    jobs.push_back({argv, dir / "stdout.log", dir / "stderr.log", args.timeout_s});
+    jobs.push_back({argv, logs / (std::to_string(i) + ".stdout.log"),
+                    logs / (std::to_string(i) + ".stderr.log"), args.timeout_s});
   }
 
   std::printf("fbn suite: %zu scene(s) x %zu planner(s)%s = %zu run(s)%s, %d at a time\n",
@@ -284,8 +309,10 @@ void Suite(const SuiteArgs& args) {
   events.on_start = [&](std::size_t) { progress.Started(); };
   events.on_tick = [&] { progress.Redraw(); };
   events.on_finish = [&](std::size_t i, const JobResult& result) {
-    CheckRun(*expectations[i], result, jobs[i].stdout_file.parent_path() / "metrics.json",
-             jobs[i].stderr_file, runs[i]);
+    const fs::path dir = out.staging_folder() / runs[i].out_dir;
+    if (WIFSIGNALED(result.wait_status)) RemoveRunLeftovers(dir);
+    FileRunLogs(out, runs[i], jobs[i]);
+    CheckRun(*expectations[i], result, dir / "metrics.json", dir / "stderr.log", runs[i]);
     progress.Finished(runs[i]);
   };
   events.stop = [] { return g_stop_signal != 0; };
@@ -300,34 +327,36 @@ void Suite(const SuiteArgs& args) {
   }
   progress.Done();
   const double total_time_s = Seconds(start);
+  RemoveTreeNow(out.File(kLogFolder).c_str());  // every log is in its run's folder now
 
   const std::string suite_name = args.shard.empty() ? "fbn suite" : "fbn suite " + args.shard;
   const std::string junit = JunitXml(runs, suite_name, total_time_s);
   std::string summary = "# " + suite_name + "\n\n" + SummaryMarkdown(runs);
   if (planners.size() > 1) {
     const std::string comparison = ComparisonMarkdown(runs, planners);
-    WriteText(out.File("comparison.md"), comparison);
+    WriteText(out, "comparison.md", comparison);
     summary += "\n## Planners compared\n\n" + comparison;
   }
   if (!seed_list.empty()) {
     const std::string by_seed = SeedsMarkdown(runs, planners);
-    WriteText(out.File("seeds.md"), by_seed);
+    WriteText(out, "seeds.md", by_seed);
     summary += "\n## Expectations met over the seeds\n\n" + by_seed;
   }
-  WriteText(out.File("summary.md"), summary);
-  WriteText(out.File("junit.xml"), junit);
+  WriteText(out, "summary.md", summary);
+  WriteText(out, "junit.xml", junit);
   const auto failed =
       std::count_if(runs.begin(), runs.end(), [](const SuiteRun& r) { return !r.ok(); });
-  WriteJson(out.File("suite.json"), {{"shard", args.shard.empty() ? "1/1" : args.shard},
-                                     {"planners", planners},
-                                     {"seeds", seed_list},
-                                     {"obstacle_map", args.obstacle_map},
-                                     {"jobs", args.jobs},
-                                     {"wall_time_s", total_time_s},
-                                     {"runs_failed", failed},
-                                     {"runs", RunsJson(runs)}});
+  WriteJson(out, "suite.json",
+            {{"shard", args.shard.empty() ? "1/1" : args.shard},
+             {"planners", planners},
+             {"seeds", seed_list},
+             {"obstacle_map", args.obstacle_map},
+             {"jobs", args.jobs},
+             {"wall_time_s", total_time_s},
+             {"runs_failed", failed},
+             {"runs", RunsJson(runs)}});
   out.Commit();
-  if (!args.junit.empty()) WriteTextAtomically(args.junit, junit);
+  if (junit_out) junit_out->Commit(junit);
 
   std::printf("\n%s\n", summary.c_str());
   std::printf("fbn suite: %zu of %zu run(s) met their expectations, %.1f s; into %s\n",
@@ -376,8 +405,7 @@ void AddSuiteCommand(CLI::App& app) {
                   "Noise seeds to run every scene with: S, A-B or comma-separated (default: each "
                   "scene's noise.seed)")
       ->allow_extra_args(false);
-  cmd->add_option("--out", args->out,
-                  "Output folder (written whole or not at all); required unless --list");
+  cmd->add_option("--out", args->out, std::string(kOutFolderHelp) + "; required unless --list");
   cmd->add_option("--obstacle-map", args->obstacle_map,
                   "checked (default) or basic: the map every run plans on (fbn run "
                   "--obstacle-map)");

@@ -1,10 +1,27 @@
 #include "robot/drive.h"
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 namespace fbn::robot {
 
 std::vector<DriveStepResult> DriveScript(
     Robot& robot, const std::vector<sim::MotionStep>& steps, const DriveOptions& options,
     const std::function<void(const DriveStepResult&)>& on_step) {
+  if (!(std::isfinite(options.step_timeout_s) && options.step_timeout_s > 0.0 &&
+        options.step_timeout_s <= kMaxStepTimeout_s)) {
+    throw std::invalid_argument("DriveScript: step_timeout_s must lie in (0, " +
+                                std::to_string(kMaxStepTimeout_s) + "], got " +
+                                std::to_string(options.step_timeout_s));
+  }
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const std::string problem = sim::MotionStepProblem(steps[i]);
+    if (!problem.empty()) {
+      throw std::invalid_argument("DriveScript: step " + std::to_string(i + 1) + ": expected " +
+                                  problem);
+    }
+  }
   std::vector<DriveStepResult> results;
   for (const sim::MotionStep& step : steps) {
     DriveStepResult r;

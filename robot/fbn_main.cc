@@ -5,10 +5,13 @@
 #include <CLI/CLI.hpp>
 
 #include "robot/cli.h"
+#include "robot/exit_cleanup.h"
+#include "robot/output_dir.h"
 #include "sim/scene.h"
 
 int main(int argc, char** argv) {
   using namespace fbn::robot;
+  InstallSignalCleanup();
   CLI::App app{
       "fbn — the Field Based Navigator testbed: a simulated B12 robot with a WAT-902A camera,\n"
       "scene files, rendering and ground truth.\n"
@@ -43,6 +46,9 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   } catch (const ExitStatus& e) {
     return e.status();
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "fbn: cannot write the output: %s\n", e.what());
+    return kExitInternal;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fbn: internal error: %s\n", e.what());
     return kExitInternal;

@@ -4,8 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <optional>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -297,8 +298,8 @@ std::string Cell(const nlohmann::json& v) {
   return Html(v.dump());
 }
 
-void WriteReport(const std::filesystem::path& path, const nlohmann::json& metrics) {
-  std::ofstream html(path);
+std::string ReportHtml(const nlohmann::json& metrics) {
+  std::ostringstream html;
   html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>fbn run: "
        << Html(metrics["scene"].get<std::string>()) << "</title>\n<style>\n"
        << "body{font-family:sans-serif;margin:1.5em;background:#fafafa;color:#222}\n"
@@ -358,8 +359,7 @@ void WriteReport(const std::filesystem::path& path, const nlohmann::json& metric
     html << "</tr></table></section>\n";
   }
   html << "</body></html>\n";
-  html.close();
-  if (!html) throw std::runtime_error(path.string() + ": write failed");
+  return html.str();
 }
 
 }  // namespace
@@ -435,12 +435,12 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
         for (const auto& [caption, image] : panels) {
           std::string file = caption;
           std::replace(file.begin(), file.end(), ' ', '_');
-          WriteImage(out.File(std::string(folder) + "/" + file + ".png"), image);
+          WriteImage(out, std::string(folder) + "/" + file + ".png", image);
           images.push_back(image);
           captions.push_back(caption);
         }
         const std::string sheet = std::string(folder) + "/panels.png";
-        WriteImage(out.File(sheet), ContactSheet(images, captions, kPanelColumns));
+        WriteImage(out, sheet, ContactSheet(images, captions, kPanelColumns));
         c["panels"] = sheet;
       }
     }
@@ -479,7 +479,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
                       static_cast<int>((grid.y_max_m - a.y()) * kTopDownPixelsPerMetre));
     cv::drawMarker(topdown, p, kAimColour, cv::MARKER_DIAMOND, 10, 2);
   }
-  WriteImage(out.File("topdown.png"), topdown);
+  WriteImage(out, "topdown.png", topdown);
 
   // The enclosure memory's obstacle cells against the ground truth, and whether the verdict
   // "enclosed" still holds on the supported cells alone (a no_path resting on false obstacles
@@ -502,7 +502,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
     enclosure_picture(MemoryCellRect(enclosure_picture, grid, enclosure, p_W,
                                      kTopDownPixelsPerMetre)) = kUnsupportedColour;
   }
-  WriteImage(out.File("enclosure.png"), enclosure_picture);
+  WriteImage(out, "enclosure.png", enclosure_picture);
   const nav::Pose2 last = robot.odometry_pose();
   const bool enclosed_on_supported =
       navigator.JudgeEnclosureOf(supported, {last.x_m, last.y_m}, scene.goal_W) ==
@@ -538,8 +538,8 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       {"final_odometry_W", Pose2Json(robot.odometry_pose())},
       {"cycle_metrics", cycles}};
   if (!result.status.ok()) metrics["fault"] = result.status.message;
-  WriteJson(out.File("metrics.json"), metrics);
-  WriteReport(out.File("report.html"), metrics);
+  WriteJson(out, "metrics.json", metrics);
+  WriteText(out, "report.html", ReportHtml(metrics));
   return metrics;
 }
 

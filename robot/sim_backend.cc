@@ -66,6 +66,11 @@ class SimRobot final : public Robot {
   }
   MotionResult Wait(double duration_s) override {
     MotionResult result;
+    if (!std::isfinite(duration_s)) {
+      result.outcome = MotionOutcome::kFault;
+      result.status = BadArgument("wait duration is not finite");
+      return result;
+    }
     const double end_s = world_.time_s() + std::max(0.0, duration_s);
     while (world_.time_s() + 0.5 * world_.step_s() < end_s) {
       if (const std::optional<sim::BumpEvent> bump = world_.Step()) {

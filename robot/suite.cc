@@ -2,13 +2,12 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -20,8 +19,7 @@
 #include <thread>
 
 #include "robot/cli.h"
-
-extern char** environ;
+#include "robot/whole_number.h"
 
 namespace fbn::robot {
 namespace fs = std::filesystem;
@@ -41,15 +39,6 @@ std::string Format(const char* format, double value) {
 }
 
 std::string Quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
-
-template <typename T>
-std::optional<T> ParseWholeNumber(std::string_view text) {
-  T value = 0;
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
-  return value;
-}
 
 using IsType = bool (nlohmann::json::*)() const noexcept;
 
@@ -139,24 +128,70 @@ std::string FirstLine(const fs::path& file) {
   return {};
 }
 
+/// In the child between fork() and exec(): only async-signal-safe calls. Dies with the suite
+/// (PR_SET_PDEATHSIG), so a suite killed by SIGKILL leaves no run behind; reports a failure to
+/// start through `error_fd` (errno, then _exit).
+[[noreturn]] void StartChild(const Job& job, char* const* argv, const sigset_t& old_mask,
+                             pid_t parent, int error_fd) {
+  struct sigaction default_action {};
+  default_action.sa_handler = SIG_DFL;
+  for (const int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaction(s, &default_action, nullptr);
+  sigprocmask(SIG_SETMASK, &old_mask, nullptr);
+  int error = 0;
+  if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || getppid() != parent) error = ECHILD;
+  const int in = open("/dev/null", O_RDONLY);
+  const int out = open(job.stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int err = open(job.stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (error == 0 && (in < 0 || out < 0 || err < 0)) error = errno;
+  if (error == 0 && (dup2(in, STDIN_FILENO) < 0 || dup2(out, STDOUT_FILENO) < 0 ||
+                     dup2(err, STDERR_FILENO) < 0)) {
+    error = errno;
+  }
+  if (error == 0) {
+    execv(argv[0], argv);
+    error = errno;
+  }
+  while (write(error_fd, &error, sizeof error) < 0 && errno == EINTR) {
+  }
+  _exit(127);
+}
+
 pid_t Spawn(const Job& job) {
   if (job.argv.empty()) throw std::invalid_argument("RunJobs: a job without argv");
   std::vector<char*> argv;
   for (const std::string& arg : job.argv) argv.push_back(const_cast<char*>(arg.c_str()));
   argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, job.stdout_file.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, job.stderr_file.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
+  int error_pipe[2];
+  if (pipe2(error_pipe, O_CLOEXEC) != 0) {
+    throw std::runtime_error(std::string("RunJobs: pipe: ") + std::strerror(errno));
+  }
+  // No signal handler may run in the child before it has reset them (this process's handlers
+  // would clean this process's output).
+  sigset_t all;
+  sigset_t old_mask;
+  sigfillset(&all);
+  pthread_sigmask(SIG_SETMASK, &all, &old_mask);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid == 0) StartChild(job, argv.data(), old_mask, parent, error_pipe[1]);
+  const int fork_errno = errno;
+  pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+  close(error_pipe[1]);
+  if (pid < 0) {
+    close(error_pipe[0]);
+    throw std::runtime_error(job.argv[0] + ": cannot start: fork: " + std::strerror(fork_errno));
+  }
+  int child_errno = 0;
+  ssize_t n = 0;
+  while ((n = read(error_pipe[0], &child_errno, sizeof child_errno)) < 0 && errno == EINTR) {
+  }
+  close(error_pipe[0]);
+  if (n > 0) {
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
     throw std::runtime_error(job.argv[0] + ": cannot start (output to " + job.stderr_file.string() +
-                             "): " + std::strerror(rc));
+                             "): " + std::strerror(child_errno));
   }
   return pid;
 }
@@ -536,7 +571,8 @@ std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
     pid_t pid;
     std::size_t job;
     Clock::time_point start;
-    bool killed = false;  // for its timeout
+    bool killed = false;  // for its timeout: sent SIGTERM, then SIGKILL after its grace
+    Clock::time_point killed_at;
   };
   // Leaves no child behind when an exception ends the loop.
   struct Reaper {
@@ -563,7 +599,7 @@ std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
                         std::to_string(jobs.size() - next) + " not started");
     }
     while (next < jobs.size() && running.size() < static_cast<std::size_t>(max_parallel)) {
-      running.push_back({Spawn(jobs[next]), next, Clock::now()});
+      running.push_back({Spawn(jobs[next]), next, Clock::now(), false, {}});
       if (events.on_start) events.on_start(next);
       ++next;
     }
@@ -571,8 +607,12 @@ std::vector<JobResult> RunJobs(const std::vector<Job>& jobs, int max_parallel,
     for (auto it = running.begin(); it != running.end();) {
       const double timeout_s = jobs[it->job].timeout_s;
       if (timeout_s > 0.0 && !it->killed && seconds_since(it->start) > timeout_s) {
-        kill(it->pid, SIGKILL);
+        kill(it->pid, SIGTERM);  // fbn run removes its staging and ends
         it->killed = true;
+        it->killed_at = Clock::now();
+      }
+      if (it->killed && seconds_since(it->killed_at) > jobs[it->job].kill_grace_s) {
+        kill(it->pid, SIGKILL);
       }
       int status = 0;
       const pid_t r = waitpid(it->pid, &status, WNOHANG);

@@ -125,12 +125,16 @@ std::string SeedsMarkdown(const std::vector<SuiteRun>& runs,
                           const std::vector<std::string>& planners);
 
 /// One child process: argv[0] is the executable's path (not searched in PATH); stdin is
-/// /dev/null, stdout and stderr go to the files (created or truncated).
+/// /dev/null, stdout and stderr go to the files (created or truncated). The child is sent
+/// SIGTERM when the process that started it dies (PR_SET_PDEATHSIG), however it dies.
 struct Job {
   std::vector<std::string> argv;
   std::filesystem::path stdout_file;
   std::filesystem::path stderr_file;
-  double timeout_s = 0.0;  ///< > 0: killed (SIGKILL) when it runs longer; 0: no limit
+  /// > 0: when it runs longer it is sent SIGTERM (fbn run then removes its staging and ends),
+  /// and SIGKILL kill_grace_s later if it still runs; 0: no limit.
+  double timeout_s = 0.0;
+  double kill_grace_s = 5.0;
 };
 
 struct JobResult {

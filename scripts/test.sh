@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, builds with warnings as errors, runs every
-# test (unit tests, the dependency rule, one smoke run of each benchmark), fuzzes the B12 parser,
-# then builds again with AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests
-# there.
+# test (unit tests, the promise tests, the dependency rule, one smoke run of each benchmark),
+# fuzzes the B12 parser and the scene parser (scripts/fuzz.sh), then builds again with
+# AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests there.
 #   FBN_SKIP_SANITIZERS=1 scripts/test.sh   skips the sanitizer build (quicker local runs)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,14 +16,14 @@ FBN_BUILD_DIR="$root/build" scripts/build.sh
 echo "== tests =="
 ctest --test-dir "$root/build" --output-on-failure -j "$jobs" --timeout 600
 
-echo "== fuzz: the B12 reply/report parser, 1 000 000 executions (libFuzzer, clang) =="
+echo "== fuzz: the B12 reply/report parser and the scene parser and loader, 1 000 000 executions each (libFuzzer, clang) =="
 mkdir -p "$root/build-fuzz"
 if ! scripts/fuzz.sh 1000000 > "$root/build-fuzz/fuzz.log" 2>&1; then
   tail -n 60 "$root/build-fuzz/fuzz.log"
   echo "fuzz: FAILED (log: build-fuzz/fuzz.log)"
   exit 1
 fi
-tail -n 6 "$root/build-fuzz/fuzz.log"
+grep -E "^(== fuzz|Done [0-9]+ runs|scene_parse_fuzz: )" "$root/build-fuzz/fuzz.log"
 
 if [ "${FBN_SKIP_SANITIZERS:-0}" = "1" ]; then
   echo "== sanitizer build skipped (FBN_SKIP_SANITIZERS=1) =="

@@ -3,7 +3,10 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace fbn::sim {
@@ -56,24 +59,32 @@ class StepParser {
     if (keyword.text == "translate") {
       static constexpr Unit kUnits[] = {
           {"m", 1.0}, {"cm", kMetresPerCentimetre}, {"mm", kMetresPerMillimetre}};
-      return {MotionKind::kTranslate,
-              ParseQuantity("a distance", kUnits, "a length unit, m, cm or mm", "")};
+      return Checked({MotionKind::kTranslate,
+                      ParseQuantity("a distance", kUnits, "a length unit, m, cm or mm", "")});
     }
     if (keyword.text == "rotate") {
       static constexpr Unit kUnits[] = {{"deg", kRadiansPerDegree}, {"rad", 1.0}};
-      return {MotionKind::kRotate, ParseQuantity("an angle", kUnits, "an angle unit, deg or rad",
-                                                 "rotation needs a unit, deg or rad")};
+      return Checked(
+          {MotionKind::kRotate, ParseQuantity("an angle", kUnits, "an angle unit, deg or rad",
+                                              "rotation needs a unit, deg or rad")});
     }
     if (keyword.text == "wait") {
       static constexpr Unit kUnits[] = {{"s", 1.0}};
       const double duration_s = ParseQuantity("a duration", kUnits, "a time unit, s", "");
       if (duration_s < 0.0) Fail(tokens_[1], Expected("a duration of at least 0 s", tokens_[1]));
-      return {MotionKind::kWait, duration_s};
+      return Checked({MotionKind::kWait, duration_s});
     }
     Fail(keyword, Expected("translate, rotate, wait or halt", keyword));
   }
 
  private:
+  /// The step, or an error at its number when it is beyond the limits.
+  MotionStep Checked(const MotionStep& step) const {
+    const std::string problem = MotionStepProblem(step);
+    if (!problem.empty()) Fail(tokens_[1], "expected " + problem);
+    return step;
+  }
+
   static std::string Expected(std::string_view what, const Token& found) {
     return "expected " + std::string(what) + ", found '" + std::string(found.text) + "'";
   }
@@ -137,6 +148,12 @@ class StepParser {
   std::vector<Token> tokens_;
 };
 
+std::string FormatNumber(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
+
 std::string_view Trim(std::string_view text) {
   while (!text.empty() && IsSpace(text.front())) text.remove_prefix(1);
   while (!text.empty() && IsSpace(text.back())) text.remove_suffix(1);
@@ -144,6 +161,27 @@ std::string_view Trim(std::string_view text) {
 }
 
 }  // namespace
+
+std::string MotionStepProblem(const MotionStep& step) {
+  const double v = step.value;
+  switch (step.kind) {
+    case MotionKind::kTranslate:
+      if (std::isfinite(v) && std::abs(v) <= kMaxTranslate_m) return "";
+      return "a distance of at most " + FormatNumber(kMaxTranslate_m) + " m either way, found " +
+             FormatNumber(v) + " m";
+    case MotionKind::kRotate:
+      if (std::isfinite(v) && std::abs(v) <= kMaxRotate_rad) return "";
+      return "an angle of at most " + FormatNumber(kMaxRotate_rad / kRadiansPerDegree) +
+             " deg (ten turns) either way, found " + FormatNumber(v / kRadiansPerDegree) + " deg";
+    case MotionKind::kWait:
+      if (v >= 0.0 && v <= kMaxWait_s) return "";
+      return "a duration in [0, " + FormatNumber(kMaxWait_s) + "] s, found " + FormatNumber(v) +
+             " s";
+    case MotionKind::kHalt:
+      return "";
+  }
+  return "a known kind of step";
+}
 
 MotionScriptError::MotionScriptError(int step_number, int column, std::string step_text,
                                      std::string message)
@@ -182,6 +220,18 @@ std::vector<MotionStep> ParseMotionScript(std::string_view script) {
 std::vector<MotionStepResult> RunMotionScript(
     World& world, const std::vector<MotionStep>& steps,
     const std::function<void(const MotionStepResult&)>& on_step, const MotionRunOptions& options) {
+  if (!(std::isfinite(options.step_timeout_s) && options.step_timeout_s > 0.0)) {
+    throw std::invalid_argument(
+        "RunMotionScript: step_timeout_s must be positive and finite, got " +
+        FormatNumber(options.step_timeout_s));
+  }
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const std::string problem = MotionStepProblem(steps[i]);
+    if (!problem.empty()) {
+      throw std::invalid_argument("RunMotionScript: step " + std::to_string(i + 1) + ": expected " +
+                                  problem);
+    }
+  }
   std::vector<MotionStepResult> results;
   for (std::size_t i = 0; i < steps.size(); ++i) {
     MotionStepResult result;
@@ -203,9 +253,8 @@ std::vector<MotionStepResult> RunMotionScript(
         run = world.RunUntilIdle(options.step_timeout_s);
         break;
       case MotionKind::kWait: {
-        const auto step_count =
-            static_cast<long long>(std::ceil(steps[i].value / world.step_s() - kWaitStepRounding));
-        for (long long k = 0; k < step_count; ++k) {
+        const double step_count = std::ceil(steps[i].value / world.step_s() - kWaitStepRounding);
+        for (double k = 0.0; k < step_count; k += 1.0) {
           if (std::optional<BumpEvent> bump = world.Step()) {
             run.outcome = RunOutcome::kBumped;
             run.bump = bump;

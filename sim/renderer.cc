@@ -321,18 +321,133 @@ struct DrawItem {
   int obstacle_index = -1;  ///< into the scene's obstacles; −1: fixed in W
 };
 
+/// The image size the renderer makes: the options' or, when they say 0, the scene's.
+Resolution ImageSize(const Scene& scene, const RendererOptions& options) {
+  if (options.width_px > 0 || options.height_px > 0) return {options.width_px, options.height_px};
+  return {scene.camera.width_px, scene.camera.height_px};
+}
+
+/// The camera model at the image size; CheckRenderable() has vetted both.
 nav::PinholeCamera MakeCamera(const Scene& scene, const RendererOptions& options) {
+  const Resolution size = ImageSize(scene, options);
+  return nav::PinholeCamera::FromModelName(scene.camera.model, size.width_px, size.height_px);
+}
+
+/// Collects what is out of range, as "field: expected …, found …".
+class Problems {
+ public:
+  void Add(const std::string& field, const std::string& expected, double found) {
+    char value[32];
+    std::snprintf(value, sizeof value, "%g", found);
+    text_ += "\n  " + field + ": expected " + expected + ", found " + value;
+  }
+  /// value ∈ [lo, hi] (false for NaN).
+  void Within(const std::string& field, double value, double lo, double hi) {
+    if (!(value >= lo && value <= hi)) {
+      char range[64];
+      std::snprintf(range, sizeof range, "a number in [%g, %g]", lo, hi);
+      Add(field, range, value);
+    }
+  }
+  void Length(const std::string& field, double value, double hi = kMaxLength_m) {
+    Within(field, value, kMinLength_m, hi);
+  }
+  void Note(const std::string& text) { text_ += "\n  " + text; }
+  const std::string& text() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+void CheckOptions(const RendererOptions& options, Problems& p) {
+  if (!(options.near_m > 0.0) || !(options.far_m > options.near_m) ||
+      !std::isfinite(options.far_m)) {
+    p.Note("options: need 0 < near_m < far_m, both finite (got near_m " +
+           std::to_string(options.near_m) + ", far_m " + std::to_string(options.far_m) + ")");
+  }
+  if (options.segments_per_turn < 3) {
+    p.Add("options.segments_per_turn", "at least 3", options.segments_per_turn);
+  }
+  if (!(options.max_anisotropy >= 1.0)) {
+    p.Add("options.max_anisotropy", "at least 1", options.max_anisotropy);
+  }
+  if (!(options.floor_texels_per_m >= 0.0 && std::isfinite(options.floor_texels_per_m))) {
+    p.Add("options.floor_texels_per_m", "0 or a positive number", options.floor_texels_per_m);
+  }
   if (options.width_px < 0 || options.height_px < 0 ||
       (options.width_px == 0) != (options.height_px == 0)) {
-    throw std::invalid_argument(
-        "RendererOptions: width_px and height_px must both be 0 or both "
-        "positive, got " +
-        std::to_string(options.width_px) + "x" + std::to_string(options.height_px));
+    p.Note("options: width_px and height_px must both be 0 or both positive, got " +
+           std::to_string(options.width_px) + "x" + std::to_string(options.height_px));
   }
-  const int w = options.width_px > 0 ? options.width_px : scene.camera.width_px;
-  const int h = options.height_px > 0 ? options.height_px : scene.camera.height_px;
-  return nav::PinholeCamera::FromModelName(scene.camera.model, w, h);
 }
+
+void CheckObstacle(const ObstacleSpec& o, std::size_t index, Problems& p) {
+  const std::string prefix = "obstacles[" + std::to_string(index) + "].";
+  if (o.id < 1 || o.id > kMaxLabelledObstacleId) {
+    p.Add(prefix + "id", "an id in 1.." + std::to_string(kMaxLabelledObstacleId), o.id);
+  }
+  p.Within(prefix + "position_m.x", o.position_W.x(), -kMaxLength_m, kMaxLength_m);
+  p.Within(prefix + "position_m.y", o.position_W.y(), -kMaxLength_m, kMaxLength_m);
+  if (!std::isfinite(o.yaw_rad)) p.Add(prefix + "yaw", "a finite angle", o.yaw_rad);
+  for (int k = 0; k < 3; ++k) p.Length(prefix + "size_m[" + std::to_string(k) + "]", o.size_m[k]);
+  p.Length(prefix + "radius_m", o.radius_m);
+  p.Length(prefix + "length_m", o.length_m);
+  p.Length(prefix + "pattern_scale_m", o.pattern_scale_m);
+  p.Within(prefix + "intensity", o.intensity, 0.0, 1.0);
+}
+
+/// Any intensity that stays a float in the shader: a point light's is its irradiance at 1 m, so
+/// code may give more than a scene file's 1.
+constexpr double kMaxLightIntensity = 1e6;
+
+void CheckLights(const std::vector<LightSpec>& lights, Problems& p) {
+  if (lights.size() > static_cast<std::size_t>(kMaxLights)) {
+    p.Add("lights", "at most " + std::to_string(kMaxLights) + " lights",
+          static_cast<double>(lights.size()));
+  }
+  for (std::size_t i = 0; i < lights.size(); ++i) {
+    const std::string prefix = "lights[" + std::to_string(i) + "].";
+    p.Within(prefix + "intensity", lights[i].intensity, 0.0, kMaxLightIntensity);
+    for (int k = 0; k < 3; ++k) {
+      p.Within(prefix + "position_m[" + std::to_string(k) + "]", lights[i].position_W[k],
+               -kMaxLength_m, kMaxLength_m);
+      p.Within(prefix + "direction[" + std::to_string(k) + "]", lights[i].direction_W[k], -1.0,
+               1.0);
+    }
+  }
+}
+
+}  // namespace
+
+void CheckRenderable(const Scene& scene, const RendererOptions& options) {
+  Problems p;
+  CheckOptions(options, p);
+  const Resolution size = ImageSize(scene, options);
+  if (!IsSupportedResolution(size.width_px, size.height_px)) {
+    p.Note("image size: expected one of " + SupportedResolutionsText() + ", found " +
+           std::to_string(size.width_px) + "x" + std::to_string(size.height_px));
+  } else {
+    try {
+      nav::PinholeCamera::FromModelName(scene.camera.model, size.width_px, size.height_px);
+    } catch (const std::invalid_argument& e) {
+      p.Note(std::string("camera.model: ") + e.what());
+    }
+  }
+  p.Length("room.size_m[0]", scene.room.size_x_m, kMaxRoomSide_m);
+  p.Length("room.size_m[1]", scene.room.size_y_m, kMaxRoomSide_m);
+  p.Length("room.floor.tile_size_m", scene.room.floor.tile_size_m, kMaxFloorTileSize_m);
+  if (scene.room.walls) p.Length("room.walls.height_m", scene.room.walls->height_m);
+  p.Within("noise.image_sigma", scene.noise.image_sigma, 0.0, kMaxImageSigma);
+  CheckLights(scene.lights, p);
+  if (scene.obstacles.size() > static_cast<std::size_t>(kMaxObstacles)) {
+    p.Add("obstacles", "at most " + std::to_string(kMaxObstacles) + " obstacles",
+          static_cast<double>(scene.obstacles.size()));
+  }
+  for (std::size_t i = 0; i < scene.obstacles.size(); ++i) CheckObstacle(scene.obstacles[i], i, p);
+  if (!p.text().empty()) throw std::invalid_argument("Renderer: scene not renderable:" + p.text());
+}
+
+namespace {
 
 std::runtime_error GlError(const std::string& step) {
   return std::runtime_error("Renderer: " + step + " failed");
@@ -496,9 +611,21 @@ struct Renderer::Impl {
     if (scene.noise.image_sigma > 0.0) noise.emplace(scene.noise.image_sigma);
   }
 
+  /// Never throws: it also runs when the constructor failed part-way (a context that could not
+  /// be made current, e.g. for a size beyond OSMesa's limits), and an exception leaving a
+  /// destructor would end the program. Without a current context the GL objects go with it.
   ~Impl() {
     if (context == nullptr) return;
-    MakeCurrent();
+    if (OSMesaGetCurrentContext() == context ||
+        OSMesaMakeCurrent(context, default_buffer.data(), GL_UNSIGNED_BYTE, camera.width_px(),
+                          camera.height_px())) {
+      DeleteGlObjects();
+    }
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    OSMesaDestroyContext(context);
+  }
+
+  void DeleteGlObjects() {
     for (const DrawItem& item : items) {
       glDeleteBuffers(1, &item.mesh.vbo);
       glDeleteBuffers(1, &item.mesh.ibo);
@@ -508,8 +635,6 @@ struct Renderer::Impl {
     glDeleteRenderbuffers(static_cast<GLsizei>(renderbuffers.size()), renderbuffers.data());
     glDeleteFramebuffers(1, &fbo);
     glDeleteProgram(program);
-    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
-    OSMesaDestroyContext(context);
   }
 
   void MakeCurrent() {
@@ -689,11 +814,6 @@ struct Renderer::Impl {
     }
     for (std::size_t i = 0; i < scene.obstacles.size(); ++i) {
       const ObstacleSpec& o = scene.obstacles[i];
-      if (o.id < 1 || o.id > kMaxLabelledObstacleId) {
-        throw std::invalid_argument("Renderer: obstacle '" + o.name + "' id " +
-                                    std::to_string(o.id) + " outside 1.." +
-                                    std::to_string(kMaxLabelledObstacleId));
-      }
       const SurfacePatternMap pattern =
           MakeObstaclePattern(o, ObstaclePatternSeed(o, scene.room.floor.seed));
       DrawItem item;
@@ -795,17 +915,9 @@ struct Renderer::Impl {
   cv::Mat noise_offsets;
 };
 
-Renderer::Renderer(const Scene& scene, RendererOptions options)
-    : impl_(std::make_unique<Impl>(scene, options)) {
-  if (!(options.near_m > 0.0) || !(options.far_m > options.near_m) ||
-      options.segments_per_turn < 3 || !(options.max_anisotropy >= 1.0)) {
-    throw std::invalid_argument(
-        "RendererOptions: need 0 < near_m < far_m, segments_per_turn >= 3, max_anisotropy >= 1 "
-        "(got near_m " +
-        std::to_string(options.near_m) + ", far_m " + std::to_string(options.far_m) +
-        ", segments_per_turn " + std::to_string(options.segments_per_turn) + ", max_anisotropy " +
-        std::to_string(options.max_anisotropy) + ")");
-  }
+Renderer::Renderer(const Scene& scene, RendererOptions options) {
+  CheckRenderable(scene, options);
+  impl_ = std::make_unique<Impl>(scene, options);
   impl_->CreateContext();
   impl_->CreateProgram();
   impl_->CreateFramebuffer();

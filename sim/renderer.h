@@ -53,8 +53,10 @@ inline constexpr std::uint8_t kLabelNone = 0;  ///< no return (nothing within th
 inline constexpr std::uint8_t kLabelFloor = 1;
 inline constexpr std::uint8_t kLabelWall = 2;
 inline constexpr std::uint8_t kLabelObstacle0 = 10;
-/// The largest obstacle id a label can carry.
-inline constexpr int kMaxLabelledObstacleId = 255 - kLabelObstacle0 + 1;
+/// The largest obstacle id a label can carry: a scene's kMaxObstacles (sim/scene.h).
+inline constexpr int kMaxLabelledObstacleId = kMaxObstacles;
+static_assert(kLabelObstacle0 + kMaxLabelledObstacleId - 1 == 255,
+              "obstacle labels must fill the 8-bit label range exactly");
 
 /// The label of obstacle id (1 ≤ id ≤ kMaxLabelledObstacleId).
 constexpr std::uint8_t ObstacleLabel(int id) {
@@ -86,6 +88,15 @@ struct RendererOptions {
   bool log_gl_renderer = false;
 };
 
+/// The renderer's own checks of a scene and options, made before any OpenGL call, so they can
+/// be run (e.g. by the scene fuzzer) without a context: the options (near/far planes,
+/// tessellation, anisotropy, texel density), the image size one of kSupportedResolutions, the
+/// camera model known, at most kMaxLights lights and kMaxObstacles obstacles with ids
+/// 1..kMaxLabelledObstacleId, the image noise, the floor tile, the patterns and every length
+/// and position within the scene limits of sim/scene.h (which ParseScene guarantees). Throws
+/// std::invalid_argument naming every problem.
+void CheckRenderable(const Scene& scene, const RendererOptions& options);
+
 struct RenderedFrame {
   cv::Mat image;    ///< CV_8UC1, sensor noise included when image_sigma > 0
   cv::Mat depth_m;  ///< CV_32FC1, Z along the optical axis; nav::kInvalidDepth_m for no return
@@ -95,9 +106,10 @@ struct RenderedFrame {
 
 class Renderer {
  public:
-  /// Builds the context, meshes and textures for scene. Throws std::runtime_error when OSMesa or
-  /// GL fails (naming the step), std::invalid_argument for bad options or an obstacle id outside
-  /// 1..kMaxLabelledObstacleId.
+  /// Builds the context, meshes and textures for scene. Throws std::invalid_argument for what
+  /// CheckRenderable() rejects (before touching OSMesa), std::runtime_error when OSMesa or GL
+  /// fails (naming the step); a failure part-way releases what was made and throws, never
+  /// aborts.
   explicit Renderer(const Scene& scene, RendererOptions options = {});
   ~Renderer();
   Renderer(Renderer&&) noexcept;

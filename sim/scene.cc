@@ -1,8 +1,8 @@
 #include "sim/scene.h"
 
-#include <fstream>
-#include <sstream>
-#include <system_error>
+#include <string>
+
+#include "nav/input_file.h"
 
 namespace fbn::sim {
 namespace {
@@ -18,20 +18,13 @@ SceneError::SceneError(std::vector<std::string> problems)
 
 Scene LoadScene(const std::filesystem::path& path) {
   const std::string name = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    throw SceneError({name + ": cannot read the scene file: no such file"});
+  std::string text;
+  try {
+    text = nav::ReadInputFile(path, nav::kMaxTextFileBytes);
+  } catch (const nav::InputFileError& e) {
+    throw SceneError({name + ": cannot read the scene file: " + e.reason()});
   }
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw SceneError({name + ": cannot read the scene file: not a regular file"});
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in || in.bad()) {
-    throw SceneError({name + ": cannot read the scene file: open or read failed"});
-  }
-  Scene scene = ParseScene(text.str(), name);
+  Scene scene = ParseScene(text, name);
   scene.source = path;
   return scene;
 }

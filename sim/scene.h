@@ -147,6 +147,70 @@ struct Scene {
   Expectations expect;
 };
 
+/// @name Limits of a scene (docs/scene-format.md, "Limits")
+/// ParseScene() rejects a file outside them, naming FILE:LINE; the simulator (sim::World, the
+/// renderer, the occupancy grid) relies on them, so every scene the parser accepts loads.
+/// @{
+
+/// A camera resolution the WAT-902A model and the renderer support (4:3, even).
+struct Resolution {
+  int width_px = 0;
+  int height_px = 0;
+};
+/// The only resolutions a scene file's camera.resolution or a --resolution option may give.
+inline constexpr Resolution kSupportedResolutions[] = {{160, 120}, {320, 240}, {640, 480}};
+/// True when width_px × height_px is one of kSupportedResolutions.
+bool IsSupportedResolution(int width_px, int height_px);
+/// "160x120, 320x240, 640x480", for messages.
+std::string SupportedResolutionsText();
+
+/// The most obstacles a scene may hold: labels.png is 8-bit and obstacle id i is the label
+/// 10 + i − 1 (sim/renderer.h), so ids run 1..246.
+inline constexpr int kMaxObstacles = 246;
+/// The most lights a scene may hold: each is compiled into the renderer's vertex shader and
+/// evaluated per vertex (twice fixed-function OpenGL's eight).
+inline constexpr int kMaxLights = 16;
+/// The longest room side: up to 20.48 m the floor texture keeps its full 2.5 mm texels
+/// (sim/floor_texture.h); a 1 cm occupancy grid of such a room is 2000 × 2000 cells.
+inline constexpr double kMaxRoomSide_m = 20.0;
+/// The longest length and the largest |coordinate| anywhere else in a scene (wall and obstacle
+/// heights, radii, pattern scales, the camera's height, a point light's position, the goal
+/// radius): a room's scale, far inside float range for the renderer's meshes.
+inline constexpr double kMaxLength_m = 20.0;
+/// The shortest length in a scene (sizes, radii, heights, thicknesses, tile and pattern scales):
+/// a tenth of a millimetre, so 1 / length stays well inside float range.
+inline constexpr double kMinLength_m = 1e-4;
+/// The range of robot.radius_m (the B12 is 0.17 m). Below: the navigator's floor memory has
+/// 4 cm cells and its enclosure test asks for a way a cell narrower than the robot, so a robot
+/// must be wider than a cell (a 2 cm robot made fbn run fail). Above: the navigator grows
+/// obstacles by the radius in its 1 cm-class maps, so a larger robot makes every cycle huge.
+inline constexpr double kMinRobotRadius_m = 0.05;
+inline constexpr double kMaxRobotRadius_m = 1.0;
+/// The largest floor.tile_size_m: the carpet's coarsest noise lattice spans 8 blob scales
+/// (tile_size_m / 10 each) and is padded by 6 lattice cells, so its scratch image grows with the
+/// square of tile_size_m (1 m: 1920 texels of padding at 400 texels/m).
+inline constexpr double kMaxFloorTileSize_m = 1.0;
+/// The largest image noise sigma, grey levels: the 8-bit range itself.
+inline constexpr double kMaxImageSigma = 255.0;
+/// The range of a robot's or a movable obstacle's mass, kilograms (the B12 is 18 kg): a gram
+/// up to a tonne, so Bullet's contact impulses stay finite.
+inline constexpr double kMinMass_kg = 1e-3;
+inline constexpr double kMaxMass_kg = 1000.0;
+/// The largest odometry noise (noise.odometry.translation_sigma_m per √m, rotation_sigma_rad per
+/// √rad): one metre or radian of error per metre or radian driven, far beyond any encoder.
+inline constexpr double kMaxOdometrySigma = 1.0;
+/// The largest drive limits a scene may give the robot (robot.limits): five times the B12's
+/// defaults (0.40 m/s, 0.50 m/s², 1.5 rad/s, 3.0 rad/s²), so one 1/240 s physics step moves the
+/// robot at most 8.3 mm, below the 2 cm of the thinnest library obstacle.
+inline constexpr double kMaxTranslateVelocity_mps = 2.0;
+inline constexpr double kMaxTranslateAcceleration_mps2 = 2.5;
+inline constexpr double kMaxRotateVelocity_radps = 7.5;
+inline constexpr double kMaxRotateAcceleration_radps2 = 15.0;
+/// The most perceive–plan–move cycles a scene may allow (expect.max_cycles); a cycle of fbn run
+/// takes about a second, so this bounds a run to minutes.
+inline constexpr int kMaxCycles = 200;
+/// @}
+
 /// Bad scene input. what() holds every problem found in the file, one per line, each as
 /// "FILE:LINE:COLUMN: KEY: expected …, found …".
 class SceneError : public std::runtime_error {
@@ -160,7 +224,8 @@ class SceneError : public std::runtime_error {
 
 /// Reads and validates a scene file (format: docs/scene-format.md) and sets Scene::source.
 /// Throws SceneError listing all of the file's problems, or naming the file when it cannot be
-/// read. Writes nothing.
+/// read: it must be a regular file (not a folder, FIFO or device) of at most
+/// nav::kMaxTextFileBytes (nav/input_file.h). Writes nothing.
 Scene LoadScene(const std::filesystem::path& path);
 
 /// Same, from YAML text; source_name stands for the file name in messages. Scene::source stays

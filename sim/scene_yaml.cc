@@ -4,6 +4,7 @@
 /// its key path; at the end one SceneError lists them all, sorted by position.
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -17,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include "nav/calibration.h"
@@ -35,11 +37,10 @@ constexpr std::size_t kMaxSuggestionEdits = 2;
 /// Significant digits of computed numbers in messages.
 constexpr int kMessageDigits = 4;
 
-/// yaml-cpp's plain (unquoted, untagged) scalar tag; quoted scalars get "!".
+/// yaml-cpp's tag of a plain (unquoted, untagged) scalar; quoted scalars get "!", explicitly
+/// tagged ones their tag. A verbatim tag !<?> also reads "?", so the reader looks at the text too.
 constexpr std::string_view kPlainScalarTag = "?";
-
-/// Camera resolutions the renderer and the WAT-902A model support (4:3, even).
-constexpr std::pair<int, int> kSupportedResolutions[] = {{160, 120}, {320, 240}, {640, 480}};
+constexpr std::string_view kQuotedScalarTag = "!";
 
 /// The lights a scene gets when it lists none (docs/scene-format.md).
 constexpr double kDefaultAmbientIntensity = 0.35;
@@ -87,12 +88,20 @@ std::size_t EditDistance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
+/// A tag as a file spells it: "tag:yaml.org,2002:seq" is "!!seq".
+std::string ShortTag(const std::string& tag) {
+  constexpr std::string_view kCoreTagPrefix = "tag:yaml.org,2002:";
+  if (tag.rfind(kCoreTagPrefix, 0) == 0) return "!!" + tag.substr(kCoreTagPrefix.size());
+  return tag;
+}
+
 /// How a node reads in a message: "-0.3", "the string \"big\"", "a list of 3 items"…
 std::string Describe(const YAML::Node& node) {
   switch (node.Type()) {
     case YAML::NodeType::Scalar:
       if (node.Tag() == kPlainScalarTag) return node.Scalar();
-      return "the string \"" + node.Scalar() + "\"";
+      if (node.Tag() == kQuotedScalarTag) return "the string \"" + node.Scalar() + "\"";
+      return node.Scalar() + " tagged " + ShortTag(node.Tag());
     case YAML::NodeType::Sequence:
       return "a list of " + std::to_string(node.size()) + (node.size() == 1 ? " item" : " items");
     case YAML::NodeType::Map:
@@ -102,6 +111,44 @@ std::string Describe(const YAML::Node& node) {
       break;
   }
   return "nothing (an empty value)";
+}
+
+/// The offset of the first byte of `text` that does not belong to a well-formed UTF-8 sequence
+/// (RFC 3629: no overlong forms, no surrogates, nothing above U+10FFFF); nullopt when it is all
+/// UTF-8.
+std::optional<std::size_t> FirstNonUtf8Byte(std::string_view text) {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto b0 = static_cast<unsigned char>(text[i]);
+    if (b0 < 0x80) {
+      ++i;
+      continue;
+    }
+    // The sequence length and the range of its second byte (the first continuation byte).
+    std::size_t length = 0;
+    unsigned char lo = 0x80;
+    unsigned char hi = 0xBF;
+    if (b0 >= 0xC2 && b0 <= 0xDF) {
+      length = 2;
+    } else if (b0 >= 0xE0 && b0 <= 0xEF) {
+      length = 3;
+      if (b0 == 0xE0) lo = 0xA0;  // no overlong forms
+      if (b0 == 0xED) hi = 0x9F;  // no surrogates
+    } else if (b0 >= 0xF0 && b0 <= 0xF4) {
+      length = 4;
+      if (b0 == 0xF0) lo = 0x90;  // no overlong forms
+      if (b0 == 0xF4) hi = 0x8F;  // nothing above U+10FFFF
+    } else {
+      return i;
+    }
+    if (i + length > text.size()) return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      const auto b = static_cast<unsigned char>(text[i + k]);
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return i;
+    }
+    i += length;
+  }
+  return std::nullopt;
 }
 
 /// A value in the file: its node, where to point at it, and its key path ("obstacles[2].size_m").
@@ -123,6 +170,20 @@ std::string ItemPath(const std::string& parent, std::size_t index) {
 YAML::Mark MarkOf(const YAML::Node& node) {
   const YAML::Mark mark = node.Mark();
   return mark.is_null() ? YAML::Mark() : mark;
+}
+
+/// The text of the first entry named `key` of a map, when it is a scalar. Never uses yaml-cpp's
+/// operator[]: on a const node that lacks the key it returns an invalid ("zombie") node whose
+/// every query throws YAML::InvalidNode.
+std::optional<std::string> ScalarEntry(const YAML::Node& map, std::string_view key) {
+  if (!map.IsMap()) return std::nullopt;
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    if (it->first.IsScalar() && it->first.Scalar() == key) {
+      if (it->second.IsScalar()) return it->second.Scalar();
+      return std::nullopt;
+    }
+  }
+  return std::nullopt;
 }
 
 struct Problem {
@@ -178,17 +239,26 @@ struct NumberRule {
 };
 
 NumberRule AnyNumber(std::string unit) { return {"a number", std::move(unit)}; }
-NumberRule Positive(std::string unit) { return {"a positive number", std::move(unit), 0.0}; }
-NumberRule NonNegative(std::string unit) {
-  return {"a number ≥ 0", std::move(unit), 0.0, kInfinity, true};
-}
 NumberRule UnitInterval() { return {"a number in [0, 1]", "", 0.0, 1.0, true, true}; }
+/// [lo, hi].
+NumberRule Between(double lo, double hi, std::string unit) {
+  return {"a number in " + FormatInterval(lo, hi), std::move(unit), lo, hi, true, true};
+}
+/// (0, hi].
+NumberRule PositiveAtMost(double hi, std::string unit) {
+  return {"a number in (0, " + FormatNumber(hi) + "]", std::move(unit), 0.0, hi, false, true};
+}
+/// A length of the scene: [kMinLength_m, hi] metres.
+NumberRule Length(double hi = kMaxLength_m) { return Between(kMinLength_m, hi, "metres"); }
+/// A coordinate of a light: [−kMaxLength_m, kMaxLength_m] metres.
+NumberRule Coordinate() { return Between(-kMaxLength_m, kMaxLength_m, "metres"); }
 
 /// Reads values and reports what is wrong with them. Every reader returns nullopt after
 /// reporting a problem, so callers keep defaults and carry on.
 class Reader {
  public:
-  explicit Reader(Diagnostics& diagnostics) : d_(diagnostics) {}
+  /// text is the YAML text the nodes come from (for the explicit-tag check).
+  Reader(Diagnostics& diagnostics, std::string_view text) : d_(diagnostics), text_(text) {}
 
   Diagnostics& diagnostics() { return d_; }
 
@@ -197,7 +267,7 @@ class Reader {
   std::optional<double> Number(const Field& f, const NumberRule& rule) {
     const std::optional<double> v = ParseDouble(f.node);
     if (!v) {
-      Report(f, "expected " + rule.Expectation() + ", found " + Describe(f.node));
+      Report(f, "expected " + rule.Expectation() + ", found " + DescribeValue(f.node));
       return std::nullopt;
     }
     if (!rule.Admits(*v)) {
@@ -212,7 +282,7 @@ class Reader {
                                    const std::string& expected) {
     long long v = 0;
     if (!IsPlainScalar(f.node) || !ParseWhole(f.node.Scalar(), v) || v < lo || v > hi) {
-      Report(f, "expected " + expected + ", found " + Describe(f.node));
+      Report(f, "expected " + expected + ", found " + DescribeValue(f.node));
       return std::nullopt;
     }
     return v;
@@ -221,7 +291,7 @@ class Reader {
   std::optional<std::uint64_t> Seed(const Field& f) {
     std::uint64_t v = 0;
     if (!IsPlainScalar(f.node) || !ParseWhole(f.node.Scalar(), v)) {
-      Report(f, "expected a seed, an integer in [0, 2^64 − 1], found " + Describe(f.node));
+      Report(f, "expected a seed, an integer in [0, 2^64 − 1], found " + DescribeValue(f.node));
       return std::nullopt;
     }
     return v;
@@ -233,16 +303,23 @@ class Reader {
       if (s == "true" || s == "True" || s == "TRUE") return true;
       if (s == "false" || s == "False" || s == "FALSE") return false;
     }
-    Report(f, "expected true or false, found " + Describe(f.node));
+    Report(f, "expected true or false, found " + DescribeValue(f.node));
     return std::nullopt;
   }
 
+  /// A string of well-formed UTF-8 (the scene's names and description go into JSON and HTML).
   std::optional<std::string> Text(const Field& f) {
     if (!f.node.IsScalar()) {
       Report(f, "expected a string, found " + Describe(f.node));
       return std::nullopt;
     }
-    return f.node.Scalar();
+    const std::string& text = f.node.Scalar();
+    if (const std::optional<std::size_t> bad = FirstNonUtf8Byte(text)) {
+      Report(f, "expected UTF-8 text, found a byte that is not UTF-8 at offset " +
+                    std::to_string(*bad) + " of the string");
+      return std::nullopt;
+    }
+    return text;
   }
 
   template <typename E>
@@ -288,8 +365,40 @@ class Reader {
   }
 
  private:
-  static bool IsPlainScalar(const YAML::Node& node) {
-    return node.IsScalar() && node.Tag() == kPlainScalarTag;
+  /// A scalar without quotes and without a tag. yaml-cpp gives a verbatim tag !<?> the plain
+  /// tag "?", so the text at the node's position (where its properties start) must not hold one.
+  bool IsPlainScalar(const YAML::Node& node) const {
+    return node.IsScalar() && node.Tag() == kPlainScalarTag && !HasExplicitTag(node);
+  }
+
+  /// Whether the node's properties in the text (an anchor &name and a tag !..., in either
+  /// order) include a tag. Marks count bytes of the UTF-8 text after a byte-order mark; a file in
+  /// UTF-16 or UTF-32 (yaml-cpp converts it) is not looked at.
+  bool HasExplicitTag(const YAML::Node& node) const {
+    constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
+    const bool utf8 =
+        text_.size() < 2 || (text_[0] != '\0' && text_[1] != '\0' &&
+                             text_.substr(0, 2) != "\xFE\xFF" && text_.substr(0, 2) != "\xFF\xFE");
+    const YAML::Mark mark = node.Mark();
+    if (!utf8 || mark.is_null() || mark.pos < 0) return false;
+    const std::size_t bom = text_.substr(0, kUtf8Bom.size()) == kUtf8Bom ? kUtf8Bom.size() : 0;
+    std::size_t at = bom + static_cast<std::size_t>(mark.pos);
+    const auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
+    for (int property = 0; property < 2 && at < text_.size(); ++property) {
+      if (text_[at] == '!') return true;
+      if (text_[at] != '&') return false;
+      while (at < text_.size() && !is_space(text_[at])) ++at;
+      while (at < text_.size() && is_space(text_[at])) ++at;
+    }
+    return false;
+  }
+
+  /// Describe(), saying so when a scalar that looks plain carries an explicit tag.
+  std::string DescribeValue(const YAML::Node& node) const {
+    if (node.IsScalar() && node.Tag() == kPlainScalarTag && HasExplicitTag(node)) {
+      return node.Scalar() + " with an explicit tag";
+    }
+    return Describe(node);
   }
 
   template <typename T>
@@ -300,7 +409,7 @@ class Reader {
     return ec == std::errc() && ptr == end && !text.empty();
   }
 
-  static std::optional<double> ParseDouble(const YAML::Node& node) {
+  std::optional<double> ParseDouble(const YAML::Node& node) const {
     double v = 0.0;
     if (!IsPlainScalar(node) || !ParseWhole(node.Scalar(), v) || !std::isfinite(v)) {
       return std::nullopt;
@@ -309,6 +418,7 @@ class Reader {
   }
 
   Diagnostics& d_;
+  std::string_view text_;
 };
 
 /// A map in the file. Construction reports a non-map, non-string keys, duplicate keys and keys
@@ -440,9 +550,57 @@ bool Clean(Diagnostics& d, F&& read) {
   return d.count() == before;
 }
 
+/// Where each document of a YAML stream starts, found without building the documents.
+struct DocumentScan {
+  std::vector<YAML::Mark> starts;
+  /// Set when the parser began a document where the previous one began: it consumed nothing.
+  std::optional<YAML::Mark> stalled;
+};
+
+/// Notes where documents start and ignores the rest.
+class DocumentStarts final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+  std::vector<YAML::Mark> starts;
+};
+
+/// The documents of the text. Not YAML::LoadAll: in yaml-cpp 0.7 it loops for ever, allocating
+/// a null document per turn, on a token that cannot begin a node (a file holding only ","): the
+/// parser reports a document without consuming the token (jbeder/yaml-cpp#1040, fixed upstream by
+/// #1319). Here the scan stops at the first document that begins where the previous one did.
+/// Throws what yaml-cpp's parser throws.
+DocumentScan ScanDocuments(const std::string& text) {
+  std::istringstream stream(text);
+  YAML::Parser parser(stream);
+  DocumentStarts handler;
+  DocumentScan scan;
+  while (parser.HandleNextDocument(handler)) {
+    const std::size_t n = handler.starts.size();
+    if (n >= 2 && handler.starts[n - 1].pos == handler.starts[n - 2].pos) {
+      scan.stalled = handler.starts[n - 1];
+      break;
+    }
+  }
+  scan.starts = handler.starts;
+  return scan;
+}
+
 class SceneReader {
  public:
-  explicit SceneReader(Diagnostics& diagnostics) : d_(diagnostics), r_(diagnostics) {}
+  SceneReader(Diagnostics& diagnostics, std::string_view text)
+      : d_(diagnostics), r_(diagnostics, text) {}
 
   Scene Read(const Field& root_field) {
     Scene scene;
@@ -502,7 +660,7 @@ class SceneReader {
   void ReadRoom(const Field& f, RoomSpec& room) {
     const MapView m(r_, f, {"size_m", "floor", "walls"});
     if (auto s = m.Required("size_m", "[x, y], the room's extent in metres")) {
-      if (auto v = r_.Numbers(*s, 2, Positive("metres"), "[x, y]")) {
+      if (auto v = r_.Numbers(*s, 2, Length(kMaxRoomSide_m), "[x, y]")) {
         room.size_x_m = (*v)[0];
         room.size_y_m = (*v)[1];
         valid_.room_size = true;
@@ -527,7 +685,7 @@ class SceneReader {
       if (auto v = r_.Seed(*s)) floor.seed = *v;
     }
     if (auto s = m.Optional("tile_size_m")) {
-      if (auto v = r_.Number(*s, Positive("metres"))) floor.tile_size_m = *v;
+      if (auto v = r_.Number(*s, Length(kMaxFloorTileSize_m))) floor.tile_size_m = *v;
     }
     if (auto s = m.Optional("mean_intensity")) {
       if (auto v = r_.Number(*s, UnitInterval())) floor.mean_intensity = *v;
@@ -540,11 +698,11 @@ class SceneReader {
   void ReadWalls(const Field& f, WallSpec& walls) {
     const MapView m(r_, f, {"height_m", "thickness_m", "intensity"});
     if (auto s = m.Optional("height_m")) {
-      if (auto v = r_.Number(*s, Positive("metres"))) walls.height_m = *v;
+      if (auto v = r_.Number(*s, Length())) walls.height_m = *v;
     }
     if (auto s = m.Optional("thickness_m")) {
       marks_.wall_thickness = s;
-      if (auto v = r_.Number(*s, Positive("metres"))) walls.thickness_m = *v;
+      if (auto v = r_.Number(*s, Length())) walls.thickness_m = *v;
     }
     if (auto s = m.Optional("intensity")) {
       if (auto v = r_.Number(*s, UnitInterval())) walls.intensity = *v;
@@ -562,10 +720,22 @@ class SceneReader {
                 "found an empty list");
       return;
     }
+    ReportBeyondCount(f, kMaxLights, "lights", "each is code in the renderer's shader");
     for (std::size_t i = 0; i < f.node.size(); ++i) {
       const YAML::Node item = f.node[i];
       lights.push_back(ReadLight({item, MarkOf(item), ItemPath(f.path, i)}));
     }
+  }
+
+  /// Reports a list longer than max_count at its first item past the limit.
+  void ReportBeyondCount(const Field& list, int max_count, const std::string& what,
+                         const std::string& why) {
+    const auto max = static_cast<std::size_t>(max_count);
+    if (list.node.size() <= max) return;
+    const YAML::Node extra = list.node[max];
+    r_.Report({extra, MarkOf(extra), ItemPath(list.path, max)},
+              "expected at most " + std::to_string(max_count) + " " + what + " (" + why +
+                  "), found " + std::to_string(list.node.size()));
   }
 
   LightSpec ReadLight(const Field& f) {
@@ -575,9 +745,9 @@ class SceneReader {
         {"directional", LightType::kDirectional},
         {"point", LightType::kPoint}};
     std::optional<LightType> type;
-    if (f.node.IsMap() && f.node["type"].IsScalar()) {
+    if (const std::optional<std::string> text = ScalarEntry(f.node, "type")) {
       for (const auto& [name, value] : types) {
-        if (f.node["type"].Scalar() == name) type = value;
+        if (*text == name) type = value;
       }
     }
     std::vector<std::string_view> known = {"type", "intensity"};
@@ -613,14 +783,15 @@ class SceneReader {
             r_.Report(
                 *s, "expected a direction going down (z < 0), found z = " + FormatNumber(dir.z()));
           } else {
-            light.direction_W = dir.normalized();
+            // Scaled first, so neither huge nor tiny components overflow or vanish when squared.
+            light.direction_W = (dir / dir.cwiseAbs().maxCoeff()).normalized();
           }
         }
       }
     }
     if (type == LightType::kPoint) {
       if (auto s = m.Required("position_m", "[x, y, z] in W, metres")) {
-        if (auto v = r_.Numbers(*s, 3, AnyNumber("metres"), "[x, y, z]")) {
+        if (auto v = r_.Numbers(*s, 3, Coordinate(), "[x, y, z]")) {
           if (!((*v)[2] > 0.0)) {
             r_.Report(*s, "expected a light above the floor (z > 0 m), found z = " +
                               FormatNumber((*v)[2]));
@@ -638,6 +809,8 @@ class SceneReader {
       r_.Report(f, "expected a list of obstacles, found " + Describe(f.node));
       return;
     }
+    ReportBeyondCount(f, kMaxObstacles, "obstacles",
+                      "each needs its own label in the 8-bit labels.png");
     for (std::size_t i = 0; i < f.node.size(); ++i) {
       const YAML::Node item = f.node[i];
       const Field item_field{item, MarkOf(item), ItemPath(f.path, i)};
@@ -657,9 +830,9 @@ class SceneReader {
         {"cylinder", ShapeType::kCylinder},
         {"sphere", ShapeType::kSphere}};
     std::optional<ShapeType> shape;
-    if (f.node.IsMap() && f.node["shape"].IsScalar()) {
+    if (const std::optional<std::string> text = ScalarEntry(f.node, "shape")) {
       for (const auto& [name, value] : shapes) {
-        if (f.node["shape"].Scalar() == name) shape = value;
+        if (*text == name) shape = value;
       }
     }
     std::vector<std::string_view> known = {"shape",           "name",         "position_m",
@@ -712,27 +885,35 @@ class SceneReader {
       }
     }
     if (auto s = m.Optional("pattern_scale_m")) {
-      if (auto v = r_.Number(*s, Positive("metres"))) o.pattern_scale_m = *v;
+      if (auto v = r_.Number(*s, Length())) o.pattern_scale_m = *v;
     }
     if (auto s = m.Optional("pattern_seed")) {
       if (auto v = r_.Seed(*s)) o.pattern_seed = *v;
     }
     if (auto s = m.Optional("mass_kg")) {
-      if (auto v = r_.Number(*s, NonNegative("kilograms; 0 = fixed"))) o.mass_kg = *v;
+      if (auto v = r_.Number(*s, Between(0.0, kMaxMass_kg, "kilograms; 0 = fixed"))) {
+        if (*v > 0.0 && *v < kMinMass_kg) {
+          r_.Report(*s, "expected 0 (fixed) or a mass in " +
+                            FormatInterval(kMinMass_kg, kMaxMass_kg) + " kilograms, found " +
+                            s->node.Scalar());
+        } else {
+          o.mass_kg = *v;
+        }
+      }
     }
     if (shape == ShapeType::kBox) {
       if (auto s = m.Required("size_m", "[x, y, z], the box's full extents in metres")) {
-        if (auto v = r_.Numbers(*s, 3, Positive("metres"), "[x, y, z]")) o.size_m = v->head<3>();
+        if (auto v = r_.Numbers(*s, 3, Length(), "[x, y, z]")) o.size_m = v->head<3>();
       }
     }
     if (shape == ShapeType::kCylinder || shape == ShapeType::kSphere) {
       if (auto s = m.Required("radius_m", "a positive number, metres")) {
-        if (auto v = r_.Number(*s, Positive("metres"))) o.radius_m = *v;
+        if (auto v = r_.Number(*s, Length())) o.radius_m = *v;
       }
     }
     if (shape == ShapeType::kCylinder) {
       if (auto s = m.Required("length_m", "a positive number, metres")) {
-        if (auto v = r_.Number(*s, Positive("metres"))) o.length_m = *v;
+        if (auto v = r_.Number(*s, Length())) o.length_m = *v;
       }
       if (auto s = m.Optional("lying")) {
         if (auto v = r_.Bool(*s)) o.lying = *v;
@@ -748,16 +929,20 @@ class SceneReader {
     }
     if (auto s = m.Optional("radius_m")) {
       valid_.robot_radius = Clean(d_, [&] {
-        if (auto v = r_.Number(*s, Positive("metres"))) robot.radius_m = *v;
+        if (auto v = r_.Number(*s, Between(kMinRobotRadius_m, kMaxRobotRadius_m, "metres"))) {
+          robot.radius_m = *v;
+        }
       });
     } else {
       valid_.robot_radius = true;
     }
     if (auto s = m.Optional("height_m")) {
-      if (auto v = r_.Number(*s, Positive("metres"))) robot.height_m = *v;
+      if (auto v = r_.Number(*s, Length())) robot.height_m = *v;
     }
     if (auto s = m.Optional("mass_kg")) {
-      if (auto v = r_.Number(*s, Positive("kilograms"))) robot.mass_kg = *v;
+      if (auto v = r_.Number(*s, Between(kMinMass_kg, kMaxMass_kg, "kilograms"))) {
+        robot.mass_kg = *v;
+      }
     }
     if (auto s = m.Optional("limits")) ReadLimits(*s, robot.limits);
   }
@@ -779,15 +964,23 @@ class SceneReader {
     const MapView m(r_, f,
                     {"max_translate_velocity_mps", "translate_acceleration_mps2",
                      "max_rotate_velocity_radps", "rotate_acceleration_radps2"});
-    const std::pair<std::string_view, double*> entries[] = {
-        {"max_translate_velocity_mps", &limits.max_translate_velocity_mps},
-        {"translate_acceleration_mps2", &limits.translate_acceleration_mps2},
-        {"max_rotate_velocity_radps", &limits.max_rotate_velocity_radps},
-        {"rotate_acceleration_radps2", &limits.rotate_acceleration_radps2}};
-    const std::string units[] = {"m/s", "m/s²", "rad/s", "rad/s²"};
-    for (std::size_t i = 0; i < std::size(entries); ++i) {
-      if (auto s = m.Optional(entries[i].first)) {
-        if (auto v = r_.Number(*s, Positive(units[i]))) *entries[i].second = *v;
+    struct Entry {
+      std::string_view key;
+      double* value;
+      double max;
+      const char* unit;
+    };
+    const Entry entries[] = {{"max_translate_velocity_mps", &limits.max_translate_velocity_mps,
+                              kMaxTranslateVelocity_mps, "m/s"},
+                             {"translate_acceleration_mps2", &limits.translate_acceleration_mps2,
+                              kMaxTranslateAcceleration_mps2, "m/s²"},
+                             {"max_rotate_velocity_radps", &limits.max_rotate_velocity_radps,
+                              kMaxRotateVelocity_radps, "rad/s"},
+                             {"rotate_acceleration_radps2", &limits.rotate_acceleration_radps2,
+                              kMaxRotateAcceleration_radps2, "rad/s²"}};
+    for (const Entry& e : entries) {
+      if (auto s = m.Optional(e.key)) {
+        if (auto v = r_.Number(*s, PositiveAtMost(e.max, e.unit))) *e.value = *v;
       }
     }
   }
@@ -804,7 +997,8 @@ class SceneReader {
       valid_.resolution = true;
     }
     if (auto s = m.Optional("height_m")) {
-      if (auto v = r_.Number(*s, Positive("metres, optical centre above the floor"))) {
+      if (auto v = r_.Number(
+              *s, Between(kMinLength_m, kMaxLength_m, "metres, optical centre above the floor"))) {
         camera.height_m = *v;
       }
     }
@@ -822,21 +1016,17 @@ class SceneReader {
     const NumberRule pixels{"a positive integer", "pixels", 0.0};
     const auto v = r_.Numbers(f, 2, pixels, "[width, height]");
     if (!v) return;
-    std::string supported;
-    for (const auto& [w, h] : kSupportedResolutions) {
-      supported += (supported.empty() ? "" : ", ") + std::to_string(w) + "x" + std::to_string(h);
-    }
     const double w = (*v)[0];
     const double h = (*v)[1];
-    for (const auto& [sw, sh] : kSupportedResolutions) {
-      if (w == sw && h == sh) {
-        camera.width_px = sw;
-        camera.height_px = sh;
+    for (const Resolution& supported : kSupportedResolutions) {
+      if (w == supported.width_px && h == supported.height_px) {
+        camera.width_px = supported.width_px;
+        camera.height_px = supported.height_px;
         return;
       }
     }
-    r_.Report(f, "expected a supported resolution (" + supported + "), found " + FormatNumber(w) +
-                     "x" + FormatNumber(h));
+    r_.Report(f, "expected a supported resolution (" + SupportedResolutionsText() + "), found " +
+                     FormatNumber(w) + "x" + FormatNumber(h));
   }
 
   void ReadGoal(const Field& f, Eigen::Vector2d& goal_W) {
@@ -855,17 +1045,19 @@ class SceneReader {
       if (auto v = r_.Seed(*s)) noise.seed = *v;
     }
     if (auto s = m.Optional("image_sigma")) {
-      if (auto v = r_.Number(*s, NonNegative("grey levels"))) noise.image_sigma = *v;
+      if (auto v = r_.Number(*s, Between(0.0, kMaxImageSigma, "grey levels"))) {
+        noise.image_sigma = *v;
+      }
     }
     if (auto s = m.Optional("odometry")) {
       const MapView o(r_, *s, {"translation_sigma_m", "rotation_sigma_rad"});
       if (auto t = o.Optional("translation_sigma_m")) {
-        if (auto v = r_.Number(*t, NonNegative("metres per metre driven"))) {
+        if (auto v = r_.Number(*t, Between(0.0, kMaxOdometrySigma, "metres per √metre driven"))) {
           noise.odometry.translation_sigma_m = *v;
         }
       }
       if (auto t = o.Optional("rotation_sigma_rad")) {
-        if (auto v = r_.Number(*t, NonNegative("radians per radian turned"))) {
+        if (auto v = r_.Number(*t, Between(0.0, kMaxOdometrySigma, "radians per √radian turned"))) {
           noise.odometry.rotation_sigma_rad = *v;
         }
       }
@@ -879,7 +1071,9 @@ class SceneReader {
       if (auto v = r_.Bool(*s)) expect.goal_reachable = *v;
     }
     if (auto s = m.Optional("goal_radius_m")) {
-      if (auto v = r_.Number(*s, Positive("metres"))) expect.goal_radius_m = *v;
+      if (auto v = r_.Number(*s, PositiveAtMost(kMaxLength_m, "metres"))) {
+        expect.goal_radius_m = *v;
+      }
     }
     if (auto s = m.Optional("max_collisions")) {
       if (auto v = r_.Integer(*s, 0, kMaxCount, "an integer ≥ 0")) {
@@ -887,7 +1081,8 @@ class SceneReader {
       }
     }
     if (auto s = m.Optional("max_cycles")) {
-      if (auto v = r_.Integer(*s, 1, kMaxCount, "an integer ≥ 1")) {
+      if (auto v = r_.Integer(*s, 1, kMaxCycles,
+                              "an integer in [1, " + std::to_string(kMaxCycles) + "]")) {
         expect.max_cycles = static_cast<int>(*v);
       }
     }
@@ -1006,11 +1201,39 @@ class SceneReader {
 
 }  // namespace
 
+bool IsSupportedResolution(int width_px, int height_px) {
+  return std::any_of(
+      std::begin(kSupportedResolutions), std::end(kSupportedResolutions),
+      [&](const Resolution& r) { return r.width_px == width_px && r.height_px == height_px; });
+}
+
+std::string SupportedResolutionsText() {
+  std::string text;
+  for (const Resolution& r : kSupportedResolutions) {
+    text +=
+        (text.empty() ? "" : ", ") + std::to_string(r.width_px) + "x" + std::to_string(r.height_px);
+  }
+  return text;
+}
+
 Scene ParseScene(const std::string& yaml_text, const std::string& source_name) {
   Diagnostics diagnostics(source_name);
-  std::vector<YAML::Node> documents;
+  YAML::Node root;
+  std::vector<YAML::Mark> starts;
   try {
-    documents = YAML::LoadAll(yaml_text);
+    const DocumentScan scan = ScanDocuments(yaml_text);
+    if (scan.stalled) {
+      const auto at = static_cast<std::size_t>(std::max(scan.stalled->pos, 0));
+      const char c = at < yaml_text.size() ? yaml_text[at] : ' ';
+      diagnostics.Report(
+          *scan.stalled, "",
+          std::string("YAML syntax error: no node can begin with ") +
+              (std::isprint(static_cast<unsigned char>(c)) != 0 ? "'" + std::string(1, c) + "'"
+                                                                : "this character"));
+      diagnostics.Throw();
+    }
+    starts = scan.starts;
+    root = YAML::Load(yaml_text);
   } catch (const YAML::ParserException& e) {
     diagnostics.Report(e.mark, "", "YAML syntax error: " + e.msg);
     diagnostics.Throw();
@@ -1018,18 +1241,18 @@ Scene ParseScene(const std::string& yaml_text, const std::string& source_name) {
     diagnostics.Report(e.mark, "", "YAML error: " + e.msg);
     diagnostics.Throw();
   }
-  if (documents.empty() || documents.front().IsNull()) {
+  if (starts.empty() || root.IsNull()) {
     diagnostics.Report(YAML::Mark(), "",
                        "the scene is empty; expected a map with at least the keys name, room, "
                        "robot and goal");
     diagnostics.Throw();
   }
-  if (documents.size() > 1) {
-    diagnostics.Report(MarkOf(documents[1]), "",
-                       "expected one YAML document, found " + std::to_string(documents.size()));
+  if (starts.size() > 1) {
+    diagnostics.Report(starts[1], "",
+                       "expected one YAML document, found " + std::to_string(starts.size()));
   }
-  SceneReader reader(diagnostics);
-  Scene scene = reader.Read({documents.front(), MarkOf(documents.front()), ""});
+  SceneReader reader(diagnostics, yaml_text);
+  Scene scene = reader.Read({root, MarkOf(root), ""});
   if (diagnostics.count() > 0) diagnostics.Throw();
   return scene;
 }

@@ -28,6 +28,9 @@ constexpr double kFloorFriction = 0.8;
 /// A relative move's last step is planned when its velocity covers the remaining distance up to
 /// this much (metres or radians): far below any physical tolerance, far above rounding.
 constexpr double kArrivalSlack = 1e-12;
+/// The largest knot index AxisController::StoppableSpeed corrects by whole steps: from 2^52 on,
+/// consecutive doubles are 1 or more apart, so n ± 1 may not change n.
+constexpr double kLargestCorrectableKnot = 4503599627370496.0;
 /// An axis counts a planned last step as done when it actually moved this close to the plan
 /// (metres or radians; the robot moves less only when Bullet's contacts hold it back).
 constexpr double kArrivalTolerance = 1e-9;
@@ -160,10 +163,15 @@ class AxisController {
  private:
   enum class Mode { kIdle, kPosition, kVelocity };
 
-  /// The largest v ≥ 0 with v·dt + S(v) ≤ distance (see the class comment).
+  /// The largest v ≥ 0 with v·dt + S(v) ≤ distance (see the class comment). The knot index n
+  /// comes from the closed form and is corrected for rounding by whole steps. Where n is so
+  /// large that n ± 1 == n in double precision, or overflows (a move of 1e308 m), whole steps
+  /// cannot correct it and need not: braking takes more than 2^52 steps, and the continuous
+  /// profile's v = √(2·(q/dt)·distance) differs from the discrete one by a relative 1/n.
   static double StoppableSpeed(double distance, double dt, double q) {
     const auto f_at_knot = [&](double n) { return dt * q * n * (n + 1.0) / 2.0; };
     double n = std::floor((std::sqrt(1.0 + 8.0 * distance / (dt * q)) - 1.0) / 2.0);
+    if (!(n < kLargestCorrectableKnot)) return std::sqrt(2.0 * q / dt) * std::sqrt(distance);
     while (n > 0.0 && f_at_knot(n) > distance) n -= 1.0;
     while (f_at_knot(n + 1.0) <= distance) n += 1.0;
     return (distance / dt + q * n * (n + 1.0) / 2.0) / (n + 1.0);
@@ -539,8 +547,18 @@ World::~World() = default;
 World::World(World&&) noexcept = default;
 World& World::operator=(World&&) noexcept = default;
 
-void World::TranslateRelative(double distance_m) { impl_->translate.MoveRelative(distance_m); }
-void World::RotateRelative(double angle_rad) { impl_->rotate.MoveRelative(angle_rad); }
+void World::TranslateRelative(double distance_m) {
+  if (!std::isfinite(distance_m)) {
+    throw std::invalid_argument("World::TranslateRelative: distance_m must be finite");
+  }
+  impl_->translate.MoveRelative(distance_m);
+}
+void World::RotateRelative(double angle_rad) {
+  if (!std::isfinite(angle_rad)) {
+    throw std::invalid_argument("World::RotateRelative: angle_rad must be finite");
+  }
+  impl_->rotate.MoveRelative(angle_rad);
+}
 void World::RunTranslate(double velocity_mps) { impl_->translate.Run(velocity_mps); }
 void World::RunRotate(double velocity_radps) { impl_->rotate.Run(velocity_radps); }
 void World::SetTranslateVelocity(double velocity_mps) {

@@ -94,9 +94,11 @@ class World {
   /// one; the current velocity carries over, so profiles blend without jumps.
   /// @{
   /// T> / T<: move by distance_m along the heading (negative: backwards), relative to where
-  /// the axis is now, at the current velocity and acceleration limits.
+  /// the axis is now, at the current velocity and acceleration limits. Any finite distance
+  /// plans in constant time per step (a move of 1e308 m runs at the velocity limit until a bump
+  /// or RunUntilIdle's timeout); a non-finite one throws std::invalid_argument.
   void TranslateRelative(double distance_m);
-  /// R> / R<: turn the heading by angle_rad (counter-clockwise positive).
+  /// R> / R<: turn the heading by angle_rad (counter-clockwise positive); finite, as above.
   void RotateRelative(double angle_rad);
   /// T+ / T−: run at a signed velocity until told otherwise; |velocity| is clamped to the
   /// robot's maximum. Accelerates at the current acceleration limit.

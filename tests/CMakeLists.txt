@@ -13,7 +13,8 @@ foreach(module nav sim robot)
     target_compile_definitions(${name} PRIVATE
       FBN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       FBN_SHARED_DATA_DIR="${FBN_SHARED_DATA_DIR}"
-      FBN_BINARY_PATH="$<TARGET_FILE:fbn>")
+      FBN_BINARY_PATH="$<TARGET_FILE:fbn>"
+      $<$<BOOL:${FBN_SANITIZE}>:FBN_TEST_SANITIZED>)
     # *_scenario_test.cc run whole simulated scenes: Release only, not under the sanitizers.
     # They run alone (RUN_SERIAL): one of them times two parallel jobs against one.
     if(name MATCHES "_scenario_test$")

@@ -1,10 +1,13 @@
 #include "nav/flow_io.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -60,6 +63,64 @@ TEST(FlowIo, RejectsBadFilesWithTheirPath) {
   }
   EXPECT_THROW(ReadFlo(TempPath("missing.flo")), std::runtime_error);
   fs::remove(path);
+}
+
+/// The message ReadFlo throws for `path` ("" if it reads).
+std::string ReadFloError(const fs::path& path) {
+  try {
+    ReadFlo(path);
+    return "";
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+}
+
+/// A .flo header: the tag, then the width and height it declares.
+std::string FloHeader(std::int32_t width, std::int32_t height) {
+  constexpr float kTag = 202021.25f;
+  std::string bytes(kFloHeaderBytes, '\0');
+  std::memcpy(bytes.data(), &kTag, sizeof kTag);
+  std::memcpy(bytes.data() + 4, &width, sizeof width);
+  std::memcpy(bytes.data() + 8, &height, sizeof height);
+  return bytes;
+}
+
+TEST(FlowIo, FileSizeMustMatchTheHeaderBeforeAllocating) {
+  const fs::path path = TempPath("bomb.flo");
+  // 12 bytes declaring 32768 x 32768 (8 GiB of flow): refused from the file's size.
+  std::ofstream(path, std::ios::binary) << FloHeader(32768, 32768);
+  EXPECT_NE(ReadFloError(path).find(path.string() +
+                                    ": bad .flo size 32768x32768 (width and height positive, at "
+                                    "most 16777216 pixels)"),
+            std::string::npos)
+      << ReadFloError(path);
+  std::ofstream(path, std::ios::binary) << FloHeader(4096, 4096);
+  EXPECT_NE(
+      ReadFloError(path).find("declares 4096x4096 (134217740 bytes) but the file has 12 bytes"),
+      std::string::npos)
+      << ReadFloError(path);
+  // One pixel too many or too few.
+  std::ofstream(path, std::ios::binary) << FloHeader(2, 1) << std::string(3 * 8, '\0');
+  EXPECT_NE(ReadFloError(path).find("(28 bytes) but the file has 36 bytes"), std::string::npos);
+  std::ofstream(path, std::ios::binary) << FloHeader(2, 1) << std::string(8, '\0');
+  EXPECT_NE(ReadFloError(path).find("(28 bytes) but the file has 20 bytes"), std::string::npos);
+  std::ofstream(path, std::ios::binary) << FloHeader(2, 1).substr(0, 10);
+  EXPECT_NE(ReadFloError(path).find("too short for a .flo header"), std::string::npos);
+  std::ofstream(path, std::ios::binary) << FloHeader(-2, 1);
+  EXPECT_NE(ReadFloError(path).find("bad .flo size -2x1"), std::string::npos);
+  std::ofstream(path, std::ios::binary) << FloHeader(2, 1) << std::string(2 * 8, '\0');
+  EXPECT_EQ(ReadFloError(path), "");
+  fs::remove(path);
+}
+
+TEST(FlowIo, RefusesWhatIsNotARegularFileWithoutBlocking) {
+  const fs::path fifo = TempPath("fifo.flo");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(ReadFloError(fifo), fifo.string() + ": is a FIFO (named pipe), not a regular file");
+  fs::remove(fifo);
+  EXPECT_EQ(ReadFloError(fs::temp_directory_path()),
+            fs::temp_directory_path().string() + ": is a folder, not a file");
+  EXPECT_EQ(ReadFloError("/dev/zero"), "/dev/zero: is a character device, not a regular file");
 }
 
 TEST(FlowColor, EncodesDirectionAndBlacksOutUnknown) {

@@ -1,5 +1,10 @@
-// The dynamic field on the Moving AI benchmark problems against their optimal lengths.
+// The dynamic field on the Moving AI benchmark problems against their optimal lengths; the .map
+// reader's messages and limits.
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +110,41 @@ TEST(GridMapIo, ParsesMovingAiMap) {
   EXPECT_EQ(ok.conductivity->at<double>(1, 2), 0.0);
 }
 
+TEST(GridMapIo, ChecksTheDeclaredSizeBeforeAllocating) {
+  // 16384 x 16384 = 2^28 cells (2 GiB as CV_64F) in a 40-byte header: refused from the header.
+  const GridMapLoad huge = ParseMovingAiMap("type octile\nheight 16384\nwidth 16384\nmap\n");
+  EXPECT_FALSE(huge.conductivity);
+  EXPECT_NE(huge.error.find("line 3: 16384x16384 = 268435456 cells, over the limit of 4194304"),
+            std::string::npos)
+      << huge.error;
+  // The limit is inclusive: a 16384 x 256 map (2^22 cells) is read.
+  std::string text = "type octile\nheight 256\nwidth 16384\nmap\n";
+  for (int y = 0; y < 256; ++y) text += std::string(16384, '.') + "\n";
+  const GridMapLoad at_limit = ParseMovingAiMap(text);
+  ASSERT_TRUE(at_limit.conductivity) << at_limit.error;
+  EXPECT_EQ(static_cast<std::int64_t>(at_limit.conductivity->total()), kMaxGridCells);
+}
+
+TEST(GridMapIo, LoadRefusesWhatIsNotAFile) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("fbn_movingai_test_" + std::to_string(getpid()));
+  fs::create_directories(dir / "folder.map");
+  const fs::path fifo = dir / "fifo.png";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const std::pair<std::string, std::string> cases[] = {
+      {(dir / "folder.map").string(), "is a folder, not a file"},
+      {fifo.string(), "is a FIFO (named pipe), not a regular file"},
+      {"/dev/zero", "is a character device, not a regular file"},
+      {(dir / "missing.map").string(), "no such file"},
+  };
+  for (const auto& [path, expected] : cases) {
+    const GridMapLoad load = LoadGridMap(path);
+    EXPECT_FALSE(load.conductivity) << path;
+    EXPECT_EQ(load.error, path + ": " + expected);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(GridMapIo, RejectsMalformedMaps) {
   for (const char* bad :
        {"", "type octile\nheight 2\nwidth 3\nmap\n...\n",
@@ -113,6 +153,27 @@ TEST(GridMapIo, RejectsMalformedMaps) {
     const GridMapLoad load = ParseMovingAiMap(bad);
     EXPECT_FALSE(load.conductivity) << bad;
     EXPECT_FALSE(load.error.empty()) << bad;
+  }
+  // Each problem has its own message, naming the line.
+  const std::pair<const char*, const char*> named[] = {
+      {"type octile\nheight 2\nheight 3\nwidth 3\nmap\n",
+       "line 3: \"height\" given twice (first on line 2)"},
+      {"type octile\nwidth 2\nheight 3\nwidth 3\nmap\n",
+       "line 4: \"width\" given twice (first on line 2)"},
+      {"type octile\nheight 0\nwidth 3\nmap\n", "line 2: height 0 must be in 1..16384"},
+      {"type octile\nheight 2\nwidth 99999999999\nmap\n",
+       "line 3: width 99999999999 must be in 1..16384"},
+      {"type octile\nheight 2\nwidth 3 4\nmap\n", "line 3: expected \"width\" and a whole number"},
+      {"type octile\nheight 2\ndepth 3\nmap\n",
+       "line 3: expected \"height H\", \"width W\" or \"map\", found \"depth 3\""},
+      {"type octile\nheight 2\nwidth 3\nmap\n...\n", "line 6: expected 2 map rows, found 1"},
+      {"type octile\nheight 2\nwidth 3\nmap\n...\n..\n", "line 6: map row 1 has 2 characters"},
+      {"", "line 1: expected \"type octile\""},
+  };
+  for (const auto& [text, expected] : named) {
+    const GridMapLoad load = ParseMovingAiMap(text);
+    EXPECT_FALSE(load.conductivity) << text;
+    EXPECT_NE(load.error.find(expected), std::string::npos) << text << "\n" << load.error;
   }
   std::string error;
   EXPECT_FALSE(ParseScenario("nonsense\n", &error));

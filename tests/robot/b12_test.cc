@@ -3,9 +3,12 @@
 // base's watchdog halts a silent host; a bump reaches the driver through the status report.
 #include "robot/b12_driver.h"
 
+#include <array>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -13,6 +16,9 @@
 #include <regex>
 #include <thread>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -120,6 +126,7 @@ TEST(B12, ScriptThroughThePtyEndsWhereTheSimulatorBackendEnds) {
   EXPECT_EQ(robot.reports_rejected(), 0);
 
   emulator.Stop();
+  ASSERT_EQ(emulator.counters().log_entries_discarded, 0) << "the log must hold the whole session";
   ExpectHostBytesFollowTheLanguage(emulator.host_bytes());
   EXPECT_EQ(emulator.rejected_commands(), 0);
   const std::string host = emulator.host_bytes();
@@ -230,6 +237,7 @@ TEST(B12, BumpInTheSimulatorReachesTheDriverThroughTheStatusReport) {
     bump_time_s = w.bump_events().front().time_s;
   });
   // Propagation: from the bump in the world to the first report that carries it.
+  ASSERT_EQ(emulator.counters().log_entries_discarded, 0);
   double reported_s = -1.0;
   for (const B12LogEntry& e : emulator.log()) {
     if (!e.from_host && e.bytes.find("BBS ") != std::string::npos &&
@@ -288,6 +296,108 @@ TEST(B12, RepliesDelayedTwoSecondsAreATimeout) {
   EXPECT_EQ(robot.WaitUntilIdle(1.0).outcome, MotionOutcome::kFault);
 }
 
+/// The host end of an emulator's line, raw and non-blocking; -1 if it cannot be opened.
+int OpenHostEnd(const std::string& tty) {
+  const int fd = ::open(tty.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return fd;
+  termios tio{};
+  ::tcgetattr(fd, &tio);
+  ::cfmakeraw(&tio);
+  ::tcsetattr(fd, TCSANOW, &tio);
+  return fd;
+}
+
+/// Writes `commands` over and over to `fd` for `duration_s`, as fast as the line takes them,
+/// reading and discarding what comes back if `read_replies`.
+void FloodLine(int fd, const std::string& commands, double duration_s, bool read_replies) {
+  std::array<char, 65536> buffer{};
+  std::size_t at = 0;
+  const auto end = Clock::now() + std::chrono::duration<double>(duration_s);
+  while (Clock::now() < end) {
+    pollfd p{fd, static_cast<short>(POLLOUT | (read_replies ? POLLIN : 0)), 0};
+    if (::poll(&p, 1, 10) <= 0) continue;
+    if ((p.revents & POLLIN) != 0) (void)!::read(fd, buffer.data(), buffer.size());
+    if ((p.revents & POLLOUT) != 0) {
+      const ssize_t n = ::write(fd, commands.data() + at, commands.size() - at);
+      if (n > 0) at = (at + static_cast<std::size_t>(n)) % commands.size();
+    }
+  }
+}
+
+constexpr double kFlood_s = 2.0;
+/// Stop() under a flood: the loop checks its flag every turn, and a turn is short.
+constexpr double kStopUnderFlood_s = 0.25;
+
+// A flood of halts, queries and bad commands: the log, the halt history and the queues keep
+// to their capacities while the counters count everything; Stop() is prompt.
+TEST(B12Emulator, LogAndHistoriesKeepToTheirCapacitiesUnderAFlood) {
+  B12Emulator emulator(OpenFloor(), {});
+  emulator.Start();
+  const int fd = OpenHostEnd(emulator.slave_path());
+  ASSERT_GE(fd, 0) << emulator.slave_path() << ": " << std::strerror(errno);
+  FloodLine(fd, "FD\rTH\rRH\rTW\rXX 1\rUM 1FF\r" + std::string(100, 'Q') + "\r", kFlood_s,
+            /*read_replies=*/true);
+  const auto stopping = Clock::now();
+  emulator.Stop();
+  const double stop_s = std::chrono::duration<double>(Clock::now() - stopping).count();
+  ::close(fd);
+
+  const B12LineCounters c = emulator.counters();
+  std::printf(
+      "flood %.0f s: %lld commands, %lld halts, %lld bytes in, %lld out, %lld dropped, %lld "
+      "log entries discarded; Stop() %.4f s\n",
+      kFlood_s, static_cast<long long>(c.commands), static_cast<long long>(c.halts),
+      static_cast<long long>(c.bytes_from_host), static_cast<long long>(c.bytes_to_host),
+      static_cast<long long>(c.bytes_to_host_dropped),
+      static_cast<long long>(c.log_entries_discarded), stop_s);
+  EXPECT_LT(stop_s, kStopUnderFlood_s);
+  ASSERT_GT(c.log_entries_discarded, 0) << "the flood must have passed the log's capacity";
+  std::size_t log_charge = 0;
+  std::int64_t logged_from_host = 0;
+  for (const B12LogEntry& e : emulator.log()) {
+    log_charge += sizeof(B12LogEntry) + e.bytes.size();
+    if (e.from_host) logged_from_host += static_cast<std::int64_t>(e.bytes.size());
+  }
+  EXPECT_LE(log_charge, kB12LogCapacityBytes);
+  EXPECT_LT(logged_from_host, c.bytes_from_host);
+  EXPECT_EQ(static_cast<std::int64_t>(emulator.host_bytes().size()), logged_from_host);
+  ASSERT_GT(c.halts, static_cast<std::int64_t>(kB12EventHistory));
+  EXPECT_EQ(emulator.halts().size(), kB12EventHistory) << "the latest halts are kept";
+  EXPECT_EQ(c.rejected_commands, emulator.rejected_commands());
+  EXPECT_GT(c.rejected_commands, 0);
+}
+
+// A host that never reads, and replies held back 100 s: what the line cannot carry is dropped
+// and counted, never queued without bound.
+TEST(B12Emulator, BytesForTheHostBeyondTheCapacitiesAreDroppedAndCounted) {
+  constexpr double kLongDelay_s = 100.0;
+  B12Emulator emulator(OpenFloor(), {});
+  emulator.Start();
+  const int fd = OpenHostEnd(emulator.slave_path());
+  ASSERT_GE(fd, 0) << emulator.slave_path() << ": " << std::strerror(errno);
+  const std::string commands = "FD\rTW\rRW\rCL\rBV\r";
+  FloodLine(fd, commands, kFlood_s / 2.0, /*read_replies=*/false);
+  const B12LineCounters unread = emulator.counters();
+  EXPECT_GT(unread.bytes_to_host_dropped, 0) << "the pty's buffer is full: bytes are lost";
+
+  B12FaultOptions delayed;
+  delayed.reply_delay_s = kLongDelay_s;
+  emulator.SetFaults(delayed);
+  const B12LineCounters before = emulator.counters();
+  FloodLine(fd, commands, kFlood_s / 2.0, /*read_replies=*/true);
+  const B12LineCounters after = emulator.counters();
+  emulator.Stop();
+  ::close(fd);
+  std::printf("unread: %lld bytes out, %lld dropped; held back: %lld dropped\n",
+              static_cast<long long>(unread.bytes_to_host),
+              static_cast<long long>(unread.bytes_to_host_dropped),
+              static_cast<long long>(after.bytes_to_host_dropped - before.bytes_to_host_dropped));
+  EXPECT_EQ(after.bytes_to_host, before.bytes_to_host) << "nothing is due before 100 s";
+  EXPECT_GT(after.bytes_to_host_dropped - before.bytes_to_host_dropped,
+            static_cast<std::int64_t>(kB12HeldBackCapacityBytes))
+      << "past the held-back capacity, the base's bytes are dropped";
+}
+
 TEST(B12, MissingLineIsATypedFaultNotAnException) {
   B12Robot robot("/nonexistent/b12-tty", {});
   EXPECT_FALSE(robot.health().connected);
@@ -326,6 +436,17 @@ TEST(B12Config, LoadsTheShippedFileAndNamesFileLineAndKeyOnError) {
   } catch (const B12ConfigError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(":2: baud_rate: unknown key"), std::string::npos) << what;
+  }
+  {
+    std::ofstream out(bad);
+    out << "baud: 19200\n[a]: 1\n";
+  }
+  try {
+    LoadB12Config(bad.string());
+    ADD_FAILURE() << "a key that is not a name must be refused";
+  } catch (const B12ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(":2: expected a key name"), std::string::npos) << what;
   }
   std::filesystem::remove(bad);
 }

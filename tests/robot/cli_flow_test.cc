@@ -1,6 +1,6 @@
 // fbn flow, flow-eval and depth as a user runs them: a rendered pair end to end, and bad input
-// (missing file, not an image, sizes that differ, a 1×1 image, no motion for the prior) exits 2
-// with a message naming the file, writing nothing.
+// (missing file, not an image, a format not accepted, sizes that differ, a 1×1 image, no motion
+// for the prior) exits 2 with a message naming the file, writing nothing.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -131,12 +131,17 @@ TEST(CliFlow, BadImagesExitTwoNamingTheFile) {
   const std::string text = (dir / "text.png").string();
   std::ofstream(text) << "not an image\n";
   const std::string missing = (dir / "missing.png").string();
+  const std::string webp = (dir / "picture.webp").string();
+  std::ofstream(webp, std::ios::binary) << std::string("RIFF\x10\0\0\0WEBPVP8 ", 16);
   const std::string out = (dir / "f.flo").string();
   struct Case {
     std::string a, b, named;
   };
   for (const Case& c : {Case{missing, good, "missing.png"}, Case{good, text, "text.png"},
-                        Case{good, other, "other_size.png"}, Case{tiny, tiny, "tiny.png"}}) {
+                        Case{good, other, "other_size.png"}, Case{tiny, tiny, "tiny.png"},
+                        Case{webp, good,
+                             "picture.webp: is a WebP image, not an accepted format "
+                             "(accepted: PNG, JPEG, TIFF, BMP, PBM/PGM/PPM)"}}) {
     for (const char* method : {"fbn --no-prior", "dis-medium", "farneback"}) {
       const Result r = RunFbn("flow " + c.a + " " + c.b + " --out " + out + " --method " + method);
       EXPECT_EQ(r.exit_code, kExitBadInput) << c.a << " " << c.b << "\n" << r.output;

@@ -100,6 +100,9 @@ TEST_F(CliPlan, PngMapAndTypedOutcomes) {
 TEST_F(CliPlan, BadInputExitsTwoAndWritesNothing) {
   std::ofstream(dir_ / "bad.map") << "type octile\nheight 3\nwidth 4\nmap\n....\n..\n";
   std::ofstream(dir_ / "empty.png") << "";
+  std::ofstream(dir_ / "twice.map") << "type octile\nwidth 4\nheight 3\nwidth 4\nmap\n";
+  std::ofstream(dir_ / "picture.gif") << "GIF89a";
+  fs::create_directory(dir_ / "folder.png");
   const std::string wall = Path("wall.map");
   const std::pair<std::string, std::string> cases[] = {
       {wall + " --start 12,1 --goal 1,1", "outside"},
@@ -110,6 +113,9 @@ TEST_F(CliPlan, BadInputExitsTwoAndWritesNothing) {
       {Path("bad.map") + " --start 0,0 --goal 1,1", "bad.map"},
       {Path("empty.png") + " --start 0,0 --goal 1,1", "empty.png"},
       {Path("missing.map") + " --start 0,0 --goal 1,1", "no such file"},
+      {Path("twice.map") + " --start 0,0 --goal 1,1", "line 4: \"width\" given twice"},
+      {Path("picture.gif") + " --start 0,0 --goal 1,1", "GIF image, not an accepted format"},
+      {Path("folder.png") + " --start 0,0 --goal 1,1", "folder.png: is a folder"},
   };
   for (const auto& [args, expected] : cases) {
     const fs::path out = dir_ / "bad_out";

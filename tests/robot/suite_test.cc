@@ -483,11 +483,24 @@ TEST(SuiteJobs, TimeoutKillsTheJob) {
   jobs[1].timeout_s = kSleep_s;
   const std::vector<JobResult> results = fbn::robot::RunJobs(jobs, 2, {});
   EXPECT_TRUE(results[0].timed_out);
-  EXPECT_TRUE(WIFSIGNALED(results[0].wait_status) && WTERMSIG(results[0].wait_status) == SIGKILL);
+  EXPECT_TRUE(WIFSIGNALED(results[0].wait_status) && WTERMSIG(results[0].wait_status) == SIGTERM)
+      << "first SIGTERM, so that fbn run can remove its staging";
   EXPECT_GE(results[0].wall_time_s, kSleep_s);
   EXPECT_LT(results[0].wall_time_s, 10 * kSleep_s);
   EXPECT_FALSE(results[1].timed_out);
   EXPECT_EQ(results[1].wait_status, 0);
+}
+
+TEST(SuiteJobs, AJobThatIgnoresSigtermGetsSigkillAfterItsGrace) {
+  const fs::path dir = FreshTempDir();
+  std::vector<Job> jobs = {Shell(dir, 0, "trap '' TERM; exec sleep 30")};
+  jobs[0].timeout_s = kSleep_s;
+  jobs[0].kill_grace_s = kSleep_s;
+  const std::vector<JobResult> results = fbn::robot::RunJobs(jobs, 1, {});
+  EXPECT_TRUE(results[0].timed_out);
+  EXPECT_TRUE(WIFSIGNALED(results[0].wait_status) && WTERMSIG(results[0].wait_status) == SIGKILL);
+  EXPECT_GE(results[0].wall_time_s, 2 * kSleep_s);
+  EXPECT_LT(results[0].wall_time_s, 10 * kSleep_s);
 }
 
 TEST(SuiteJobs, StopTerminatesRunningJobsAndStartsNoMore) {

@@ -253,8 +253,8 @@ obstacles:
                                    "scenes/bad.yaml");
   ASSERT_EQ(problems.size(), 1u) << JoinLines(problems);
   EXPECT_EQ(problems[0],
-            "scenes/bad.yaml:8:52: obstacles[0].size_m[1]: expected a positive number (metres), "
-            "found -0.3");
+            "scenes/bad.yaml:8:52: obstacles[0].size_m[1]: expected a number in [0.0001, 20] "
+            "(metres), found -0.3");
 }
 
 TEST(SceneErrors, UnknownKeyListsTheKnownKeysAndSuggestsANearOne) {
@@ -292,7 +292,8 @@ expect: {max_cycles: 0, max_collisions: 1.5, goal_reachable: maybe}
   EXPECT_TRUE(AnyContains(problems, "t.yaml:3:7:", "goal: expected the goal inside"));
   EXPECT_TRUE(AnyContains(problems, "t.yaml:4:", "robot.start.x_m: expected a number"));
   EXPECT_TRUE(AnyContains(problems, "t.yaml:4:", "robot.height_m"));
-  EXPECT_TRUE(AnyContains(problems, "t.yaml:5:", "expect.max_cycles: expected an integer ≥ 1"));
+  EXPECT_TRUE(
+      AnyContains(problems, "t.yaml:5:", "expect.max_cycles: expected an integer in [1, 200]"));
   EXPECT_TRUE(AnyContains(problems, "t.yaml:5:", "expect.max_collisions"));
   EXPECT_TRUE(AnyContains(problems, "t.yaml:5:", "expect.goal_reachable: expected true or false"));
   EXPECT_TRUE(std::is_sorted(problems.begin(), problems.end(), [](const auto& a, const auto& b) {
