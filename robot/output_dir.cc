@@ -160,15 +160,25 @@ Claim::Claim(const fs::path& target, std::string what, bool folder)
   in_place_ = folder && existed_ &&
               (IsMountPoint(absolute_) || HoldsWorkingFolder(absolute_) ||
                access(absolute_.parent_path().c_str(), W_OK) != 0);
-  CreateParents();
-  TakeLock(in_place_ ? absolute_ / kInPlaceLock : Sibling(absolute_, ".lock"));
+  try {
+    CreateParents();
+    TakeLock(in_place_ ? absolute_ / kInPlaceLock : Sibling(absolute_, ".lock"));
+  } catch (...) {
+    RemoveCreatedParents();  // no destructor runs for a constructor that throws
+    throw;
+  }
 }
 
 Claim::~Claim() {
   ReleaseLock();
+  RemoveCreatedParents();
+}
+
+void Claim::RemoveCreatedParents() {
   for (auto it = created_parents_.rbegin(); it != created_parents_.rend(); ++it) {
     rmdir(it->c_str());
   }
+  created_parents_.clear();
 }
 
 void Claim::ResolveTarget(const fs::path& target, bool folder) {

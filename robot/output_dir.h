@@ -66,6 +66,7 @@ class Claim {
  private:
   void ResolveTarget(const std::filesystem::path& target, bool folder);
   void CreateParents();
+  void RemoveCreatedParents();
   void TakeLock(const std::filesystem::path& lock_path);
 
   std::string what_;

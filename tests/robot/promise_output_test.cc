@@ -338,6 +338,12 @@ TEST_F(Promise, Item13_SigintOrSigtermLeavesNoStaging) {
       ASSERT_TRUE(
           Eventually([&] { return HasEntryStartingWith(dir, ".out.partial-"); }, kPromiseTime_s))
           << what << ": no staging appeared";
+      if (args[0] == "suite") {  // its own stop handling is on while its runs go
+        const std::string staging = ".out.partial-" + std::to_string(process.pid());
+        ASSERT_TRUE(
+            Eventually([&] { return !ProcessesMentioning(staging).empty(); }, kPromiseTime_s))
+            << what << ": no run started";
+      }
       process.Signal(sig);
       const ProcessEnd end = process.Wait(2 * kPromiseTime_s);
       if (args[0] == "suite") {
