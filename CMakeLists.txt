@@ -34,10 +34,11 @@ endif()
 
 include(cmake/Dependencies.cmake)
 
-# Modules, one library target each. The dependency rule (docs/architecture.md):
-#   fbn_nav   -> Eigen, OpenCV                     (no other module of ours)
-#   fbn_sim   -> fbn_nav, Bullet, OSMesa, yaml-cpp (never fbn_robot)
-#   fbn_robot -> fbn_nav, fbn_sim, CLI11, spdlog   (the HAL and the fbn program)
+# Modules (docs/architecture.md, the dependency rule):
+#   fbn_nav -> Eigen, OpenCV                     (no other module of ours)
+#   fbn_sim -> fbn_nav, Bullet, OSMesa, yaml-cpp (never robot/)
+#   robot/  -> one target per folder; the navigator, the HAL and the B12 and video backends use
+#              fbn_nav only, never fbn_sim (tests dependency_rule and link_rule)
 add_subdirectory(nav)
 add_subdirectory(sim)
 add_subdirectory(robot)

@@ -1,14 +1,48 @@
-# The HAL, its backends and the fbn program. Uses fbn_nav and fbn_sim; OpenCV videoio for the
-# real camera (robot/video_camera.h).
+# robot/: one responsibility per folder and target (docs/architecture.md). The navigator, the HAL
+# and the real-hardware backends (B12, video) use fbn_nav only; what touches the simulator (its
+# backend, the B12 emulator, the evaluation against ground truth) links fbn_sim.
 find_package(Threads REQUIRED)
-file(GLOB FBN_ROBOT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-list(FILTER FBN_ROBOT_SOURCES EXCLUDE REGEX ".*/fbn_main\\.cc$")
-add_library(fbn_robot STATIC ${FBN_ROBOT_SOURCES})
-target_include_directories(fbn_robot PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(fbn_robot PUBLIC fbn_nav fbn_sim CLI11::CLI11 spdlog::spdlog util
-                      nlohmann_json::nlohmann_json Threads::Threads opencv_videoio)
-# fbn suite's default scene list: every scene of the source tree.
-target_compile_definitions(fbn_robot PRIVATE FBN_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 
-add_executable(fbn fbn_main.cc)
-target_link_libraries(fbn PRIVATE fbn_robot)
+# One static library per folder, from every .cc in it.
+function(fbn_robot_library name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cc)
+  list(FILTER sources EXCLUDE REGEX ".*/fbn_main\\.cc$")
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+endfunction()
+
+add_library(fbn_common INTERFACE)  # the exit codes and InputError; whole numbers from text
+target_include_directories(fbn_common INTERFACE ${PROJECT_SOURCE_DIR})
+
+fbn_robot_library(fbn_output output)  # outputs staged, checked, locked, cleaned on any exit
+target_link_libraries(fbn_output PUBLIC fbn_common)
+
+fbn_robot_library(fbn_hal hal)  # the Camera and Robot interfaces, motion scripts through them
+target_link_libraries(fbn_hal PUBLIC fbn_nav)
+
+fbn_robot_library(fbn_b12 b12)  # the RWI B12 over serial: protocol, driver, calibration
+target_link_libraries(fbn_b12 PUBLIC fbn_hal PRIVATE yaml-cpp Threads::Threads)
+
+fbn_robot_library(fbn_video video)  # V4L2 devices and video files as a Camera
+target_link_libraries(fbn_video PUBLIC fbn_hal PRIVATE opencv_videoio)
+
+fbn_robot_library(fbn_navigator navigator)  # the FBN cycle over the HAL
+target_link_libraries(fbn_navigator PUBLIC fbn_hal fbn_nav)
+
+fbn_robot_library(fbn_sim_backend sim_backend)  # the simulator behind the HAL
+target_link_libraries(fbn_sim_backend PUBLIC fbn_hal fbn_sim)
+
+fbn_robot_library(fbn_b12_emulator b12_emulator)  # a simulated B12 on a pseudo-terminal
+target_link_libraries(fbn_b12_emulator PUBLIC fbn_b12 fbn_sim PRIVATE util Threads::Threads)
+
+fbn_robot_library(fbn_eval eval)  # fbn run and fbn suite: the navigator measured against truth
+target_link_libraries(fbn_eval PUBLIC fbn_navigator fbn_sim_backend fbn_output fbn_common
+                      nlohmann_json::nlohmann_json)
+
+fbn_robot_library(fbn_cli cli)  # the fbn commands
+target_link_libraries(fbn_cli PUBLIC fbn_eval fbn_b12 fbn_b12_emulator fbn_video CLI11::CLI11)
+# fbn suite's default scene list: every scene of the source tree.
+target_compile_definitions(fbn_cli PRIVATE FBN_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+
+add_executable(fbn cli/fbn_main.cc)
+target_link_libraries(fbn PRIVATE fbn_cli)

@@ -23,7 +23,7 @@ cxx=(clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize
      -I"$root")
 
 echo "== fuzz: the B12 reply/report parser, $runs executions =="
-"${cxx[@]}" "$root/robot/b12_protocol.cc" "$root/tests/fuzz/b12_parser_fuzz.cc" \
+"${cxx[@]}" "$root/robot/b12/b12_protocol.cc" "$root/tests/fuzz/b12_parser_fuzz.cc" \
   -o "$out/b12_parser_fuzz"
 # Seeds: a status report, query replies, messages, the prompt.
 printf '\x03*TW 00001234\r\n%%WDT motors stopped\r\nCLK 0000ABCD\r\nBBS FFFF\r\nBPX 8000\r\nBPY 8000\r\nTPH 0100\r\nTVE 0000\r\nTSF 0000\r\nRVE 0000\r\nRSF 0000\r\n*' \

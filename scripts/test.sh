@@ -32,7 +32,7 @@ fi
 
 echo "== build (ASan + UBSan) =="
 # -O1 with line tables only: the level the sanitizers are made for, and half the compile time
-# of -O2 -g (measured: 23 s against 43 s for robot/scene_run.cc), which keeps CI under 30 min.
+# of -O2 -g (measured: 23 s against 43 s for robot/eval/scene_run.cc), which keeps CI under 30 min.
 FBN_BUILD_DIR="$root/build-asan" scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DFBN_SANITIZE=ON -DFBN_BUILD_BENCHMARKS=OFF
 echo "== unit tests under ASan + UBSan =="

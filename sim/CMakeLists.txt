@@ -1,4 +1,4 @@
-# The simulator: Bullet world, B12 model, OSMesa camera, scenes, ground truth. Never uses fbn_robot.
+# The simulator: Bullet world, B12 model, OSMesa camera, scenes, ground truth. Never uses robot/
 file(GLOB FBN_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(fbn_sim STATIC ${FBN_SIM_SOURCES})
 target_include_directories(fbn_sim PUBLIC ${PROJECT_SOURCE_DIR})

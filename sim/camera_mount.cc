@@ -17,13 +17,6 @@ Eigen::Isometry3d CameraInRobot(const CameraMountSpec& mount) {
   return X_BC;
 }
 
-Eigen::Isometry3d RobotInWorld(const Pose2& pose_W) {
-  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
-  X_WB.linear() = Eigen::AngleAxisd(pose_W.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  X_WB.translation() = Eigen::Vector3d(pose_W.x_m, pose_W.y_m, 0.0);
-  return X_WB;
-}
-
 Eigen::Isometry3d CameraInWorld(const Pose2& robot_pose_W, const CameraMountSpec& mount) {
   return RobotInWorld(robot_pose_W) * CameraInRobot(mount);
 }

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "nav/calibration.h"
+#include "nav/pose2.h"
 #include "sim/scene.h"
 
 namespace fbn::sim {
@@ -19,8 +20,8 @@ namespace fbn::sim {
 /// X_BC for a camera mount (height above the floor, forward offset, downward tilt).
 Eigen::Isometry3d CameraInRobot(const CameraMountSpec& mount);
 
-/// X_WB for a planar pose: translation (x, y, 0), rotation yaw about z.
-Eigen::Isometry3d RobotInWorld(const Pose2& pose_W);
+/// X_WB for a planar pose (nav/pose2.h).
+using nav::RobotInWorld;
 
 /// X_WC = X_WB · X_BC.
 Eigen::Isometry3d CameraInWorld(const Pose2& robot_pose_W, const CameraMountSpec& mount);

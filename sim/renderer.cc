@@ -595,6 +595,13 @@ void ApplyNoise(cv::Mat& image, const cv::Mat& offsets) {
 
 }  // namespace
 
+std::uint64_t FrameNoiseSeed(std::uint64_t scene_seed, std::uint64_t frame_index) {
+  std::uint64_t z = scene_seed + 0x9E3779B97F4A7C15ULL * (frame_index + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
 void AddSensorNoise(cv::Mat& image, double sigma, std::uint64_t seed) {
   if (!(sigma > 0.0)) return;
   if (image.type() != CV_8UC1) {

@@ -140,4 +140,8 @@ class Renderer {
 /// unchanged.
 void AddSensorNoise(cv::Mat& image, double sigma, std::uint64_t seed);
 
+/// The sensor-noise seed of frame `frame_index` of a run seeded with `scene_seed`: a SplitMix64
+/// mix, so neighbouring frames get unrelated noise and the same run gets the same bytes.
+std::uint64_t FrameNoiseSeed(std::uint64_t scene_seed, std::uint64_t frame_index);
+
 }  // namespace fbn::sim

@@ -264,8 +264,7 @@ btTransform PlanarTransform(double x_m, double y_m, double z_m, double yaw_rad) 
 }  // namespace
 
 int BumpSwitchAtBearing(double bearing_S_rad) {
-  constexpr double kSector_rad = 2.0 * std::numbers::pi / kBumpSwitchCount;
-  const double turns = std::round(WrapAngle(bearing_S_rad) / kSector_rad);
+  const double turns = std::round(WrapAngle(bearing_S_rad) / nav::kBumpSwitchSpacing_rad);
   return (static_cast<int>(turns) % kBumpSwitchCount + kBumpSwitchCount) % kBumpSwitchCount;
 }
 

@@ -32,6 +32,7 @@
 
 #include <Eigen/Geometry>
 
+#include "nav/bump_switches.h"
 #include "sim/scene.h"
 
 namespace fbn::sim {
@@ -46,11 +47,9 @@ struct WorldOptions {
   double bump_contact_distance_m = 1e-3;
 };
 
-/// The six bump switches on the skirt. Switch i is centred at bearing i·60°, counter-clockwise
-/// from the skirt's x axis (the start heading), and covers ±30° around it.
-inline constexpr int kBumpSwitchCount = 6;
-inline constexpr std::array<std::string_view, kBumpSwitchCount> kBumpSwitchNames = {
-    "front", "front_left", "rear_left", "rear", "rear_right", "front_right"};
+/// The six bump switches on the skirt (nav/bump_switches.h).
+using nav::kBumpSwitchCount;
+using nav::kBumpSwitchNames;
 
 /// The switch covering a bearing in the skirt frame (radians, CCW from the skirt's x, any range).
 int BumpSwitchAtBearing(double bearing_S_rad);

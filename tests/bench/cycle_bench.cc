@@ -18,7 +18,7 @@
 
 #include "nav/floor_plane.h"
 #include "nav/flow_prior.h"
-#include "robot/navigator.h"
+#include "robot/navigator/navigator.h"
 #include "sim/camera_mount.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"

@@ -1,4 +1,4 @@
-// libFuzzer target: the B12 reply and status-report parser (robot/b12_protocol.h) fed arbitrary
+// libFuzzer target: the B12 reply and status-report parser (robot/b12/b12_protocol.h) fed arbitrary
 // bytes from the serial line, in arbitrary chunks. Checks its invariants, not only for crashes:
 // lines never hold a terminator and never exceed the limit; a parsed value reprints and reparses
 // to itself; the assembler only ever emits whole reports. Run: scripts/fuzz.sh (docs/b12.md).
@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "robot/b12_protocol.h"
+#include "robot/b12/b12_protocol.h"
 
 namespace {
 

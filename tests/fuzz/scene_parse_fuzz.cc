@@ -27,7 +27,7 @@ namespace {
 
 /// The file name the parser's messages must carry.
 constexpr const char* kSourceName = "fuzz.yaml";
-/// The grids fbn run and fbn simulate make of a scene (robot/scene_run.cc): the top-down
+/// The grids fbn run and fbn simulate make of a scene (robot/eval/scene_run.cc): the top-down
 /// picture's, and the optimal path's and enclosure support's.
 constexpr double kTopDownGridResolution_m = 0.01;
 constexpr double kPathGridResolution_m = 0.02;

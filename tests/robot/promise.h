@@ -16,7 +16,7 @@
 
 namespace fbn::test {
 
-/// The exit status of bad input (robot/cli.h).
+/// The exit status of bad input (robot/cli/cli.h).
 inline constexpr int kExitBadInputStatus = 2;
 
 /// A FreshTestDir for one test, removed (with its parent, once empty) when the test ends.

@@ -1,4 +1,4 @@
-# fbn suite's failing case (tests/robot/suite_test.cc): an empty room with the goal 2 m ahead in
+# fbn suite's failing case (tests/robot/eval/suite_test.cc): an empty room with the goal 2 m ahead in
 # plain view, whose expect block claims the goal is unreachable. A working `fbn run` reaches the
 # goal and reports no "no path", so the suite must exit 1 naming this scene and "no path".
 name: impossible_expectation

@@ -1,0 +1,76 @@
+#pragma once
+/// @file
+/// The fbn command line: subcommand registration. The exit-code contract and InputError are in
+/// robot/common/input_error.h.
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "robot/common/input_error.h"
+#include "sim/motion_script.h"
+#include "sim/scene.h"
+
+namespace fbn::robot {
+
+/// The value of `--obstacle-map` (fbn run, fbn suite): true for "checked", false for "basic";
+/// throws InputError naming the option otherwise.
+bool PlanOnCheckedObstacles(const std::string& obstacle_map);
+
+/// A command that has done its work and reports its outcome only by the exit status (fbn suite
+/// with unmet expectations exits 1): main() returns status() and prints nothing more.
+class ExitStatus : public std::exception {
+ public:
+  explicit ExitStatus(int status) : status_(status) {}
+  int status() const { return status_; }
+  const char* what() const noexcept override { return "exit status requested"; }
+
+ private:
+  int status_;
+};
+
+/// Each Add*Command registers a subcommand on `app`; the callback it installs does the work and
+/// throws InputError for bad input.
+void AddSceneCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
+void AddSimulateCommand(CLI::App& app);
+void AddDriveCommand(CLI::App& app);
+void AddFlowCommands(CLI::App& app);  ///< flow, flow-eval, depth (robot/cli/cli_flow.cc)
+void AddPlanCommand(CLI::App& app);
+void AddB12EmulatorCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);    ///< robot/cli/cli_run.cc
+void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli/cli_suite.cc, docs/suite.md)
+
+/// The --help text of every --out output folder (docs/cli.md, "Output guarantees").
+inline constexpr const char* kOutFolderHelp =
+    "Output folder, written whole or not at all; replaces an earlier fbn result whole, refuses a "
+    "folder holding other files";
+
+/// Parses a "WxH" size such as 320x240; throws InputError naming `what` otherwise.
+std::pair<int, int> ParseSize(const std::string& text, const std::string& what);
+
+/// Command-line overrides of a scene's camera and noise, shared by the commands that render.
+/// LoadSceneWithOverrides() checks them as a scene file's values are checked: the resolution one
+/// of sim::kSupportedResolutions, the seed a whole number in [0, 2^64 − 1] (as text, so "-1"
+/// cannot wrap), the noise in [0, sim::kMaxImageSigma].
+struct SceneOverrides {
+  std::optional<std::string> resolution;  ///< "WxH"; absent keeps the scene's
+  std::optional<std::string> seed;        ///< absent keeps the scene's noise.seed
+  std::optional<double> image_sigma;
+  /// Registers --resolution, --seed and --noise on `command`.
+  void AddOptions(CLI::App& command);
+};
+
+/// Loads a scene file (SceneError on bad input) and applies the overrides (InputError on bad
+/// values).
+sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides& overrides);
+
+/// Parses a motion script, turning its error into an InputError that names the option.
+std::vector<sim::MotionStep> ParseMotionOption(const std::string& script,
+                                               const std::string& option);
+
+}  // namespace fbn::robot

@@ -1,0 +1,136 @@
+// fbn b12-emulator: a simulated RWI B12 on a pseudo-terminal, for the B12 driver to talk to.
+#include <signal.h>
+
+#include <array>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "robot/b12/b12_config.h"
+#include "robot/b12_emulator/b12_emulator.h"
+#include "robot/cli/cli.h"
+
+namespace fbn::robot {
+namespace {
+
+struct EmulatorArgs {
+  std::string link;
+  std::string scene;
+  std::string config;
+  B12FaultOptions faults;
+};
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void StopOnSignal(int) { g_stop = true; }
+
+/// SIGINT, SIGTERM and SIGHUP (its terminal closed) set g_stop while this lives, overriding
+/// fbn's process-wide handlers, which it puts back: the emulator stops cooperatively and removes
+/// its link.
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction action {};
+    action.sa_handler = StopOnSignal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = 0;  // no SA_RESTART: a blocking call returns at once with EINTR
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      ::sigaction(kSignals[i], &action, &previous_[i]);
+    }
+  }
+  ~StopSignals() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      ::sigaction(kSignals[i], &previous_[i], nullptr);
+    }
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  static constexpr std::array<int, 3> kSignals = {SIGINT, SIGTERM, SIGHUP};
+  std::array<struct sigaction, kSignals.size()> previous_{};
+};
+
+void RunEmulator(const EmulatorArgs& args) {
+  if (args.link.empty()) throw InputError("--link must name a path for the pty symlink");
+  if (const std::string problems = ValidateB12FaultOptions(args.faults); !problems.empty()) {
+    throw InputError("b12-emulator fault options: " + problems);
+  }
+  sim::Scene scene;
+  if (!args.scene.empty()) {
+    scene = sim::LoadScene(args.scene);
+  } else {
+    scene.name = "b12_emulator_open_floor";
+    scene.room.size_x_m = 8.0;
+    scene.room.size_y_m = 8.0;
+  }
+  B12EmulatorOptions options;
+  if (!args.config.empty()) {
+    try {
+      options.config = LoadB12Config(args.config);
+    } catch (const B12ConfigError& e) {
+      throw InputError(e.what());
+    }
+  }
+  options.link_path = args.link;
+  options.faults = args.faults;
+  const StopSignals signals;  // before the link exists, so a signal never strands it
+  std::unique_ptr<B12Emulator> emulator;
+  try {
+    emulator = std::make_unique<B12Emulator>(scene, options);
+  } catch (const B12LinkError& e) {
+    throw InputError(std::string("b12-emulator ") + e.what());
+  }
+  std::printf("b12-emulator: %s -> %s, scene %s; SIGINT, SIGTERM or SIGHUP stops it\n",
+              args.link.c_str(), emulator->slave_path().c_str(), scene.name.c_str());
+  std::fflush(stdout);
+  emulator->Run(g_stop);
+  const B12LineCounters c = emulator->counters();
+  emulator.reset();  // closes the pty, removes the link
+  std::printf(
+      "b12-emulator: stopped; %lld commands (%lld rejected), %lld bytes in, %lld out, %lld "
+      "dropped, %lld watchdog firings\n",
+      static_cast<long long>(c.commands), static_cast<long long>(c.rejected_commands),
+      static_cast<long long>(c.bytes_from_host), static_cast<long long>(c.bytes_to_host),
+      static_cast<long long>(c.bytes_to_host_dropped), static_cast<long long>(c.watchdog_firings));
+}
+
+}  // namespace
+
+void AddB12EmulatorCommand(CLI::App& app) {
+  auto args = std::make_shared<EmulatorArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "b12-emulator", "Emulate an RWI B12 base on a pseudo-terminal, driving the simulator");
+  cmd->footer(
+      "Opens a pty, links --link to its slave and speaks the B12 command language on it "
+      "(docs/b12.md), moving a simulated B12 in wall-clock time. Runs until SIGINT/SIGTERM/SIGHUP; "
+      "the link is removed on exit. --link must be absent or a stale link of a stopped emulator: "
+      "anything else there is left untouched and refused (exit 2).\n"
+      "Exit status: 0 success, 2 bad input, 1 internal failure.");
+  cmd->add_option("--link", args->link, "Path of the symlink to the pty slave, e.g. /tmp/b12")
+      ->required();
+  cmd->add_option("--scene", args->scene, "Scene file (default: an empty 8 m x 8 m floor)");
+  cmd->add_option("--config", args->config, "B12 calibration file (default: built-in values)");
+  B12FaultOptions& f = args->faults;
+  cmd->add_option("--reply-delay", f.reply_delay_s,
+                  "Fault injection: hold every byte to the host back this many seconds");
+  cmd->add_option("--drop-probability", f.drop_probability,
+                  "Fault injection: lose each byte to the host with this probability (0..1)");
+  cmd->add_option("--garbage-probability", f.garbage_probability,
+                  "Fault injection: after each line to the host, insert 1..8 random bytes with "
+                  "this probability (0..1)");
+  cmd->add_option("--fault-seed", f.seed, "Seed of the drop and garbage draws")
+      ->capture_default_str();
+  cmd->add_option("--close-line-at", f.close_line_at_s,
+                  "Fault injection: close the line this many seconds after start");
+  cmd->add_option("--line-down-for", f.line_down_s,
+                  "With --close-line-at: reopen the line (same --link) after this many seconds; "
+                  "negative keeps it closed")
+      ->capture_default_str();
+  cmd->callback([args] { RunEmulator(*args); });
+}
+
+}  // namespace fbn::robot

@@ -1,0 +1,546 @@
+#include "robot/eval/scene_run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "nav/astar_planner.h"
+#include "nav/flow.h"
+#include "robot/eval/artifacts.h"
+#include "robot/eval/pictures.h"
+#include "robot/sim_backend/sim_backend.h"
+#include "sim/camera_mount.h"
+#include "sim/ground_truth.h"
+#include "sim/obstacle_score.h"
+#include "sim/occupancy_grid.h"
+#include "sim/renderer.h"
+
+namespace fbn::robot {
+namespace {
+
+constexpr double kTopDownPixelsPerMetre = 100.0;
+constexpr double kTopDownGridResolution_m = 0.01;
+constexpr double kOptimalGridResolution_m = 0.02;
+/// The navigator aims this fraction of the scene's goal radius, leaving the rest for odometry
+/// drift (the scene's expectation is judged on the true pose).
+constexpr double kNavigatorGoalRadiusFraction = 0.5;
+constexpr double kDepthPictureMax_m = 5.0;
+/// An enclosure memory obstacle cell is supported by the ground truth when its centre lies
+/// within this of an obstacle or a wall: half a 4 cm cell, the odometry's drift over a run and
+/// the faces' depth error.
+constexpr double kEnclosureSupport_m = 0.08;
+constexpr int kNeedleStep_px = 10;
+constexpr double kNeedleScale = 3.0;
+constexpr int kPanelColumns = 4;
+const cv::Scalar kGroundTruthColour(0, 160, 0);
+const cv::Scalar kOdometryColour(0, 0, 220);
+const cv::Scalar kPlanColour(0, 140, 255);
+const cv::Scalar kAimColour(200, 0, 200);
+/// The floor memory's cells over the top-down map: free floor tinted green, obstacles red.
+const cv::Vec3b kMemoryFreeColour(150, 230, 150);
+const cv::Vec3b kMemoryObstacleColour(60, 60, 230);
+constexpr double kMemoryTint = 0.5;
+/// The enclosure memory's obstacle cells that no obstacle of the ground truth supports.
+const cv::Scalar kUnsupportedColour(0, 140, 255);
+
+// The pixels of the top-down picture (grid's frame, pixels_per_m) that show the memory cell
+// centred at centre_W, clipped to the picture.
+cv::Rect MemoryCellRect(const cv::Mat& topdown, const sim::OccupancyGrid& grid,
+                        const FloorMemory& memory, const Eigen::Vector2d& centre_W,
+                        double pixels_per_m) {
+  const Eigen::Vector2d lo = centre_W.array() - 0.5 * memory.options().cell_m;
+  const Eigen::Vector2d hi = lo.array() + memory.options().cell_m;
+  const cv::Rect r(cv::Point(static_cast<int>((lo.x() - grid.x_min_m) * pixels_per_m),
+                             static_cast<int>((grid.y_max_m - hi.y()) * pixels_per_m)),
+                   cv::Point(static_cast<int>((hi.x() - grid.x_min_m) * pixels_per_m),
+                             static_cast<int>((grid.y_max_m - lo.y()) * pixels_per_m)));
+  return r & cv::Rect(0, 0, topdown.cols, topdown.rows);
+}
+
+// Tints the top-down picture (grid's frame, pixels_per_m) with the floor memory's states; the
+// memory is in the odometry frame, which starts at the scene's start pose (drift shows as an
+// offset from the true obstacles).
+void DrawFloorMemory(cv::Mat& topdown, const sim::OccupancyGrid& grid, const FloorMemory& memory,
+                     double pixels_per_m) {
+  const cv::Mat& states = memory.states();
+  for (int y = 0; y < states.rows; ++y) {
+    for (int x = 0; x < states.cols; ++x) {
+      const auto state = static_cast<FloorCellState>(states.at<std::uint8_t>(y, x));
+      if (state == FloorCellState::kUnknown) continue;
+      const cv::Rect cell =
+          MemoryCellRect(topdown, grid, memory, memory.CentreOf({x, y}), pixels_per_m);
+      if (cell.empty()) continue;
+      const cv::Vec3b tint =
+          state == FloorCellState::kFree ? kMemoryFreeColour : kMemoryObstacleColour;
+      cv::Mat roi = topdown(cell);
+      cv::addWeighted(roi, 1.0 - kMemoryTint, cv::Mat(roi.size(), roi.type(), cv::Scalar(tint)),
+                      kMemoryTint, 0.0, roi);
+    }
+  }
+}
+
+/// The camera, keeping the ground truth of every frame it hands out.
+class RecordingCamera final : public Camera {
+ public:
+  explicit RecordingCamera(SimBackend& backend) : backend_(backend) {}
+  GrabResult Grab() override {
+    GrabResult g = backend_.camera().Grab();
+    if (g.status.ok()) frames_.push_back(backend_.last_frame());
+    return g;
+  }
+  const nav::PinholeCamera& model() const override { return backend_.camera().model(); }
+  const std::vector<sim::RenderedFrame>& frames() const { return frames_; }
+
+ private:
+  SimBackend& backend_;
+  std::vector<sim::RenderedFrame> frames_;
+};
+
+/// The robot, keeping the true and the odometry trajectory at the end of every motion.
+class RecordingRobot final : public Robot {
+ public:
+  explicit RecordingRobot(SimBackend& backend) : backend_(backend), robot_(backend.robot()) {
+    Record();
+  }
+  HalStatus TranslateRelative(double d) override { return robot_.TranslateRelative(d); }
+  HalStatus RotateRelative(double a) override { return robot_.RotateRelative(a); }
+  HalStatus SetTranslateVelocity(double v) override { return robot_.SetTranslateVelocity(v); }
+  HalStatus SetRotateVelocity(double v) override { return robot_.SetRotateVelocity(v); }
+  HalStatus Halt() override { return robot_.Halt(); }
+  MotionResult WaitUntilIdle(double timeout_s) override {
+    MotionResult r = robot_.WaitUntilIdle(timeout_s);
+    Record();
+    return r;
+  }
+  MotionResult Wait(double duration_s) override {
+    MotionResult r = robot_.Wait(duration_s);
+    Record();
+    return r;
+  }
+  nav::Pose2 odometry_pose() const override { return robot_.odometry_pose(); }
+  std::uint8_t bump_mask() const override { return robot_.bump_mask(); }
+  bool moving() const override { return robot_.moving(); }
+  RobotHealth health() const override { return robot_.health(); }
+
+  const std::vector<Eigen::Vector2d>& truth_W() const { return truth_W_; }
+  const std::vector<Eigen::Vector2d>& odometry_W() const { return odometry_W_; }
+
+ private:
+  void Record() {
+    const sim::Pose2 gt = backend_.world().ground_truth_pose();
+    const nav::Pose2 odo = robot_.odometry_pose();
+    truth_W_.emplace_back(gt.x_m, gt.y_m);
+    odometry_W_.emplace_back(odo.x_m, odo.y_m);
+  }
+  SimBackend& backend_;
+  Robot& robot_;
+  std::vector<Eigen::Vector2d> truth_W_, odometry_W_;
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double PolylineLength(const std::vector<Eigen::Vector2d>& points) {
+  double length = 0.0;
+  for (size_t i = 1; i < points.size(); ++i) length += (points[i] - points[i - 1]).norm();
+  return length;
+}
+
+nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
+
+/// Ground-truth scores of one imaging cycle. The obstacle map is scored as the obstacle stage's
+/// bounds are (sim/obstacle_score.h: within kObstacleScoringRange_m, a 2 px band at label
+/// boundaries left out, obstacles lower than 5 cm left out), and on every pixel within range.
+nlohmann::json ScoreCycle(const CycleRecord& record, const sim::RenderedFrame& f1,
+                          const sim::RenderedFrame& f2, const nav::PinholeCamera& camera,
+                          const sim::Scene& scene) {
+  const cv::Mat flow_gt = sim::FlowFromDepth(f1.depth_m, camera, f1.X_WC, f2.X_WC);
+  const cv::Mat visible = sim::OcclusionMask(flow_gt, f1.depth_m, f2.depth_m, camera, f1.X_WC,
+                                             f2.X_WC) == sim::kVisible;
+  const nav::FlowError all = nav::CompareFlow(flow_gt, record.flow, visible);
+  const nav::FlowError floor =
+      nav::CompareFlow(flow_gt, record.flow, visible & (f1.labels == sim::kLabelFloor));
+
+  std::vector<double> depth_errors;
+  for (int l = 0; l < camera.height_px(); ++l) {
+    for (int k = 0; k < camera.width_px(); ++k) {
+      const float z_gt = f1.depth_m.at<float>(l, k);
+      if (z_gt <= 0.0f || z_gt > kObstacleScoringRange_m) continue;
+      const float z = record.depth.depth_m.at<float>(l, k);
+      if (z > 0.0f) depth_errors.push_back(std::abs(z - z_gt) / z_gt);
+    }
+  }
+  const sim::ObstacleScore score = sim::ScoreObstacleMap(
+      record.obstacles, f1.labels, f1.depth_m, scene, {.range_m = kObstacleScoringRange_m});
+  const sim::ObstacleScore every_pixel = sim::ScoreObstacleMap(
+      record.obstacles, f1.labels, f1.depth_m, scene,
+      {.range_m = kObstacleScoringRange_m, .band_px = 0, .min_obstacle_height_m = 0.0});
+  const Eigen::Isometry3d X_C2C1_truth = f2.X_WC.inverse() * f1.X_WC;
+  const double rotation_error_rad =
+      Eigen::AngleAxisd(X_C2C1_truth.rotation().transpose() * record.motion.X_C2C1.rotation())
+          .angle();
+  const double translation_error_m =
+      (X_C2C1_truth.translation() - record.motion.X_C2C1.translation()).norm();
+  return {{"flow_epe_median_px", NumberOrNull(all.median_epe_px)},
+          {"flow_epe_mean_px", NumberOrNull(all.mean_epe_px)},
+          {"floor_flow_epe_median_px", NumberOrNull(floor.median_epe_px)},
+          {"depth_error_median", NumberOrNull(Median(depth_errors))},
+          {"obstacle_precision", NumberOrNull(score.precision())},
+          {"obstacle_recall", NumberOrNull(score.recall())},
+          {"obstacle_precision_every_pixel", NumberOrNull(every_pixel.precision())},
+          {"obstacle_recall_every_pixel", NumberOrNull(every_pixel.recall())},
+          {"motion_refined", record.motion.refined},
+          {"motion_rotation_error_rad", rotation_error_rad},
+          {"motion_translation_error_m", translation_error_m}};
+}
+
+cv::Mat ToImageSize(const cv::Mat& picture, const nav::PinholeCamera& camera) {
+  cv::Mat out;
+  cv::resize(picture, out, cv::Size(camera.width_px(), camera.height_px()), 0, 0,
+             cv::INTER_NEAREST);
+  return out;
+}
+
+cv::Point CellPixel(nav::GridCell c, int factor) {
+  return {c.x * factor + factor / 2, c.y * factor + factor / 2};
+}
+
+void DrawCellLine(cv::Mat& image, const std::vector<nav::GridCell>& cells, int factor,
+                  const cv::Scalar& colour, int thickness) {
+  for (size_t i = 1; i < cells.size(); ++i) {
+    cv::line(image, CellPixel(cells[i - 1], factor), CellPixel(cells[i], factor), colour, thickness,
+             cv::LINE_AA);
+  }
+}
+
+/// The eight panels of the paper's figure, in its order.
+std::vector<std::pair<std::string, cv::Mat>> Panels(const CycleRecord& record,
+                                                    const nav::PinholeCamera& camera,
+                                                    int plan_downsample) {
+  std::vector<std::pair<std::string, cv::Mat>> panels;
+  panels.emplace_back("1 left image", record.frame1.image);
+  panels.emplace_back("2 right image", record.frame2.image);
+  panels.emplace_back("3 flow",
+                      NeedleMap(record.frame1.image, record.flow, kNeedleStep_px, kNeedleScale));
+  panels.emplace_back("4 depth", DepthPicture(record.depth.depth_m, kDepthPictureMax_m));
+  panels.emplace_back("5 obstacles", ObstaclePicture(record.obstacles));
+  cv::Mat rcm;
+  record.conductivity.convertTo(rcm, CV_8UC1, 255.0);
+  panels.emplace_back("6 RCM", rcm);
+  const bool ends_conduct = nav::IsConducting(record.plan_grid, record.source) &&
+                            nav::IsConducting(record.plan_grid, record.goal);
+  cv::Mat field = ends_conduct ? CurrentFieldPicture(record.plan_grid, record.source, record.goal)
+                               : cv::Mat(record.plan_grid.size(), CV_8UC3, cv::Scalar::all(0));
+  panels.emplace_back("7 dynamic field", ToImageSize(field, camera));
+  cv::Mat path;
+  cv::cvtColor(record.frame1.image, path, cv::COLOR_GRAY2BGR);
+  if (record.plan) {
+    DrawCellLine(path, record.plan->field_points, plan_downsample, cv::Scalar(255, 160, 0), 1);
+    DrawCellLine(path, record.plan->points, plan_downsample, cv::Scalar(0, 0, 230), 2);
+    for (const nav::GridCell& c : record.plan->turning_points) {
+      cv::circle(path, CellPixel(c, plan_downsample), 3, cv::Scalar(0, 180, 0), cv::FILLED);
+    }
+  }
+  cv::drawMarker(path, CellPixel(record.goal, plan_downsample), cv::Scalar(0, 0, 255),
+                 cv::MARKER_CROSS, 12, 2);
+  panels.emplace_back("8 motion path", path);
+  return panels;
+}
+
+std::string Html(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string Cell(const nlohmann::json& v) {
+  if (v.is_null()) return "–";
+  if (v.is_number_float()) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3f", v.get<double>());
+    return buf;
+  }
+  if (v.is_string()) return Html(v.get<std::string>());
+  if (v.is_object() && v.contains("x_m") && v.contains("y_m") && v.contains("yaw_rad")) {
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "(%.2f, %.2f) m, %.0f°", v["x_m"].get<double>(),
+                  v["y_m"].get<double>(), v["yaw_rad"].get<double>() * 180.0 / M_PI);
+    return buf;
+  }
+  return Html(v.dump());
+}
+
+std::string ReportHtml(const nlohmann::json& metrics) {
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>fbn run: "
+       << Html(metrics["scene"].get<std::string>()) << "</title>\n<style>\n"
+       << "body{font-family:sans-serif;margin:1.5em;background:#fafafa;color:#222}\n"
+       << "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
+          "padding:2px 8px;text-align:right}th{background:#eee}\n"
+       << ".ok{color:#070}.bad{color:#b00}img{max-width:100%;image-rendering:pixelated}\n"
+       << "section{margin:1.5em 0;padding-top:0.5em;border-top:1px solid #ccc}\n"
+       << ".maps{display:flex;gap:1em}.maps figure{margin:0;flex:1}figcaption{font-size:90%}\n"
+          "</style></head>"
+          "<body>\n";
+  const bool success = metrics["success"].get<bool>();
+  html << "<h1>" << Html(metrics["scene"].get<std::string>()) << " — planner "
+       << Html(metrics["planner"].get<std::string>()) << " on the "
+       << Html(metrics["obstacle_map"].get<std::string>()) << " obstacle map</h1>\n<p class=\""
+       << (success ? "ok" : "bad") << "\">" << (success ? "Goal reached" : "Goal not reached")
+       << ": " << Html(metrics["outcome"].get<std::string>()) << ", "
+       << metrics["cycles"].get<int>() << " cycles, " << metrics["collisions"].get<int>()
+       << " collisions, " << metrics["bumps"].get<int>() << " bumps.</p>\n<table>\n";
+  for (const char* key :
+       {"final_distance_to_goal_m", "path_length_m", "optimal_length_m", "flow_epe_median_px",
+        "depth_error_median", "obstacle_precision", "obstacle_recall", "wall_time_s"}) {
+    html << "<tr><th>" << key << "</th><td>" << Cell(metrics[key]) << "</td></tr>\n";
+  }
+  html << "</table>\n<div class=\"maps\"><figure><h2>Top-down</h2><img src=\"topdown.png\" "
+          "alt=\"top-down map\"><figcaption>Ground truth green, odometry red, plans orange; the "
+          "floor memory at the end (free green, obstacles red).</figcaption></figure>\n"
+       << "<figure><h2>Enclosure memory</h2><img src=\"enclosure.png\" alt=\"enclosure "
+          "memory\"><figcaption>At the end: free green, obstacles red, obstacles no true obstacle "
+          "supports orange. "
+       << metrics["enclosure_obstacle_cells"].get<int>() << " obstacle cells, "
+       << metrics["enclosure_unsupported_cells"].get<int>()
+       << " unsupported; the goal enclosed on the supported cells alone: "
+       << (metrics["enclosed_on_supported_cells"].get<bool>() ? "yes" : "no")
+       << ".</figcaption></figure></div>\n";
+  html << "<h2>Stage times (median per imaging cycle, ms)</h2>\n<table><tr>";
+  for (const auto& [stage, ms] : metrics["stage_time_ms"].items())
+    html << "<th>" << stage << "</th>";
+  html << "</tr><tr>";
+  for (const auto& [stage, ms] : metrics["stage_time_ms"].items())
+    html << "<td>" << Cell(ms) << "</td>";
+  html << "</tr></table>\n";
+  for (const nlohmann::json& c : metrics["cycle_metrics"]) {
+    const int index = c["cycle"].get<int>();
+    html << "<section><h2>Cycle " << index << ": " << Cell(c["kind"]) << "</h2>\n";
+    if (c.contains("panels")) {
+      html << "<img src=\"" << Html(c["panels"].get<std::string>()) << "\" alt=\"cycle " << index
+           << " panels\">\n";
+    }
+    html << "<table><tr>";
+    for (const auto& [key, value] : c.items()) {
+      if (key != "panels" && key != "stage_ms") html << "<th>" << key << "</th>";
+    }
+    html << "</tr><tr>";
+    for (const auto& [key, value] : c.items()) {
+      if (key != "panels" && key != "stage_ms") html << "<td>" << Cell(value) << "</td>";
+    }
+    html << "</tr></table></section>\n";
+  }
+  html << "</body></html>\n";
+  return html.str();
+}
+
+}  // namespace
+
+double OptimalPathLength_m(const sim::Scene& scene, double resolution_m) {
+  const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, resolution_m, scene.robot.radius_m);
+  cv::Mat rho(grid.occupied.size(), CV_64FC1);
+  for (int y = 0; y < rho.rows; ++y) {
+    for (int x = 0; x < rho.cols; ++x) {
+      rho.at<double>(y, x) = grid.occupied.at<std::uint8_t>(y, x) == grid.kFree ? 1.0 : 0.0;
+    }
+  }
+  const Eigen::Vector2i s = grid.CellOf({scene.robot.start.x_m, scene.robot.start.y_m});
+  const Eigen::Vector2i g = grid.CellOf(scene.goal_W);
+  if (!grid.Contains(s) || !grid.Contains(g)) return -1.0;
+  const nav::PlanResult r = nav::AStarPlanner().Plan(rho, {s.x(), s.y()}, {g.x(), g.y()});
+  return r.status == nav::PlanStatus::kOk ? r.length_cells * resolution_m : -1.0;
+}
+
+nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options, OutputDir& out) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  SimBackend backend(scene);
+  RecordingCamera camera(backend);
+  RecordingRobot robot(backend);
+  NavigatorOptions nav_options = options.plan_on_checked_obstacles
+                                     ? NavigatorOptions{}
+                                     : NavigatorOptions::ForBasicObstacleMap();
+  nav_options.planner = options.planner;
+  nav_options.goal_radius_m = kNavigatorGoalRadiusFraction * scene.expect.goal_radius_m;
+  nav_options.max_cycles = scene.expect.max_cycles;
+  Navigator navigator(camera, robot, {sim::CameraInRobot(scene.camera), scene.robot.radius_m},
+                      nav_options);
+  const nav::PinholeCamera& model = camera.model();
+
+  nlohmann::json cycles = nlohmann::json::array();
+  std::map<std::string, std::vector<double>> stage_samples;
+  std::vector<double> epe, depth_error, precision, recall, precision_every_pixel,
+      recall_every_pixel;
+  std::vector<Eigen::Vector2d> planned_W, aims_W;
+  const NavigationResult result = navigator.Run(scene.goal_W, [&](const CycleRecord& record) {
+    nlohmann::json c = {{"cycle", record.index},
+                        {"kind", ToString(record.kind)},
+                        {"odometry_start_W", Pose2Json(record.odometry_start_W)},
+                        {"commands", record.commands.size()},
+                        {"commands_driven", record.commands_driven},
+                        {"bump", record.bump ? nlohmann::json(record.bump->switch_name) : nullptr}};
+    if (record.plan) c["plan_status"] = std::string(nav::StatusName(record.plan->status));
+    c["goal_is_final"] = record.goal_is_final;
+    c["aim_W"] = {record.aim_W.x(), record.aim_W.y()};
+    c["aim_is_goal"] = record.aim_is_goal;
+    c["tight_clearance"] = record.tight_clearance;
+    if (!record.aim_is_goal) aims_W.push_back(record.aim_W);
+    if (!record.frame2.image.empty()) {
+      const std::vector<sim::RenderedFrame>& frames = camera.frames();
+      c.update(ScoreCycle(record, frames[frames.size() - 2], frames.back(), model, scene));
+      auto add = [&](std::vector<double>& v, const char* key) {
+        if (c[key].is_number()) v.push_back(c[key].get<double>());
+      };
+      add(epe, "flow_epe_median_px");
+      add(depth_error, "depth_error_median");
+      add(precision, "obstacle_precision");
+      add(recall, "obstacle_recall");
+      add(precision_every_pixel, "obstacle_precision_every_pixel");
+      add(recall_every_pixel, "obstacle_recall_every_pixel");
+      for (const auto& [stage, ms] : record.stage_ms) stage_samples[stage].push_back(ms);
+      c["stage_ms"] = record.stage_ms;
+      if (options.panels) {
+        char folder[32];
+        std::snprintf(folder, sizeof folder, "cycles/%02d", record.index);
+        const auto panels = Panels(record, model, nav_options.plan_downsample);
+        std::vector<cv::Mat> images;
+        std::vector<std::string> captions;
+        for (const auto& [caption, image] : panels) {
+          std::string file = caption;
+          std::replace(file.begin(), file.end(), ' ', '_');
+          WriteImage(out, std::string(folder) + "/" + file + ".png", image);
+          images.push_back(image);
+          captions.push_back(caption);
+        }
+        const std::string sheet = std::string(folder) + "/panels.png";
+        WriteImage(out, sheet, ContactSheet(images, captions, kPanelColumns));
+        c["panels"] = sheet;
+      }
+    }
+    planned_W.insert(planned_W.end(), record.waypoints_W.begin(), record.waypoints_W.end());
+    cycles.push_back(c);
+    if (options.progress) {
+      char line[160];
+      std::snprintf(line, sizeof line, "cycle %2d: %-13s odometry (%.2f, %.2f) m", record.index,
+                    ToString(record.kind), record.odometry_start_W.x_m,
+                    record.odometry_start_W.y_m);
+      options.progress(line);
+    }
+  });
+
+  const sim::Pose2 final_truth = backend.world().ground_truth_pose();
+  const double final_distance_m =
+      (Eigen::Vector2d(final_truth.x_m, final_truth.y_m) - scene.goal_W).norm();
+  const bool goal_reached = final_distance_m <= scene.expect.goal_radius_m;
+  const int collisions = backend.world().collision_count();
+  nlohmann::json stage_time_ms = nlohmann::json::object();
+  for (const auto& [stage, samples] : stage_samples) stage_time_ms[stage] = Median(samples);
+  const double optimal_m = OptimalPathLength_m(scene, kOptimalGridResolution_m);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+  const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
+  const cv::Mat bare_topdown = DrawTopDown(scene, grid, {}, kTopDownPixelsPerMetre);
+  cv::Mat topdown = DrawTopDown(scene, grid,
+                                {{robot.truth_W(), kGroundTruthColour, "ground truth", 4},
+                                 {robot.odometry_W(), kOdometryColour, "odometry", 2},
+                                 {planned_W, kPlanColour, "plan waypoints", 1}},
+                                kTopDownPixelsPerMetre);
+  DrawFloorMemory(topdown, grid, navigator.floor_memory(), kTopDownPixelsPerMetre);
+  for (const Eigen::Vector2d& a : aims_W) {
+    const cv::Point p(static_cast<int>((a.x() - grid.x_min_m) * kTopDownPixelsPerMetre),
+                      static_cast<int>((grid.y_max_m - a.y()) * kTopDownPixelsPerMetre));
+    cv::drawMarker(topdown, p, kAimColour, cv::MARKER_DIAMOND, 10, 2);
+  }
+  WriteImage(out, "topdown.png", topdown);
+
+  // The enclosure memory's obstacle cells against the ground truth, and whether the verdict
+  // "enclosed" still holds on the supported cells alone (a no_path resting on false obstacles
+  // would be unsound).
+  const sim::OccupancyGrid support =
+      sim::MakeOccupancyGrid(scene, kOptimalGridResolution_m, kEnclosureSupport_m);
+  int enclosure_cells = 0;
+  std::vector<Eigen::Vector2d> unsupported_W;
+  const FloorMemory& enclosure = navigator.enclosure_memory();
+  const FloorMemory supported = enclosure.KeepingObstacles([&](const Eigen::Vector2d& p_W) {
+    ++enclosure_cells;
+    const Eigen::Vector2i c = support.CellOf(p_W);
+    const bool ok = !support.Contains(c) || support.IsOccupied(c);
+    if (!ok) unsupported_W.push_back(p_W);
+    return ok;
+  });
+  cv::Mat enclosure_picture = bare_topdown.clone();
+  DrawFloorMemory(enclosure_picture, grid, enclosure, kTopDownPixelsPerMetre);
+  for (const Eigen::Vector2d& p_W : unsupported_W) {
+    enclosure_picture(MemoryCellRect(enclosure_picture, grid, enclosure, p_W,
+                                     kTopDownPixelsPerMetre)) = kUnsupportedColour;
+  }
+  WriteImage(out, "enclosure.png", enclosure_picture);
+  const nav::Pose2 last = robot.odometry_pose();
+  const bool enclosed_on_supported =
+      navigator.JudgeEnclosureOf(supported, {last.x_m, last.y_m}, scene.goal_W) ==
+      MemoryVerdict::kEnclosed;
+
+  nlohmann::json metrics = {
+      {"scene", scene.name},
+      {"planner", options.planner},
+      {"obstacle_map", options.plan_on_checked_obstacles ? "checked" : "basic"},
+      {"outcome", ToString(result.outcome)},
+      {"success", goal_reached && collisions == 0},
+      {"goal_reached", goal_reached},
+      {"no_path_reported", result.outcome == NavigationOutcome::kNoPath},
+      {"enclosure_obstacle_cells", enclosure_cells},
+      {"enclosure_unsupported_cells", static_cast<int>(unsupported_W.size())},
+      {"enclosed_on_supported_cells", enclosed_on_supported},
+      {"final_distance_to_goal_m", final_distance_m},
+      {"collisions", collisions},
+      {"bumps", result.bumps},
+      {"cycles", result.cycles},
+      {"path_length_m", PolylineLength(robot.truth_W())},
+      {"optimal_length_m", optimal_m >= 0.0 ? nlohmann::json(optimal_m) : nullptr},
+      {"wall_time_s", wall_s},
+      {"simulated_time_s", backend.world().time_s()},
+      {"stage_time_ms", stage_time_ms},
+      {"flow_epe_median_px", NumberOrNull(Median(epe))},
+      {"depth_error_median", NumberOrNull(Median(depth_error))},
+      {"obstacle_precision", NumberOrNull(Median(precision))},
+      {"obstacle_recall", NumberOrNull(Median(recall))},
+      {"obstacle_precision_every_pixel", NumberOrNull(Median(precision_every_pixel))},
+      {"obstacle_recall_every_pixel", NumberOrNull(Median(recall_every_pixel))},
+      {"final_ground_truth_W", Pose2Json(final_truth)},
+      {"final_odometry_W", Pose2Json(robot.odometry_pose())},
+      {"cycle_metrics", cycles}};
+  if (!result.status.ok()) metrics["fault"] = result.status.message;
+  WriteJson(out, "metrics.json", metrics);
+  WriteText(out, "report.html", ReportHtml(metrics));
+  return metrics;
+}
+
+}  // namespace fbn::robot

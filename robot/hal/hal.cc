@@ -1,0 +1,35 @@
+#include "robot/hal/hal.h"
+
+namespace fbn::robot {
+
+const char* ToString(HalError error) {
+  switch (error) {
+    case HalError::kNone:
+      return "ok";
+    case HalError::kTimeout:
+      return "timeout";
+    case HalError::kDisconnected:
+      return "disconnected";
+    case HalError::kProtocol:
+      return "protocol error";
+    case HalError::kDevice:
+      return "device fault";
+  }
+  return "?";
+}
+
+const char* ToString(MotionOutcome outcome) {
+  switch (outcome) {
+    case MotionOutcome::kDone:
+      return "done";
+    case MotionOutcome::kBumped:
+      return "bumped";
+    case MotionOutcome::kTimeout:
+      return "timeout";
+    case MotionOutcome::kFault:
+      return "fault";
+  }
+  return "?";
+}
+
+}  // namespace fbn::robot

@@ -1,0 +1,334 @@
+#pragma once
+/// @file
+/// The FBN cycle: the navigation loop of the paper, over the HAL only.
+///
+/// One cycle: grab image one; the sideways baseline move (the synchronous drive cannot step
+/// sideways, so: rotate +90°, translate baseline_m, rotate −90°, alternating left and right);
+/// grab image two; flow (floor prior from the odometry's motion) → the motion refined on the
+/// floor → depth (eq. 2.4) → basic obstacle map → enlargement for the robot's size → RCM →
+/// dynamic field from the source (bottom middle of the image) to the goal's pixel → path
+/// search → turning points on the floor (eq. 2.3) → rotate/translate commands, of which at most
+/// max_drive_per_cycle_m are driven before the next cycle looks again.
+///
+/// The goal is a floor point in the odometry frame W. When it lies outside the view the robot
+/// first turns toward it (a rotation in place sweeps nothing beyond the round robot's own
+/// footprint); when it is beyond look_ahead_m, out of the view or hidden behind something, the
+/// cycle's goal is a stand-in: the reachable cell whose floor point is nearest the goal.
+/// The robot never translates without a plan, except to back off retreat_m along the way it
+/// came after a bump. Outcomes are typed (NavigationOutcome); nothing here reads ground truth.
+///
+/// A floor memory (robot/navigator/floor_memory.h) accumulates the views' free floor and obstacle
+/// contacts in W. It steers only when the run stalls (the way round lies outside the view): the
+/// cycle then aims at a point of the memory's plan instead of the goal, and the per-view plan
+/// drives there. When the enclosure memory (the floor memory's evidence and the obstacles' faces)
+/// shows no way to the goal, even through unknown floor, the run reports no path. docs/run.md
+/// describes the whole policy (sources, search turns, obstacle and floor memory).
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "nav/calibration.h"
+#include "nav/depth.h"
+#include "nav/floor_layer_check.h"
+#include "nav/floor_motion.h"
+#include "nav/floor_plane.h"
+#include "nav/lk_hs_flow.h"
+#include "nav/obstacle_enlargement.h"
+#include "nav/obstacle_map.h"
+#include "nav/path_search.h"
+#include "nav/planner.h"
+#include "nav/rcm.h"
+#include "robot/hal/hal.h"
+#include "robot/navigator/floor_memory.h"
+
+namespace fbn::robot {
+
+struct NavigatorOptions {
+  /// The sideways move between image one and image two (the paper's baseline), metres.
+  double baseline_m = 0.05;
+  /// Where neither side has room for baseline_m, the move is shortened down to this, metres.
+  double min_baseline_m = 0.02;
+  /// The goal counts as reached within this distance of the odometry's position, metres.
+  double goal_radius_m = 0.25;
+  /// Cycles before giving up (a turn toward the goal counts as one).
+  int max_cycles = 20;
+  /// Obstacles are enlarged by the robot's radius plus this, metres: the clearance the next
+  /// cycle's sideways baseline move needs wherever a drive ends, and room for the enlargement's
+  /// rounding of box corners and for the contacts' error from estimated depth. (2 cm opens the
+  /// 0.44 m corridor and the 0.45 m gap of scenes/, but the paper's scene then brushes a box
+  /// corner on its way through the first pair.) The margins here are tuned on the checked map;
+  /// ForBasicObstacleMap() gives the basic map's.
+  double clearance_margin_m = 0.08;
+  /// When a view gives no source, or no plan, with clearance_margin_m, it is enlarged again by
+  /// the radius plus this (≤ clearance_margin_m) and planned once more, its first leg checked
+  /// with leg_clearance_m less the margins' difference (not below 0): a tight gap the robot
+  /// stands in or faces is passed with the smaller margins rather than searched around. Equal
+  /// to clearance_margin_m: no second try.
+  double tight_clearance_margin_m = 0.03;
+  /// Most translation driven per cycle before looking again, metres ...
+  double max_drive_per_cycle_m = 1.0;
+  /// ... unless no more than this would remain of the plan: then it is driven to its end.
+  double finish_drive_m = 0.6;
+  /// Goals farther than this are approached through an intermediate goal this far along their
+  /// direction: depth from a 5 cm baseline is poor beyond it, metres.
+  double look_ahead_m = 2.5;
+  /// Planning-grid cells seeing the floor farther than this insulate, metres (≥ look_ahead_m).
+  double plan_range_m = 3.0;
+  /// A goal whose bearing exceeds this is turned toward before the cycle images, radians.
+  double max_goal_bearing_rad = 0.5;
+  /// Planning grid: the RCM reduced by this factor, each cell the minimum of its block (an
+  /// obstacle anywhere in the block blocks the cell).
+  int plan_downsample = 2;
+  /// The source is the conducting cell nearest the bottom middle of the planning grid within
+  /// this fraction of its height (bottom rows) ...
+  double source_band = 0.15;
+  /// ... and this fraction of its width either side of the middle ...
+  double source_width = 0.45;
+  /// ... whose conductivity is at least this (known free floor, not unknown).
+  double source_min_conductivity = 0.9;
+  /// Consecutive cycles in which the visible goal cannot be reached before reporting no path
+  /// (unless the floor memory shows a way to it).
+  int no_path_cycles = 2;
+  /// Turn made when nothing conducts around the source, radians.
+  double search_turn_rad = 0.6;
+  /// The first leg of a plan, from the robot to the source's floor point, crosses floor below
+  /// the image; it is taken only where it keeps the robot's radius plus this from every obstacle
+  /// contact remembered from earlier and this cycle's views, and from every contact of the last
+  /// imaging cycle's view, low obstacles included, metres.
+  double leg_clearance_m = 0.03;
+  /// When the cycle's goal is a stand-in (the reachable cell nearest to where the robot wants
+  /// to go, on an obstacle's enlarged edge), the drive stops this short of it, metres.
+  double stand_in_backoff_m = 0.2;
+  /// The goal counts as hidden behind something when the depth measured around its pixel is
+  /// below this fraction of its own depth; a hidden goal is approached like a far one.
+  double occlusion_depth_fraction = 0.8;
+  /// Backing off after a bump, metres.
+  double retreat_m = 0.15;
+  /// Longest a single motion may take, seconds.
+  double motion_timeout_s = 60.0;
+  /// "df", "potential", "harmonic" or "astar".
+  std::string planner = "df";
+  /// Plan on the floor memory too (below); false: the paper's per-view cycle alone.
+  bool use_floor_memory = true;
+  /// The floor memory's unknown cells conduct this (known free floor conducts 1), so the
+  /// memory's plans prefer floor that was seen free.
+  double memory_unknown_conductivity = 0.6;
+  /// The memory's planning window holds the robot, the goal and every observed cell, and this
+  /// much unknown floor around them, metres.
+  double memory_margin_m = 1.0;
+  /// The planner on the floor memory's grid, which only chooses where to aim: the shortest way
+  /// ("astar") keeps the side of an obstacle it chose from one cycle to the next, where a field
+  /// line from a source standing at an obstacle's corner may leave either way.
+  std::string memory_planner = "astar";
+  /// The per-view cycle alone aims at the goal; the floor memory's plan chooses the aim once
+  /// the run stalls: after this many cycles (turns included) that came no memory_progress_m
+  /// nearer the goal than it has ever been (the way round lies outside the view) ...
+  int memory_stall_cycles = 4;
+  /// ... metres; then it aims at the farthest point of the memory's plan in a straight line
+  /// of sight, or at the plan's point this far along it when that is nearer, metres.
+  double memory_progress_m = 0.25;
+  double memory_min_aim_m = 0.8;
+  /// The floor memory takes floor seen within this distance, metres (≤ plan_range_m): farther,
+  /// the obstacle map's specks outnumber its obstacles.
+  double memory_range_m = 2.5;
+  /// Imaging cycles in a row in which the enclosure memory shows the goal enclosed (no way to
+  /// it even through unknown floor) before reporting no path.
+  int memory_no_path_cycles = 2;
+  /// The enclosure memory, which alone judges that the goal is enclosed, takes the floor
+  /// memory's evidence and also the obstacles' faces: the points (eq. 2.3 with the estimated
+  /// depth Z, X = Z·p) of obstacle pixels, in every face_stride_px-th row and column, that stand
+  /// face_min_height_m to face_max_height_m above the floor within face_range_m of the camera. A
+  /// cell with face_min_points of them in one view counts as two views' obstacle: a face seen
+  /// whole and near is where it stands, while a contact seen from near the face lies behind it
+  /// (docs/run.md, "The enclosure memory"). Floor points (height near 0, also where the obstacle
+  /// map errs) and the boxes' tops and their smear onto what lies behind (above
+  /// face_max_height_m) are left out.
+  double face_min_height_m = 0.05;
+  double face_max_height_m = 0.40;
+  double face_range_m = 1.5;
+  int face_stride_px = 2;
+  int face_min_points = 10;
+
+  FloorMemoryOptions floor_memory;
+
+  /// The flow the closed loop was tuned with (LkHsFlowOptions::ForNavigation), not the flow's
+  /// own defaults.
+  nav::LkHsFlowOptions flow = nav::LkHsFlowOptions::ForNavigation();
+  nav::FloorMotionOptions floor_motion;
+  nav::DepthOptions depth;
+  nav::ObstacleMapOptions obstacles;
+  /// Whether the maps are enlarged and planned on (and scored) after stage 4's check against the
+  /// images (nav::ObstacleMapFromPair, nav/floor_layer_check.h), which gives the ramps of false
+  /// obstacles beside every obstacle back to the floor, rather than the basic map. The floor
+  /// memory and the leg checks take the basic map's contacts either way. The margins above are
+  /// the checked map's: without its ramps every obstacle's near side lies 5–10 cm nearer than on
+  /// the basic map (docs/suite.md, "The checked map in the loop").
+  bool plan_on_checked_obstacles = true;
+  /// The check's options, used when plan_on_checked_obstacles is set.
+  nav::FloorLayerCheckOptions floor_layer;
+  /// Nine moves over the half disc: five cut box corners to about 0.77 of the radius, which
+  /// let drives end within a few centimetres of a corner.
+  nav::EnlargementOptions enlargement{.half_disc_moves = 9};
+  nav::RcmOptions rcm;
+  /// The settings in pixels above are tuned at kTunedImageWidth_px; with this set the navigator
+  /// scales them to its camera's width (ScaledToImageWidth), so a VGA camera sees the same
+  /// angles and floor areas.
+  bool scale_to_image_width = true;
+
+  /// The defaults with plan_on_checked_obstacles off and the margins the basic map was tuned
+  /// with (clearance_margin_m 0.06, tight_clearance_margin_m and leg_clearance_m 0.02): its
+  /// ramps beside obstacles add 5–10 cm to their near sides.
+  static NavigatorOptions ForBasicObstacleMap();
+
+  /// Every invalid field with its value, one per line, the stages' options included (prefixed
+  /// with their field name); empty when usable.
+  std::string Problems() const;
+  /// Throws std::invalid_argument with Problems() unless it is empty.
+  void Validate() const;
+};
+
+/// What the navigator knows about its hardware that is not in the HAL: where the camera sits.
+struct NavigatorSetup {
+  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  ///< camera C in robot frame B
+  double robot_radius_m = 0.17;
+};
+
+/// What a cycle did.
+enum class CycleKind {
+  kPlanned,       ///< imaged, planned and drove (part of) the path
+  kTurnToGoal,    ///< the goal was outside the view: turned toward it
+  kSearchTurn,    ///< nothing conducts at the source: turned to look elsewhere
+  kNoPath,        ///< the visible goal is not reachable in this view, or the floor memory shows it
+                  ///< enclosed
+  kMotionFailed,  ///< the baseline move or a path motion ended in a timeout or a fault
+};
+const char* ToString(CycleKind kind);
+
+/// Everything one cycle saw and decided, for pictures and metrics.
+struct CycleRecord {
+  int index = 0;
+  CycleKind kind = CycleKind::kPlanned;
+  nav::Pose2 odometry_start_W;  ///< where the cycle began
+  CameraFrame frame1, frame2;   ///< empty for turns
+  Eigen::Isometry3d X_C2C1_odometry = Eigen::Isometry3d::Identity();
+  nav::FloorMotion motion;  ///< the refined motion the depth used
+  cv::Mat prior_flow, flow;
+  nav::DepthMap depth;
+  /// The obstacle maps, CV_32FC1, 1 obstacle, NaN unknown: the map that is enlarged, planned on
+  /// and scored (the basic map, or with plan_on_checked_obstacles the map checked against the
+  /// images, nav::ObstacleMapFromPair); the basic map, whose contacts and free floor the floor
+  /// memory and the leg checks take (its ramps beside obstacles bring their contacts nearer, the
+  /// margin those checks were tuned with); the enlarged map.
+  cv::Mat obstacles, basic_obstacles, enlarged_obstacles;
+  cv::Mat conductivity;        ///< the RCM, CV_64FC1, image size
+  cv::Mat plan_grid;           ///< the planner's grid (RCM reduced)
+  nav::GridCell source, goal;  ///< in plan_grid cells
+  bool goal_is_final = false;  ///< the cycle's goal is the real goal
+  std::optional<nav::PlanResult> plan;
+  std::vector<Eigen::Vector2d> waypoints_W;  ///< the turning points on the floor, odometry W
+  /// Where the cycle aimed, odometry W: the goal, or the point the floor memory's plan steers
+  /// toward when its way to the goal bends out of the straight line.
+  Eigen::Vector2d aim_W = Eigen::Vector2d::Zero();
+  bool aim_is_goal = true;
+  /// The floor memory's plan from the robot toward the goal, odometry W (empty when none).
+  std::vector<Eigen::Vector2d> memory_path_W;
+  std::vector<nav::MotionCommand> commands;  ///< the plan's commands
+  int commands_driven = 0;  ///< of which this many were driven (the last maybe in part)
+  /// The maps and the plan are those of tight_clearance_margin_m (the second try).
+  bool tight_clearance = false;
+  std::optional<BumpReport> bump;
+  std::map<std::string, double> stage_ms;  ///< wall time per stage of this cycle
+};
+
+enum class NavigationOutcome {
+  kGoalReached,
+  kNoPath,  ///< the goal was seen and could not be reached (no_path_cycles in a row), or the floor
+            ///< memory shows it enclosed
+  kCycleBudget,  ///< max_cycles spent
+  kFault,        ///< the HAL failed (status says more)
+};
+const char* ToString(NavigationOutcome outcome);
+
+struct NavigationResult {
+  NavigationOutcome outcome = NavigationOutcome::kCycleBudget;
+  int cycles = 0;
+  int bumps = 0;
+  HalStatus status;  ///< for kFault
+};
+
+/// The image width the pixel settings of NavigatorOptions are tuned at (the WAT-902A at 320×240).
+inline constexpr int kTunedImageWidth_px = 320;
+
+/// `options` with its pixel settings scaled from kTunedImageWidth_px to width_px, s = width_px /
+/// kTunedImageWidth_px: lengths in pixels ×s, rounded for counts, at least 1
+/// (plan_downsample, depth.min_parallax_px, depth.texture_window_sigma_px,
+/// depth.texture_presmoothing_sigma_px, obstacles.derivative_step_px,
+/// obstacles.unknown_bottom_rows, floor_motion.sample_stride_px, floor_motion.cauchy_scale_px,
+/// floor_motion.inlier_threshold_px; floor_layer's search and window half-sizes and
+/// uniform_edge_reach_px, rounded, 0 staying 0), areas ×s²
+/// (floor_layer.uniform_min_area_px), and depth.min_texture_eigenvalue and
+/// floor_layer.uniform_max_eigenvalue, squared derivatives per pixel, ×1/s². At the tuned width it
+/// returns `options` unchanged. The flow's options are not scaled: its pyramid adapts by itself,
+/// and its figures at 640×480 (docs/flow.md) are with its defaults.
+NavigatorOptions ScaledToImageWidth(const NavigatorOptions& options, int width_px);
+
+class Navigator {
+ public:
+  /// Throws std::invalid_argument for invalid options or an unknown planner.
+  Navigator(Camera& camera, Robot& robot, const NavigatorSetup& setup,
+            const NavigatorOptions& options = {});
+  ~Navigator();
+  Navigator(const Navigator&) = delete;
+  Navigator& operator=(const Navigator&) = delete;
+
+  /// Runs cycles until the goal (a floor point in the odometry frame W) is reached or an outcome
+  /// ends the run. on_cycle sees each cycle's record when the cycle ends.
+  NavigationResult Run(const Eigen::Vector2d& goal_W,
+                       const std::function<void(const CycleRecord&)>& on_cycle = {});
+
+  /// What the runs so far accumulated about the floor (odometry W).
+  const FloorMemory& floor_memory() const;
+  /// The floor memory's evidence and the obstacles' faces, which alone judges that the goal is
+  /// enclosed (NavigatorOptions::face_min_points).
+  const FloorMemory& enclosure_memory() const;
+  /// What the navigator's enclosure test says of `memory` between here_W and goal_W (its
+  /// clearance, margin and goal radius): for checking a verdict against ground truth.
+  MemoryVerdict JudgeEnclosureOf(const FloorMemory& memory, const Eigen::Vector2d& here_W,
+                                 const Eigen::Vector2d& goal_W) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The stages of a cycle between the images and the planner, on the record's frame1/frame2
+/// images and X_C2C1_odometry: flow (floor prior) → motion refined on the floor → depth
+/// (eq. 2.4) → basic obstacle map → enlargement (`enlarger`, made for this camera and floor) →
+/// RCM → planning grid. Fills the record's maps, motion and stage_ms.
+void PerceivePair(const nav::PinholeCamera& camera, const nav::FloorPlane& floor_C,
+                  const NavigatorOptions& options, nav::LkHsFlow& flow,
+                  nav::ObstacleEnlarger& enlarger, CycleRecord& record);
+
+/// The source cell: the conducting cell nearest the bottom middle of the planning grid within
+/// `band` of its height (bottom rows) and `width` of its width either side of the middle;
+/// nullopt when none conducts.
+/// `acceptable`, if set, must also hold for it.
+std::optional<nav::GridCell> SourceCell(const cv::Mat& plan_grid, double band, double width,
+                                        const std::function<bool(nav::GridCell)>& acceptable = {});
+
+/// The planner of a name ("df", "potential", "harmonic", "astar"); nullptr for another name.
+std::unique_ptr<nav::Planner> MakePlannerByName(const std::string& name);
+
+/// Rotate/translate commands from `pose_W` through each waypoint in turn (rotations wrapped to
+/// (−π, π], zero-length legs skipped).
+std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
+                                                 const std::vector<Eigen::Vector2d>& waypoints_W);
+
+}  // namespace fbn::robot
