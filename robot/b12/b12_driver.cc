@@ -422,7 +422,7 @@ struct B12Robot::Impl {
                    index < nav::kBumpSwitchCount
                        ? std::string(nav::kBumpSwitchNames[static_cast<std::size_t>(index)])
                        : "unknown",
-                   std::chrono::duration<double>(Clock::now() - created).count()};
+                   SystemClockNow_s()};
     return result;
   }
 
@@ -500,7 +500,6 @@ struct B12Robot::Impl {
   HalStatus last_error{HalError::kDisconnected, "not connected yet"};
   Clock::time_point next_attempt{};
   Clock::time_point last_watchdog{};
-  Clock::time_point created = Clock::now();
   double backoff_s = 0.1;
   double translate_velocity_mps = 0.0;
   double rotate_velocity_radps = 0.0;
@@ -577,8 +576,17 @@ HalStatus B12Robot::Halt() {
   return impl_->Fence();
 }
 
-MotionResult B12Robot::WaitUntilIdle(double timeout_s) { return impl_->Run(timeout_s, true); }
-MotionResult B12Robot::Wait(double duration_s) { return impl_->Run(duration_s, false); }
+MotionResult B12Robot::WaitUntilIdle(double timeout_s) {
+  MotionResult result = impl_->Run(timeout_s, true);
+  result.end_time_s = SystemClockNow_s();
+  return result;
+}
+MotionResult B12Robot::Wait(double duration_s) {
+  MotionResult result = impl_->Run(duration_s, false);
+  result.end_time_s = SystemClockNow_s();
+  return result;
+}
+HalClock B12Robot::clock() const { return HalClock::kSystem; }
 nav::Pose2 B12Robot::odometry_pose() const { return impl_->pose; }
 std::uint8_t B12Robot::bump_mask() const { return impl_->closed_switches; }
 bool B12Robot::moving() const { return !(impl_->fence_passed && impl_->at_rest); }

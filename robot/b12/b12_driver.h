@@ -100,6 +100,7 @@ class B12Robot final : public Robot {
   std::uint8_t bump_mask() const override;
   bool moving() const override;
   RobotHealth health() const override;
+  HalClock clock() const override;  ///< kSystem: end and bump times on the system clock
 
   /// Status reports received so far and reports ReportAssembler rejected (line noise).
   int reports_received() const;

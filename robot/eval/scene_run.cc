@@ -96,6 +96,7 @@ class RecordingCamera final : public Camera {
     return g;
   }
   const nav::PinholeCamera& model() const override { return backend_.camera().model(); }
+  HalClock clock() const override { return backend_.camera().clock(); }
   const std::vector<sim::RenderedFrame>& frames() const { return frames_; }
 
  private:
@@ -128,6 +129,7 @@ class RecordingRobot final : public Robot {
   std::uint8_t bump_mask() const override { return robot_.bump_mask(); }
   bool moving() const override { return robot_.moving(); }
   RobotHealth health() const override { return robot_.health(); }
+  HalClock clock() const override { return robot_.clock(); }
 
   const std::vector<Eigen::Vector2d>& truth_W() const { return truth_W_; }
   const std::vector<Eigen::Vector2d>& odometry_W() const { return odometry_W_; }

@@ -1,5 +1,7 @@
 #include "robot/hal/hal.h"
 
+#include <chrono>
+
 namespace fbn::robot {
 
 const char* ToString(HalError error) {
@@ -30,6 +32,23 @@ const char* ToString(MotionOutcome outcome) {
       return "fault";
   }
   return "?";
+}
+
+const char* ToString(HalClock clock) {
+  switch (clock) {
+    case HalClock::kSimulated:
+      return "simulated";
+    case HalClock::kSystem:
+      return "system";
+    case HalClock::kMedia:
+      return "media";
+  }
+  return "?";
+}
+
+double SystemClockNow_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 }  // namespace fbn::robot

@@ -10,7 +10,8 @@
 ///
 /// Conventions: SI units; rotation counter-clockwise positive seen from above (REP-103) — a
 /// backend whose hardware counts the other way converts; odometry in the world frame W of the
-/// run, starting at the pose the backend was started with.
+/// run, starting at the pose the backend was started with. Every timestamp of a backend is on
+/// its clock (HalClock): simulated time in the simulator, the system clock on hardware.
 
 #include <cstdint>
 #include <optional>
@@ -41,9 +42,19 @@ struct HalStatus {
   bool ok() const { return error == HalError::kNone; }
 };
 
+/// The clock a backend's timestamps are on. Timestamps of two backends compare only when their
+/// clocks are the same kind (and, for kSystem across machines, synchronised: docs/real-robot.md).
+enum class HalClock {
+  kSimulated,  ///< simulated seconds since the world was built
+  kSystem,     ///< the system clock (CLOCK_REALTIME), seconds since the Unix epoch
+  kMedia,      ///< a recording's own time: seconds from its start (a video file)
+};
+
+const char* ToString(HalClock clock);
+
 struct CameraFrame {
   cv::Mat image;             ///< CV_8UC1, the camera model's size
-  double timestamp_s = 0.0;  ///< the backend's clock (simulated time in the simulator)
+  double timestamp_s = 0.0;  ///< when it was captured, on the camera's clock()
 };
 
 struct GrabResult {
@@ -58,6 +69,8 @@ class Camera {
   virtual GrabResult Grab() = 0;
   /// The pinhole model (eq. 2.1) the frames follow.
   virtual const nav::PinholeCamera& model() const = 0;
+  /// The clock of the frames' timestamps.
+  virtual HalClock clock() const = 0;
 };
 
 /// A bump switch closing.
@@ -82,6 +95,9 @@ struct MotionResult {
   MotionOutcome outcome = MotionOutcome::kDone;
   std::optional<BumpReport> bump;  ///< set iff outcome == kBumped
   HalStatus status;                ///< set when outcome == kFault
+  /// When the call returned (the axes at rest, halted or the wait over), on the robot's clock():
+  /// a frame captured before it was taken during the motion.
+  double end_time_s = 0.0;
 };
 
 struct RobotHealth {
@@ -114,6 +130,11 @@ class Robot {
   virtual std::uint8_t bump_mask() const = 0;
   virtual bool moving() const = 0;
   virtual RobotHealth health() const = 0;
+  /// The clock of MotionResult::end_time_s and BumpReport::time_s.
+  virtual HalClock clock() const = 0;
 };
+
+/// The system clock (CLOCK_REALTIME) in seconds since the Unix epoch: HalClock::kSystem.
+double SystemClockNow_s();
 
 }  // namespace fbn::robot

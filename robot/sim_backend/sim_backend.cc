@@ -62,6 +62,7 @@ class SimRobot final : public Robot {
         world_.RunUntilIdle(kHaltSettle_s);
         break;
     }
+    result.end_time_s = world_.time_s();
     return result;
   }
   MotionResult Wait(double duration_s) override {
@@ -79,12 +80,14 @@ class SimRobot final : public Robot {
         break;
       }
     }
+    result.end_time_s = world_.time_s();
     return result;
   }
   nav::Pose2 odometry_pose() const override { return world_.odometry_pose(); }
   std::uint8_t bump_mask() const override { return world_.bump_mask(); }
   bool moving() const override { return !world_.idle(); }
   RobotHealth health() const override { return {true, "simulated B12"}; }
+  HalClock clock() const override { return HalClock::kSimulated; }
 
  private:
   sim::World& world_;
@@ -106,6 +109,7 @@ class SimCamera final : public Camera {
     return result;
   }
   const nav::PinholeCamera& model() const override { return renderer_.camera(); }
+  HalClock clock() const override { return HalClock::kSimulated; }
 
  private:
   const sim::World& world_;

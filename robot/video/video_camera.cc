@@ -11,7 +11,6 @@
 namespace fbn::robot {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 constexpr std::string_view kFilePrefix = "video:";
 constexpr std::string_view kV4l2Prefix = "v4l2:";
@@ -75,15 +74,12 @@ struct VideoCamera::Impl {
       status = {HalError::kDisconnected, Describe(source) + ": OpenCV cannot open it"};
       return;
     }
-    opened_at = Clock::now();
     fps = source.kind == VideoSource::Kind::kFile ? capture.get(cv::CAP_PROP_FPS) : 0.0;
     status = {};
   }
 
   double Timestamp_s() const {
-    if (source.kind == VideoSource::Kind::kV4l2) {
-      return std::chrono::duration<double>(Clock::now() - opened_at).count();
-    }
+    if (source.kind == VideoSource::Kind::kV4l2) return SystemClockNow_s();
     if (std::isfinite(fps) && fps > 0.0) return frames / fps;
     return capture.get(cv::CAP_PROP_POS_MSEC) / kMsPerSecond;
   }
@@ -155,7 +151,6 @@ struct VideoCamera::Impl {
   nav::PinholeCamera model;
   cv::VideoCapture capture;
   HalStatus status{HalError::kDisconnected, "not opened yet"};
-  Clock::time_point opened_at{};
   double fps = 0.0;
   int frames = 0;
 };
@@ -165,6 +160,9 @@ VideoCamera::VideoCamera(const VideoSource& source, const VideoCameraOptions& op
 VideoCamera::~VideoCamera() = default;
 GrabResult VideoCamera::Grab() { return impl_->Grab(); }
 const nav::PinholeCamera& VideoCamera::model() const { return impl_->model; }
+HalClock VideoCamera::clock() const {
+  return impl_->source.kind == VideoSource::Kind::kV4l2 ? HalClock::kSystem : HalClock::kMedia;
+}
 const HalStatus& VideoCamera::status() const { return impl_->status; }
 int VideoCamera::frames_grabbed() const { return impl_->frames; }
 

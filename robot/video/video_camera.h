@@ -57,6 +57,9 @@ class VideoCamera final : public Camera {
 
   GrabResult Grab() override;
   const nav::PinholeCamera& model() const override;
+  /// kSystem for a device (frames stamped with the system clock as they are read), kMedia for a
+  /// file (frame n at n / fps, its own timeline).
+  HalClock clock() const override;
 
   /// Ok once the source is open; otherwise why it is not.
   const HalStatus& status() const;
