@@ -5,6 +5,11 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+# The links between the camera server, the robot server and the navigator (robot/remote/):
+# Protocol Buffers (FindProtobuf: protobuf::libprotobuf, protoc, protobuf_generate) and ZeroMQ
+# through cppzmq (its config finds libzmq with pkg-config).
+find_package(Protobuf 3.12 REQUIRED)
+find_package(cppzmq 4.7 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 

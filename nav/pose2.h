@@ -2,6 +2,8 @@
 /// @file
 /// A planar pose: the robot's position on the floor and its heading.
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 
 namespace fbn::nav {
@@ -20,6 +22,22 @@ inline Eigen::Isometry3d RobotInWorld(const Pose2& pose_W) {
   X_WB.translation() = Eigen::Vector3d(pose_W.x_m, pose_W.y_m, 0.0);
   X_WB.linear() = Eigen::AngleAxisd(pose_W.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return X_WB;
+}
+
+/// p_W = R(yaw)·p_F + t for a point p_F given in the frame F whose pose in W is frame_W.
+inline Eigen::Vector2d PointToWorld(const Pose2& frame_W, const Eigen::Vector2d& p_F) {
+  const double c = std::cos(frame_W.yaw_rad), s = std::sin(frame_W.yaw_rad);
+  return {frame_W.x_m + c * p_F.x() - s * p_F.y(), frame_W.y_m + s * p_F.x() + c * p_F.y()};
+}
+
+/// The pose pose_W expressed in the frame F whose pose in W is frame_W: position
+/// R(yaw_F)ᵀ·(p_W − t_F), heading yaw − yaw_F wrapped to (−π, π].
+inline Pose2 PoseInFrame(const Pose2& frame_W, const Pose2& pose_W) {
+  const double c = std::cos(frame_W.yaw_rad), s = std::sin(frame_W.yaw_rad);
+  const double dx = pose_W.x_m - frame_W.x_m, dy = pose_W.y_m - frame_W.y_m;
+  double yaw = std::remainder(pose_W.yaw_rad - frame_W.yaw_rad, 2.0 * M_PI);
+  if (yaw <= -M_PI) yaw += 2.0 * M_PI;
+  return {c * dx + s * dy, -s * dx + c * dy, yaw};
 }
 
 }  // namespace fbn::nav

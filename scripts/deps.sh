@@ -7,6 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libbullet-dev libeigen3-dev libopencv-dev libopencv-videoio-dev libosmesa6-dev
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libprotobuf-dev protobuf-compiler libzmq3-dev cppzmq-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
 )

@@ -5,6 +5,8 @@
 #   - scene_parse_fuzz: the scene parser, every accepted scene loaded into the simulator
 #     (docs/scene-format.md, "Fuzzing"); seeded with scenes/ and tests/data/bad_scenes/, run as
 #     FUZZ_JOBS parallel jobs (default: the machine's cores) sharing the RUNS between them.
+#   - link_message_fuzz: the link message decoder (docs/remote.md, "Fuzzing"); seeded with one
+#     message of each kind, written by protoc from text.
 #   scripts/fuzz.sh [RUNS]
 # A crash, a sanitizer report or a broken invariant fails the script; the input that did it is
 # left in build-fuzz/ (crash-*).
@@ -58,3 +60,43 @@ done
 total=$(cat "$out"/fuzz-*.log | sed -n 's/^stat::number_of_executed_units: *//p' |
   awk '{s += $1} END {print s}')
 echo "scene_parse_fuzz: $total executions in $jobs jobs, $(( $(date +%s) - start )) s, no crash"
+
+echo "== fuzz: the link message decoder, $runs executions =="
+# The decoding sources and the protobuf code protoc generates from robot/remote/fbn_link.proto,
+# with the Debian protobuf and OpenCV (not instrumented: the coverage is our decoder's).
+link_gen="$out/link_gen"
+mkdir -p "$link_gen"
+protoc -I"$root" --cpp_out="$link_gen" "$root/robot/remote/fbn_link.proto"
+"${cxx[@]}" -isystem "$link_gen" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4 \
+  "$root/robot/remote/link_codec.cc" "$link_gen/robot/remote/fbn_link.pb.cc" \
+  "$root/nav/calibration.cc" "$root/robot/hal/hal.cc" "$root/tests/fuzz/link_message_fuzz.cc" \
+  -lprotobuf -lopencv_core -pthread -o "$out/link_message_fuzz"
+# Seeds: one envelope of each kind, from protobuf text format.
+link_corpus="$out/link_corpus"
+mkdir -p "$link_corpus"
+link_seed() {
+  printf '%s\n' "$2" | protoc -I"$root" --encode=fbn.link.Envelope \
+    "$root/robot/remote/fbn_link.proto" > "$link_corpus/$1"
+}
+link_seed hello 'protocol_version: 1 request_id: 1 session_id: 7 hello { role: ROLE_ROBOT }'
+link_seed hello_reply 'protocol_version: 1 request_id: 1 hello_reply { role: ROLE_CAMERA
+  clock: HAL_CLOCK_SIMULATED camera { width_px: 4 height_px: 2 alpha_x_px: 2.25 alpha_y_px: 2.25
+  c_x_px: 1.5 c_y_px: 0.5 } }'
+link_seed frame 'protocol_version: 1 request_id: 2 frame { status { } timestamp_s: 0.5
+  width_px: 4 height_px: 2 model { width_px: 4 height_px: 2 alpha_x_px: 2.25 alpha_y_px: 2.25
+  c_x_px: 1.5 c_y_px: 0.5 } sequence: 3 image: "abcdefgh" }'
+link_seed command 'protocol_version: 1 request_id: 3 robot_command { translate { distance_m: 0.5 } }'
+link_seed wait_slice 'protocol_version: 1 request_id: 4 robot_command { wait_slice { max_duration_s: 2 } }'
+link_seed robot_reply 'protocol_version: 1 request_id: 4 robot_reply { status { } wait { result {
+  outcome: MOTION_OUTCOME_BUMPED bump { index: 1 name: "front_left" time_s: 1.5 } status { }
+  end_time_s: 1.5 } start_time_s: 1.25 at_rest: true } state { odometry { x_m: 0.25 }
+  bump_mask: 2 health { connected: true detail: "simulated B12" } } }'
+link_seed error 'protocol_version: 1 request_id: 5 error_reply { error: HAL_ERROR_DISCONNECTED message: "not attached" }'
+link_seed cycle 'protocol_version: 1 cycle_status { cycle_index: 2 kind: "planned" odometry { }
+  outcome: "running" goal { x_m: 2.5 } panels { name: "flow" png: "\211PNG\r\n\032\nIHDR" } }'
+link_seed version2 'protocol_version: 2 request_id: 6 heartbeat { }'
+link_seed sim_truth_query 'protocol_version: 1 request_id: 7 session_id: 9 sim_truth_query { }'
+link_seed sim_truth_reply 'protocol_version: 1 request_id: 7 sim_truth_reply { pose { x_m: -0.5
+  y_m: 0.5 yaw_rad: 0.3 } time_s: 2.375 obstacles { x_m: 1 y_m: -0.25 z_m: 0.2 qw: 1 }
+  obstacles { x_m: -2 y_m: 1.5 z_m: 0.05 qw: 0.7071067811865476 qz: 0.7071067811865476 } }'
+(cd "$out" && ./link_message_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$link_corpus")

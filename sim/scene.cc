@@ -29,4 +29,15 @@ Scene LoadScene(const std::filesystem::path& path) {
   return scene;
 }
 
+CameraMountSpec LoadCameraBlock(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::string text;
+  try {
+    text = nav::ReadInputFile(path, nav::kMaxTextFileBytes);
+  } catch (const nav::InputFileError& e) {
+    throw SceneError({name + ": cannot read the camera model file: " + e.reason()});
+  }
+  return ParseCameraBlock(text, name);
+}
+
 }  // namespace fbn::sim

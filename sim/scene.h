@@ -232,4 +232,11 @@ Scene LoadScene(const std::filesystem::path& path);
 /// empty.
 Scene ParseScene(const std::string& yaml_text, const std::string& source_name);
 
+/// The camera block of a YAML file laid out as a scene file: a scene file, or a file holding only
+/// `camera:` (docs/scene-format.md, "camera"); the other keys of a scene may stand beside it and
+/// are not read. Checked as a scene's camera block; throws SceneError naming FILE:LINE.
+CameraMountSpec ParseCameraBlock(const std::string& yaml_text, const std::string& source_name);
+/// ParseCameraBlock of a file (read as LoadScene reads, nav/input_file.h).
+CameraMountSpec LoadCameraBlock(const std::filesystem::path& path);
+
 }  // namespace fbn::sim

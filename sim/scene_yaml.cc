@@ -602,6 +602,22 @@ class SceneReader {
   SceneReader(Diagnostics& diagnostics, std::string_view text)
       : d_(diagnostics), r_(diagnostics, text) {}
 
+  /// The camera block of a file laid out as a scene file (a scene file itself, or one holding
+  /// only `camera:`), checked as a scene's: the model known at its resolution.
+  CameraMountSpec ReadCameraFile(const Field& root_field) {
+    Scene scene;
+    const MapView root(r_, root_field,
+                       {"name", "description", "room", "lights", "obstacles", "robot", "camera",
+                        "goal", "noise", "expect"});
+    if (!root.ok()) return scene.camera;
+    if (auto f = root.Required("camera",
+                               "a map with model, resolution, height_m, tilt_deg, forward_m")) {
+      ReadCamera(*f, scene.camera);
+    }
+    CheckCamera(scene);
+    return scene.camera;
+  }
+
   Scene Read(const Field& root_field) {
     Scene scene;
     const MapView root(r_, root_field,
@@ -1216,8 +1232,12 @@ std::string SupportedResolutionsText() {
   return text;
 }
 
-Scene ParseScene(const std::string& yaml_text, const std::string& source_name) {
-  Diagnostics diagnostics(source_name);
+namespace {
+
+// The one YAML document of `yaml_text`; syntax errors, an empty text (`empty_message`) and more
+// than one document reported through `diagnostics` (throwing for the first two).
+YAML::Node LoadDocument(const std::string& yaml_text, Diagnostics& diagnostics,
+                        const std::string& empty_message) {
   YAML::Node root;
   std::vector<YAML::Mark> starts;
   try {
@@ -1242,19 +1262,37 @@ Scene ParseScene(const std::string& yaml_text, const std::string& source_name) {
     diagnostics.Throw();
   }
   if (starts.empty() || root.IsNull()) {
-    diagnostics.Report(YAML::Mark(), "",
-                       "the scene is empty; expected a map with at least the keys name, room, "
-                       "robot and goal");
+    diagnostics.Report(YAML::Mark(), "", empty_message);
     diagnostics.Throw();
   }
   if (starts.size() > 1) {
     diagnostics.Report(starts[1], "",
                        "expected one YAML document, found " + std::to_string(starts.size()));
   }
+  return root;
+}
+
+}  // namespace
+
+Scene ParseScene(const std::string& yaml_text, const std::string& source_name) {
+  Diagnostics diagnostics(source_name);
+  const YAML::Node root = LoadDocument(yaml_text, diagnostics,
+                                       "the scene is empty; expected a map with at least the keys "
+                                       "name, room, robot and goal");
   SceneReader reader(diagnostics, yaml_text);
   Scene scene = reader.Read({root, MarkOf(root), ""});
   if (diagnostics.count() > 0) diagnostics.Throw();
   return scene;
+}
+
+CameraMountSpec ParseCameraBlock(const std::string& yaml_text, const std::string& source_name) {
+  Diagnostics diagnostics(source_name);
+  const YAML::Node root =
+      LoadDocument(yaml_text, diagnostics, "the file is empty; expected a map with a camera block");
+  SceneReader reader(diagnostics, yaml_text);
+  const CameraMountSpec camera = reader.ReadCameraFile({root, MarkOf(root), ""});
+  if (diagnostics.count() > 0) diagnostics.Throw();
+  return camera;
 }
 
 }  // namespace fbn::sim

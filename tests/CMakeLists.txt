@@ -6,7 +6,7 @@ set(FBN_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 # Each tests/<module>/*_test.cc is one GoogleTest binary linked against that module's target
 # (tests/robot/<folder>/ mirror robot/<folder>/), labelled "unit" or "scenario" and the module.
 set(fbn_test_modules nav sim robot/output robot/hal robot/b12 robot/video robot/navigator
-    robot/sim_backend robot/eval robot/cli)
+    robot/sim_backend robot/remote robot/session robot/eval robot/cli)
 set(fbn_test_libraries_nav fbn_nav)
 set(fbn_test_libraries_sim fbn_sim)
 set(fbn_test_libraries_robot/output fbn_output)
@@ -14,8 +14,11 @@ set(fbn_test_libraries_robot/hal fbn_hal)
 # The driver is tested against the emulator, and against the simulator's ground truth.
 set(fbn_test_libraries_robot/b12 fbn_b12 fbn_b12_emulator fbn_sim_backend)
 set(fbn_test_libraries_robot/video fbn_video)
-set(fbn_test_libraries_robot/navigator fbn_navigator)
+set(fbn_test_libraries_robot/navigator fbn_navigator fbn_sim_backend)
 set(fbn_test_libraries_robot/sim_backend fbn_sim_backend)
+# The links are tested on loopback with the simulator served through them.
+set(fbn_test_libraries_robot/remote fbn_remote fbn_sim_backend)
+set(fbn_test_libraries_robot/session fbn_session fbn_sim_backend)
 set(fbn_test_libraries_robot/eval fbn_eval)
 set(fbn_test_libraries_robot/cli fbn_cli)
 foreach(module ${fbn_test_modules})
@@ -66,7 +69,7 @@ if(FBN_BUILD_BENCHMARKS)
   foreach(src ${benches})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE fbn_eval fbn_sim fbn_nav benchmark::benchmark)
+    target_link_libraries(${name} PRIVATE fbn_eval fbn_remote fbn_sim fbn_nav benchmark::benchmark)
     target_compile_definitions(${name} PRIVATE FBN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     add_test(NAME ${name}_smoke COMMAND ${name} --benchmark_min_time=0)
     set_tests_properties(${name}_smoke PROPERTIES LABELS "bench")

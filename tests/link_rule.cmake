@@ -2,7 +2,7 @@
 # Bullet or OSMesa, directly or through anything it links (docs/architecture.md). It configures the
 # tree afresh with `cmake --graphviz` and reads each target's transitive dependency graph.
 #   cmake -DROOT=<source> -DWORK=<scratch dir> -DGENERATOR=<generator> -P link_rule.cmake
-set(checked fbn_navigator fbn_hal fbn_b12 fbn_video)
+set(checked fbn_navigator fbn_session fbn_hal fbn_b12 fbn_video fbn_remote)
 set(forbidden "fbn_sim|fbn_sim_backend|fbn_b12_emulator|fbn_eval|fbn_bullet|Bullet|OSMesa|OSMESA|libGL")
 file(REMOVE_RECURSE "${WORK}")
 execute_process(

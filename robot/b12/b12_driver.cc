@@ -1,6 +1,7 @@
 #include "robot/b12/b12_driver.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -431,6 +432,11 @@ struct B12Robot::Impl {
     if (HalStatus s = EnsureConnected(); !s.ok()) return Faulted(s);
     const auto deadline = Clock::now() + Seconds(std::max(0.0, duration_s));
     while (true) {
+      if (interrupted.exchange(false)) {
+        HaltAndSettle();
+        motion_pending = false;
+        return Faulted({HalError::kInterrupted, "interrupted: the base was halted"});
+      }
       if (pending_bumps != 0) return Bumped();
       if (watchdog_messages != watchdog_messages_seen) {
         watchdog_messages_seen = watchdog_messages;
@@ -493,6 +499,7 @@ struct B12Robot::Impl {
   std::vector<B12ConnectAttempt> attempts;
   std::deque<bool> recent_bad;  ///< the last lines from the base, true = damaged
   int bad_in_window = 0;
+  std::atomic<bool> interrupted{false};  ///< Interrupt() asked the wait to halt and return
   std::string last_bad_line;
   Clock::time_point last_report_at{};
   Clock::time_point fence_sent_at{};
@@ -587,6 +594,7 @@ MotionResult B12Robot::Wait(double duration_s) {
   return result;
 }
 HalClock B12Robot::clock() const { return HalClock::kSystem; }
+void B12Robot::Interrupt() noexcept { impl_->interrupted.store(true); }
 nav::Pose2 B12Robot::odometry_pose() const { return impl_->pose; }
 std::uint8_t B12Robot::bump_mask() const { return impl_->closed_switches; }
 bool B12Robot::moving() const { return !(impl_->fence_passed && impl_->at_rest); }

@@ -101,6 +101,7 @@ class B12Robot final : public Robot {
   bool moving() const override;
   RobotHealth health() const override;
   HalClock clock() const override;  ///< kSystem: end and bump times on the system clock
+  void Interrupt() noexcept override;
 
   /// Status reports received so far and reports ReportAssembler rejected (line noise).
   int reports_received() const;

@@ -300,7 +300,7 @@ std::string ValidateB12FaultOptions(const B12FaultOptions& f) {
 
 struct B12Emulator::Impl {
   Impl(const sim::Scene& scene, const B12EmulatorOptions& opts)
-      : options(opts), world(scene), start_W(scene.robot.start) {
+      : options(opts), world(scene), start_W(scene.robot.start), last_truth_W(scene.robot.start) {
     if (!ValidateB12Config(opts.config).empty()) {
       throw std::invalid_argument("b12 emulator: " + ValidateB12Config(opts.config));
     }
@@ -694,6 +694,7 @@ struct B12Emulator::Impl {
           latched_bumps = static_cast<std::uint8_t>(latched_bumps | (1u << bump->switch_index));
         }
       }
+      TrackPath();
       if (watchdog_armed && now_s > last_watchdog_s + watchdog_period_s) {
         world.Halt();
         watchdog_armed = false;
@@ -727,6 +728,13 @@ struct B12Emulator::Impl {
     }
   }
 
+  // Adds the base's true motion since the last turn to the path length.
+  void TrackPath() {
+    const sim::Pose2 p = world.ground_truth_pose();
+    path_length_m += std::hypot(p.x_m - last_truth_W.x_m, p.y_m - last_truth_W.y_m);
+    last_truth_W = p;
+  }
+
   void Loop(const std::atomic<bool>& stop_flag) {
     while (!stop_flag.load()) Turn();
   }
@@ -734,6 +742,8 @@ struct B12Emulator::Impl {
   B12EmulatorOptions options;
   sim::World world;
   sim::Pose2 start_W;
+  sim::Pose2 last_truth_W;     ///< the true pose at the last turn
+  double path_length_m = 0.0;  ///< the true path so far
   Clock::time_point start = Clock::now();
   int master_fd = -1;
   int slave_fd = -1;
@@ -817,6 +827,12 @@ std::vector<double> B12Emulator::line_cuts_s() const {
 }
 
 std::chrono::steady_clock::time_point B12Emulator::start_time() const { return impl_->start; }
+
+B12GroundTruth B12Emulator::ground_truth() const {
+  std::lock_guard lock(impl_->mutex);
+  return {impl_->world.ground_truth_pose(), impl_->world.collision_count(), impl_->path_length_m,
+          impl_->world.time_s()};
+}
 
 std::vector<B12LogEntry> B12Emulator::log() const {
   std::lock_guard lock(impl_->mutex);

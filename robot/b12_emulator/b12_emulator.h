@@ -143,6 +143,14 @@ struct B12LineCounters {
   std::int64_t log_entries_discarded = 0;  ///< the oldest, over kB12LogCapacityBytes
 };
 
+/// What the emulated base's world says of the run, for checking a run against.
+struct B12GroundTruth {
+  sim::Pose2 pose_W;           ///< the base's true pose now, in the scene's world frame
+  int collisions = 0;          ///< contacts of the base with walls and obstacles (sim::World)
+  double path_length_m = 0.0;  ///< the length of the true path since the start
+  double time_s = 0.0;         ///< simulated time
+};
+
 class B12Emulator {
  public:
   /// Builds the world and opens the pty (the slave raw 8N1). Throws B12LinkError for a link path
@@ -201,6 +209,8 @@ class B12Emulator {
   std::chrono::steady_clock::time_point start_time() const;
   /// Time (since start) of the last WD command; negative if none yet.
   double last_watchdog_refresh_s() const;
+  /// The ground truth now.
+  B12GroundTruth ground_truth() const;
   /// Runs fn on the world under the emulator's lock (ground truth for tests; do not keep refs).
   void WithWorld(const std::function<void(sim::World&)>& fn);
   /// @}

@@ -42,7 +42,10 @@ void AddDriveCommand(CLI::App& app);
 void AddFlowCommands(CLI::App& app);  ///< flow, flow-eval, depth (robot/cli/cli_flow.cc)
 void AddPlanCommand(CLI::App& app);
 void AddB12EmulatorCommand(CLI::App& app);
-void AddRunCommand(CLI::App& app);    ///< robot/cli/cli_run.cc
+void AddRunCommand(CLI::App& app);       ///< robot/cli/cli_run.cc
+void AddNavigateCommand(CLI::App& app);  ///< fbn navigate (robot/cli/cli_navigate.cc)
+/// fbn camera-server, fbn robot-server (robot/cli/cli_servers.cc)
+void AddServerCommands(CLI::App& app);
 void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli/cli_suite.cc, docs/suite.md)
 
 /// The --help text of every --out output folder (docs/cli.md, "Output guarantees").

@@ -1,61 +1,68 @@
 // fbn b12-emulator: a simulated RWI B12 on a pseudo-terminal, for the B12 driver to talk to.
-#include <signal.h>
-
-#include <array>
-#include <atomic>
-#include <csignal>
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "robot/b12/b12_config.h"
 #include "robot/b12_emulator/b12_emulator.h"
+#include "robot/b12_emulator/emulated_camera.h"
 #include "robot/cli/cli.h"
+#include "robot/cli/stop_signals.h"
+#include "robot/remote/camera_server.h"
+#include "robot/remote/endpoint.h"
 
 namespace fbn::robot {
 namespace {
 
 struct EmulatorArgs {
+  std::string camera_bind;
   std::string link;
   std::string scene;
   std::string config;
   B12FaultOptions faults;
 };
 
-std::atomic<bool> g_stop{false};
-
-extern "C" void StopOnSignal(int) { g_stop = true; }
-
-/// SIGINT, SIGTERM and SIGHUP (its terminal closed) set g_stop while this lives, overriding
-/// fbn's process-wide handlers, which it puts back: the emulator stops cooperatively and removes
-/// its link.
-class StopSignals {
- public:
-  StopSignals() {
-    struct sigaction action {};
-    action.sa_handler = StopOnSignal;
-    sigemptyset(&action.sa_mask);
-    action.sa_flags = 0;  // no SA_RESTART: a blocking call returns at once with EINTR
-    for (std::size_t i = 0; i < kSignals.size(); ++i) {
-      ::sigaction(kSignals[i], &action, &previous_[i]);
-    }
+// Runs the emulator's loop on a thread of its own and serves its camera on this one until a
+// signal comes.
+void ServeCamera(B12Emulator& emulator, const sim::Scene& scene, const remote::Endpoint& bind) {
+  EmulatedCamera camera(emulator, scene);
+  std::unique_ptr<remote::CameraServer> server;
+  try {
+    server = std::make_unique<remote::CameraServer>(camera, bind);
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "fbn b12-emulator: --camera-bind: %s\n", e.what());
+    throw ExitStatus(kExitInternal);
   }
-  ~StopSignals() {
-    for (std::size_t i = 0; i < kSignals.size(); ++i) {
-      ::sigaction(kSignals[i], &previous_[i], nullptr);
-    }
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
+  std::printf("b12-emulator: camera %dx%d on %s\n", camera.model().width_px(),
+              camera.model().height_px(), server->endpoint().ToString().c_str());
+  std::fflush(stdout);
+  emulator.Start();
+  server->Serve(StopSignals::flag());
+  emulator.Stop();
+  std::printf("b12-emulator: camera stopped; %d frames sent\n", server->counters().frames_sent);
+}
 
- private:
-  static constexpr std::array<int, 3> kSignals = {SIGINT, SIGTERM, SIGHUP};
-  std::array<struct sigaction, kSignals.size()> previous_{};
-};
+// The emulated base's ground truth, for a test or a person to check the run against.
+void PrintGroundTruth(const B12GroundTruth& truth, const sim::Scene& scene) {
+  std::printf(
+      "b12-emulator: ground truth: pose (%.4f, %.4f) m, %.2f deg in the scene's frame; "
+      "%.4f m from the scene's goal; %d collisions; path %.4f m; %.2f s\n",
+      truth.pose_W.x_m, truth.pose_W.y_m, truth.pose_W.yaw_rad * 180.0 / M_PI,
+      std::hypot(truth.pose_W.x_m - scene.goal_W.x(), truth.pose_W.y_m - scene.goal_W.y()),
+      truth.collisions, truth.path_length_m, truth.time_s);
+}
 
 void RunEmulator(const EmulatorArgs& args) {
   if (args.link.empty()) throw InputError("--link must name a path for the pty symlink");
+  std::optional<remote::Endpoint> camera_bind;
+  if (!args.camera_bind.empty()) {
+    const remote::EndpointParse parse = remote::ParseBindEndpoint(args.camera_bind);
+    if (!parse.endpoint) throw InputError("--camera-bind " + parse.problem);
+    camera_bind = parse.endpoint;
+  }
   if (const std::string problems = ValidateB12FaultOptions(args.faults); !problems.empty()) {
     throw InputError("b12-emulator fault options: " + problems);
   }
@@ -87,7 +94,12 @@ void RunEmulator(const EmulatorArgs& args) {
   std::printf("b12-emulator: %s -> %s, scene %s; SIGINT, SIGTERM or SIGHUP stops it\n",
               args.link.c_str(), emulator->slave_path().c_str(), scene.name.c_str());
   std::fflush(stdout);
-  emulator->Run(g_stop);
+  if (camera_bind) {
+    ServeCamera(*emulator, scene, *camera_bind);
+  } else {
+    emulator->Run(StopSignals::flag());
+  }
+  PrintGroundTruth(emulator->ground_truth(), scene);
   const B12LineCounters c = emulator->counters();
   emulator.reset();  // closes the pty, removes the link
   std::printf(
@@ -109,11 +121,18 @@ void AddB12EmulatorCommand(CLI::App& app) {
       "(docs/b12.md), moving a simulated B12 in wall-clock time. Runs until SIGINT/SIGTERM/SIGHUP; "
       "the link is removed on exit. --link must be absent or a stale link of a stopped emulator: "
       "anything else there is left untouched and refused (exit 2).\n"
-      "Exit status: 0 success, 2 bad input, 1 internal failure.");
+      "With --camera-bind it also serves the emulated base's camera, for hardware in the loop "
+      "(docs/real-robot.md). On exit it prints the ground truth: the base's true pose, its "
+      "distance to the scene's goal, the collisions and the true path length.\n"
+      "Exit status: 0 success, 2 bad input, 1 internal failure or an endpoint that cannot be "
+      "bound.");
   cmd->add_option("--link", args->link, "Path of the symlink to the pty slave, e.g. /tmp/b12")
       ->required();
   cmd->add_option("--scene", args->scene, "Scene file (default: an empty 8 m x 8 m floor)");
   cmd->add_option("--config", args->config, "B12 calibration file (default: built-in values)");
+  cmd->add_option("--camera-bind", args->camera_bind,
+                  "Also serve the emulated base's camera (the scene's camera block, rendered from "
+                  "the base's true pose) on tcp://HOST:PORT, for fbn navigate --camera remote:");
   B12FaultOptions& f = args->faults;
   cmd->add_option("--reply-delay", f.reply_delay_s,
                   "Fault injection: hold every byte to the host back this many seconds");

@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   AddPlanCommand(app);
   AddB12EmulatorCommand(app);
   AddRunCommand(app);
+  AddNavigateCommand(app);
+  AddServerCommands(app);
   AddSuiteCommand(app);
   try {
     app.parse(argc, argv);

@@ -15,6 +15,7 @@
 #include "nav/flow.h"
 #include "robot/eval/artifacts.h"
 #include "robot/eval/pictures.h"
+#include "robot/session/navigation_log.h"
 #include "robot/sim_backend/sim_backend.h"
 #include "sim/camera_mount.h"
 #include "sim/ground_truth.h"
@@ -31,14 +32,10 @@ constexpr double kOptimalGridResolution_m = 0.02;
 /// The navigator aims this fraction of the scene's goal radius, leaving the rest for odometry
 /// drift (the scene's expectation is judged on the true pose).
 constexpr double kNavigatorGoalRadiusFraction = 0.5;
-constexpr double kDepthPictureMax_m = 5.0;
 /// An enclosure memory obstacle cell is supported by the ground truth when its centre lies
 /// within this of an obstacle or a wall: half a 4 cm cell, the odometry's drift over a run and
 /// the faces' depth error.
 constexpr double kEnclosureSupport_m = 0.08;
-constexpr int kNeedleStep_px = 10;
-constexpr double kNeedleScale = 3.0;
-constexpr int kPanelColumns = 4;
 const cv::Scalar kGroundTruthColour(0, 160, 0);
 const cv::Scalar kOdometryColour(0, 0, 220);
 const cv::Scalar kPlanColour(0, 140, 255);
@@ -104,63 +101,6 @@ class RecordingCamera final : public Camera {
   std::vector<sim::RenderedFrame> frames_;
 };
 
-/// The robot, keeping the true and the odometry trajectory at the end of every motion.
-class RecordingRobot final : public Robot {
- public:
-  explicit RecordingRobot(SimBackend& backend) : backend_(backend), robot_(backend.robot()) {
-    Record();
-  }
-  HalStatus TranslateRelative(double d) override { return robot_.TranslateRelative(d); }
-  HalStatus RotateRelative(double a) override { return robot_.RotateRelative(a); }
-  HalStatus SetTranslateVelocity(double v) override { return robot_.SetTranslateVelocity(v); }
-  HalStatus SetRotateVelocity(double v) override { return robot_.SetRotateVelocity(v); }
-  HalStatus Halt() override { return robot_.Halt(); }
-  MotionResult WaitUntilIdle(double timeout_s) override {
-    MotionResult r = robot_.WaitUntilIdle(timeout_s);
-    Record();
-    return r;
-  }
-  MotionResult Wait(double duration_s) override {
-    MotionResult r = robot_.Wait(duration_s);
-    Record();
-    return r;
-  }
-  nav::Pose2 odometry_pose() const override { return robot_.odometry_pose(); }
-  std::uint8_t bump_mask() const override { return robot_.bump_mask(); }
-  bool moving() const override { return robot_.moving(); }
-  RobotHealth health() const override { return robot_.health(); }
-  HalClock clock() const override { return robot_.clock(); }
-
-  const std::vector<Eigen::Vector2d>& truth_W() const { return truth_W_; }
-  const std::vector<Eigen::Vector2d>& odometry_W() const { return odometry_W_; }
-
- private:
-  void Record() {
-    const sim::Pose2 gt = backend_.world().ground_truth_pose();
-    const nav::Pose2 odo = robot_.odometry_pose();
-    truth_W_.emplace_back(gt.x_m, gt.y_m);
-    odometry_W_.emplace_back(odo.x_m, odo.y_m);
-  }
-  SimBackend& backend_;
-  Robot& robot_;
-  std::vector<Eigen::Vector2d> truth_W_, odometry_W_;
-};
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-double PolylineLength(const std::vector<Eigen::Vector2d>& points) {
-  double length = 0.0;
-  for (size_t i = 1; i < points.size(); ++i) length += (points[i] - points[i - 1]).norm();
-  return length;
-}
-
-nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
-
 /// Ground-truth scores of one imaging cycle. The obstacle map is scored as the obstacle stage's
 /// bounds are (sim/obstacle_score.h: within kObstacleScoringRange_m, a 2 px band at label
 /// boundaries left out, obstacles lower than 5 cm left out), and on every pixel within range.
@@ -207,161 +147,33 @@ nlohmann::json ScoreCycle(const CycleRecord& record, const sim::RenderedFrame& f
           {"motion_translation_error_m", translation_error_m}};
 }
 
-cv::Mat ToImageSize(const cv::Mat& picture, const nav::PinholeCamera& camera) {
-  cv::Mat out;
-  cv::resize(picture, out, cv::Size(camera.width_px(), camera.height_px()), 0, 0,
-             cv::INTER_NEAREST);
-  return out;
-}
-
-cv::Point CellPixel(nav::GridCell c, int factor) {
-  return {c.x * factor + factor / 2, c.y * factor + factor / 2};
-}
-
-void DrawCellLine(cv::Mat& image, const std::vector<nav::GridCell>& cells, int factor,
-                  const cv::Scalar& colour, int thickness) {
-  for (size_t i = 1; i < cells.size(); ++i) {
-    cv::line(image, CellPixel(cells[i - 1], factor), CellPixel(cells[i], factor), colour, thickness,
-             cv::LINE_AA);
-  }
-}
-
-/// The eight panels of the paper's figure, in its order.
-std::vector<std::pair<std::string, cv::Mat>> Panels(const CycleRecord& record,
-                                                    const nav::PinholeCamera& camera,
-                                                    int plan_downsample) {
-  std::vector<std::pair<std::string, cv::Mat>> panels;
-  panels.emplace_back("1 left image", record.frame1.image);
-  panels.emplace_back("2 right image", record.frame2.image);
-  panels.emplace_back("3 flow",
-                      NeedleMap(record.frame1.image, record.flow, kNeedleStep_px, kNeedleScale));
-  panels.emplace_back("4 depth", DepthPicture(record.depth.depth_m, kDepthPictureMax_m));
-  panels.emplace_back("5 obstacles", ObstaclePicture(record.obstacles));
-  cv::Mat rcm;
-  record.conductivity.convertTo(rcm, CV_8UC1, 255.0);
-  panels.emplace_back("6 RCM", rcm);
-  const bool ends_conduct = nav::IsConducting(record.plan_grid, record.source) &&
-                            nav::IsConducting(record.plan_grid, record.goal);
-  cv::Mat field = ends_conduct ? CurrentFieldPicture(record.plan_grid, record.source, record.goal)
-                               : cv::Mat(record.plan_grid.size(), CV_8UC3, cv::Scalar::all(0));
-  panels.emplace_back("7 dynamic field", ToImageSize(field, camera));
-  cv::Mat path;
-  cv::cvtColor(record.frame1.image, path, cv::COLOR_GRAY2BGR);
-  if (record.plan) {
-    DrawCellLine(path, record.plan->field_points, plan_downsample, cv::Scalar(255, 160, 0), 1);
-    DrawCellLine(path, record.plan->points, plan_downsample, cv::Scalar(0, 0, 230), 2);
-    for (const nav::GridCell& c : record.plan->turning_points) {
-      cv::circle(path, CellPixel(c, plan_downsample), 3, cv::Scalar(0, 180, 0), cv::FILLED);
-    }
-  }
-  cv::drawMarker(path, CellPixel(record.goal, plan_downsample), cv::Scalar(0, 0, 255),
-                 cv::MARKER_CROSS, 12, 2);
-  panels.emplace_back("8 motion path", path);
-  return panels;
-}
-
-std::string Html(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
-std::string Cell(const nlohmann::json& v) {
-  if (v.is_null()) return "–";
-  if (v.is_number_float()) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3f", v.get<double>());
-    return buf;
-  }
-  if (v.is_string()) return Html(v.get<std::string>());
-  if (v.is_object() && v.contains("x_m") && v.contains("y_m") && v.contains("yaw_rad")) {
-    char buf[80];
-    std::snprintf(buf, sizeof buf, "(%.2f, %.2f) m, %.0f°", v["x_m"].get<double>(),
-                  v["y_m"].get<double>(), v["yaw_rad"].get<double>() * 180.0 / M_PI);
-    return buf;
-  }
-  return Html(v.dump());
-}
-
 std::string ReportHtml(const nlohmann::json& metrics) {
-  std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>fbn run: "
-       << Html(metrics["scene"].get<std::string>()) << "</title>\n<style>\n"
-       << "body{font-family:sans-serif;margin:1.5em;background:#fafafa;color:#222}\n"
-       << "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
-          "padding:2px 8px;text-align:right}th{background:#eee}\n"
-       << ".ok{color:#070}.bad{color:#b00}img{max-width:100%;image-rendering:pixelated}\n"
-       << "section{margin:1.5em 0;padding-top:0.5em;border-top:1px solid #ccc}\n"
-       << ".maps{display:flex;gap:1em}.maps figure{margin:0;flex:1}figcaption{font-size:90%}\n"
-          "</style></head>"
-          "<body>\n";
   const bool success = metrics["success"].get<bool>();
-  html << "<h1>" << Html(metrics["scene"].get<std::string>()) << " — planner "
-       << Html(metrics["planner"].get<std::string>()) << " on the "
-       << Html(metrics["obstacle_map"].get<std::string>()) << " obstacle map</h1>\n<p class=\""
-       << (success ? "ok" : "bad") << "\">" << (success ? "Goal reached" : "Goal not reached")
-       << ": " << Html(metrics["outcome"].get<std::string>()) << ", "
-       << metrics["cycles"].get<int>() << " cycles, " << metrics["collisions"].get<int>()
-       << " collisions, " << metrics["bumps"].get<int>() << " bumps.</p>\n<table>\n";
-  for (const char* key :
-       {"final_distance_to_goal_m", "path_length_m", "optimal_length_m", "flow_epe_median_px",
-        "depth_error_median", "obstacle_precision", "obstacle_recall", "wall_time_s"}) {
-    html << "<tr><th>" << key << "</th><td>" << Cell(metrics[key]) << "</td></tr>\n";
-  }
-  html << "</table>\n<div class=\"maps\"><figure><h2>Top-down</h2><img src=\"topdown.png\" "
-          "alt=\"top-down map\"><figcaption>Ground truth green, odometry red, plans orange; the "
-          "floor memory at the end (free green, obstacles red).</figcaption></figure>\n"
-       << "<figure><h2>Enclosure memory</h2><img src=\"enclosure.png\" alt=\"enclosure "
-          "memory\"><figcaption>At the end: free green, obstacles red, obstacles no true obstacle "
-          "supports orange. "
-       << metrics["enclosure_obstacle_cells"].get<int>() << " obstacle cells, "
-       << metrics["enclosure_unsupported_cells"].get<int>()
-       << " unsupported; the goal enclosed on the supported cells alone: "
-       << (metrics["enclosed_on_supported_cells"].get<bool>() ? "yes" : "no")
-       << ".</figcaption></figure></div>\n";
-  html << "<h2>Stage times (median per imaging cycle, ms)</h2>\n<table><tr>";
-  for (const auto& [stage, ms] : metrics["stage_time_ms"].items())
-    html << "<th>" << stage << "</th>";
-  html << "</tr><tr>";
-  for (const auto& [stage, ms] : metrics["stage_time_ms"].items())
-    html << "<td>" << Cell(ms) << "</td>";
-  html << "</tr></table>\n";
-  for (const nlohmann::json& c : metrics["cycle_metrics"]) {
-    const int index = c["cycle"].get<int>();
-    html << "<section><h2>Cycle " << index << ": " << Cell(c["kind"]) << "</h2>\n";
-    if (c.contains("panels")) {
-      html << "<img src=\"" << Html(c["panels"].get<std::string>()) << "\" alt=\"cycle " << index
-           << " panels\">\n";
-    }
-    html << "<table><tr>";
-    for (const auto& [key, value] : c.items()) {
-      if (key != "panels" && key != "stage_ms") html << "<th>" << key << "</th>";
-    }
-    html << "</tr><tr>";
-    for (const auto& [key, value] : c.items()) {
-      if (key != "panels" && key != "stage_ms") html << "<td>" << Cell(value) << "</td>";
-    }
-    html << "</tr></table></section>\n";
-  }
-  html << "</body></html>\n";
-  return html.str();
+  std::ostringstream headline, figures;
+  headline << "<p class=\"" << (success ? "ok" : "bad") << "\">"
+           << (success ? "Goal reached" : "Goal not reached") << ": "
+           << HtmlEscape(metrics["outcome"].get<std::string>()) << ", "
+           << metrics["cycles"].get<int>() << " cycles, " << metrics["collisions"].get<int>()
+           << " collisions, " << metrics["bumps"].get<int>() << " bumps.</p>";
+  figures << "<div class=\"maps\"><figure><h2>Top-down</h2><img src=\"topdown.png\" "
+             "alt=\"top-down map\"><figcaption>Ground truth green, odometry red, plans orange; the "
+             "floor memory at the end (free green, obstacles red).</figcaption></figure>\n"
+          << "<figure><h2>Enclosure memory</h2><img src=\"enclosure.png\" alt=\"enclosure "
+             "memory\"><figcaption>At the end: free green, obstacles red, obstacles no true "
+             "obstacle supports orange. "
+          << metrics["enclosure_obstacle_cells"].get<int>() << " obstacle cells, "
+          << metrics["enclosure_unsupported_cells"].get<int>()
+          << " unsupported; the goal enclosed on the supported cells alone: "
+          << (metrics["enclosed_on_supported_cells"].get<bool>() ? "yes" : "no")
+          << ".</figcaption></figure></div>\n";
+  const std::string title = metrics["scene"].get<std::string>() + " — planner " +
+                            metrics["planner"].get<std::string>() + " on the " +
+                            metrics["obstacle_map"].get<std::string>() + " obstacle map";
+  return RunReportHtml(
+      metrics, title, headline.str(),
+      {"final_distance_to_goal_m", "path_length_m", "optimal_length_m", "flow_epe_median_px",
+       "depth_error_median", "obstacle_precision", "obstacle_recall", "wall_time_s"},
+      figures.str());
 }
 
 }  // namespace
@@ -385,7 +197,11 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
   const auto wall_start = std::chrono::steady_clock::now();
   SimBackend backend(scene);
   RecordingCamera camera(backend);
-  RecordingRobot robot(backend);
+  std::vector<Eigen::Vector2d> truth_W;
+  TrackingRobot robot(backend.robot(), [&] {
+    const sim::Pose2 gt = backend.world().ground_truth_pose();
+    truth_W.emplace_back(gt.x_m, gt.y_m);
+  });
   NavigatorOptions nav_options = options.plan_on_checked_obstacles
                                      ? NavigatorOptions{}
                                      : NavigatorOptions::ForBasicObstacleMap();
@@ -396,24 +212,11 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
                       nav_options);
   const nav::PinholeCamera& model = camera.model();
 
-  nlohmann::json cycles = nlohmann::json::array();
-  std::map<std::string, std::vector<double>> stage_samples;
+  NavigationLog log(&out, model, navigator.options().plan_downsample, options.panels);
   std::vector<double> epe, depth_error, precision, recall, precision_every_pixel,
       recall_every_pixel;
-  std::vector<Eigen::Vector2d> planned_W, aims_W;
   const NavigationResult result = navigator.Run(scene.goal_W, [&](const CycleRecord& record) {
-    nlohmann::json c = {{"cycle", record.index},
-                        {"kind", ToString(record.kind)},
-                        {"odometry_start_W", Pose2Json(record.odometry_start_W)},
-                        {"commands", record.commands.size()},
-                        {"commands_driven", record.commands_driven},
-                        {"bump", record.bump ? nlohmann::json(record.bump->switch_name) : nullptr}};
-    if (record.plan) c["plan_status"] = std::string(nav::StatusName(record.plan->status));
-    c["goal_is_final"] = record.goal_is_final;
-    c["aim_W"] = {record.aim_W.x(), record.aim_W.y()};
-    c["aim_is_goal"] = record.aim_is_goal;
-    c["tight_clearance"] = record.tight_clearance;
-    if (!record.aim_is_goal) aims_W.push_back(record.aim_W);
+    nlohmann::json& c = log.Add(record);
     if (!record.frame2.image.empty()) {
       const std::vector<sim::RenderedFrame>& frames = camera.frames();
       c.update(ScoreCycle(record, frames[frames.size() - 2], frames.back(), model, scene));
@@ -426,35 +229,8 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       add(recall, "obstacle_recall");
       add(precision_every_pixel, "obstacle_precision_every_pixel");
       add(recall_every_pixel, "obstacle_recall_every_pixel");
-      for (const auto& [stage, ms] : record.stage_ms) stage_samples[stage].push_back(ms);
-      c["stage_ms"] = record.stage_ms;
-      if (options.panels) {
-        char folder[32];
-        std::snprintf(folder, sizeof folder, "cycles/%02d", record.index);
-        const auto panels = Panels(record, model, nav_options.plan_downsample);
-        std::vector<cv::Mat> images;
-        std::vector<std::string> captions;
-        for (const auto& [caption, image] : panels) {
-          std::string file = caption;
-          std::replace(file.begin(), file.end(), ' ', '_');
-          WriteImage(out, std::string(folder) + "/" + file + ".png", image);
-          images.push_back(image);
-          captions.push_back(caption);
-        }
-        const std::string sheet = std::string(folder) + "/panels.png";
-        WriteImage(out, sheet, ContactSheet(images, captions, kPanelColumns));
-        c["panels"] = sheet;
-      }
     }
-    planned_W.insert(planned_W.end(), record.waypoints_W.begin(), record.waypoints_W.end());
-    cycles.push_back(c);
-    if (options.progress) {
-      char line[160];
-      std::snprintf(line, sizeof line, "cycle %2d: %-13s odometry (%.2f, %.2f) m", record.index,
-                    ToString(record.kind), record.odometry_start_W.x_m,
-                    record.odometry_start_W.y_m);
-      options.progress(line);
-    }
+    if (options.progress) options.progress(CycleLine(record));
   });
 
   const sim::Pose2 final_truth = backend.world().ground_truth_pose();
@@ -462,8 +238,6 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       (Eigen::Vector2d(final_truth.x_m, final_truth.y_m) - scene.goal_W).norm();
   const bool goal_reached = final_distance_m <= scene.expect.goal_radius_m;
   const int collisions = backend.world().collision_count();
-  nlohmann::json stage_time_ms = nlohmann::json::object();
-  for (const auto& [stage, samples] : stage_samples) stage_time_ms[stage] = Median(samples);
   const double optimal_m = OptimalPathLength_m(scene, kOptimalGridResolution_m);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -471,12 +245,12 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
   const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, kTopDownGridResolution_m);
   const cv::Mat bare_topdown = DrawTopDown(scene, grid, {}, kTopDownPixelsPerMetre);
   cv::Mat topdown = DrawTopDown(scene, grid,
-                                {{robot.truth_W(), kGroundTruthColour, "ground truth", 4},
+                                {{truth_W, kGroundTruthColour, "ground truth", 4},
                                  {robot.odometry_W(), kOdometryColour, "odometry", 2},
-                                 {planned_W, kPlanColour, "plan waypoints", 1}},
+                                 {log.planned_W(), kPlanColour, "plan waypoints", 1}},
                                 kTopDownPixelsPerMetre);
   DrawFloorMemory(topdown, grid, navigator.floor_memory(), kTopDownPixelsPerMetre);
-  for (const Eigen::Vector2d& a : aims_W) {
+  for (const Eigen::Vector2d& a : log.aims_W()) {
     const cv::Point p(static_cast<int>((a.x() - grid.x_min_m) * kTopDownPixelsPerMetre),
                       static_cast<int>((grid.y_max_m - a.y()) * kTopDownPixelsPerMetre));
     cv::drawMarker(topdown, p, kAimColour, cv::MARKER_DIAMOND, 10, 2);
@@ -510,36 +284,28 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
       navigator.JudgeEnclosureOf(supported, {last.x_m, last.y_m}, scene.goal_W) ==
       MemoryVerdict::kEnclosed;
 
-  nlohmann::json metrics = {
-      {"scene", scene.name},
-      {"planner", options.planner},
-      {"obstacle_map", options.plan_on_checked_obstacles ? "checked" : "basic"},
-      {"outcome", ToString(result.outcome)},
-      {"success", goal_reached && collisions == 0},
-      {"goal_reached", goal_reached},
-      {"no_path_reported", result.outcome == NavigationOutcome::kNoPath},
-      {"enclosure_obstacle_cells", enclosure_cells},
-      {"enclosure_unsupported_cells", static_cast<int>(unsupported_W.size())},
-      {"enclosed_on_supported_cells", enclosed_on_supported},
-      {"final_distance_to_goal_m", final_distance_m},
-      {"collisions", collisions},
-      {"bumps", result.bumps},
-      {"cycles", result.cycles},
-      {"path_length_m", PolylineLength(robot.truth_W())},
-      {"optimal_length_m", optimal_m >= 0.0 ? nlohmann::json(optimal_m) : nullptr},
-      {"wall_time_s", wall_s},
-      {"simulated_time_s", backend.world().time_s()},
-      {"stage_time_ms", stage_time_ms},
-      {"flow_epe_median_px", NumberOrNull(Median(epe))},
-      {"depth_error_median", NumberOrNull(Median(depth_error))},
-      {"obstacle_precision", NumberOrNull(Median(precision))},
-      {"obstacle_recall", NumberOrNull(Median(recall))},
-      {"obstacle_precision_every_pixel", NumberOrNull(Median(precision_every_pixel))},
-      {"obstacle_recall_every_pixel", NumberOrNull(Median(recall_every_pixel))},
-      {"final_ground_truth_W", Pose2Json(final_truth)},
-      {"final_odometry_W", Pose2Json(robot.odometry_pose())},
-      {"cycle_metrics", cycles}};
-  if (!result.status.ok()) metrics["fault"] = result.status.message;
+  nlohmann::json metrics = log.Metrics(result, robot, wall_s);
+  metrics.update({{"scene", scene.name},
+                  {"planner", options.planner},
+                  {"obstacle_map", options.plan_on_checked_obstacles ? "checked" : "basic"},
+                  {"success", goal_reached && collisions == 0},
+                  {"goal_reached", goal_reached},
+                  {"no_path_reported", result.outcome == NavigationOutcome::kNoPath},
+                  {"enclosure_obstacle_cells", enclosure_cells},
+                  {"enclosure_unsupported_cells", static_cast<int>(unsupported_W.size())},
+                  {"enclosed_on_supported_cells", enclosed_on_supported},
+                  {"final_distance_to_goal_m", final_distance_m},
+                  {"collisions", collisions},
+                  {"path_length_m", PolylineLength_m(truth_W)},
+                  {"optimal_length_m", optimal_m >= 0.0 ? nlohmann::json(optimal_m) : nullptr},
+                  {"simulated_time_s", backend.world().time_s()},
+                  {"flow_epe_median_px", NumberOrNull(Median(epe))},
+                  {"depth_error_median", NumberOrNull(Median(depth_error))},
+                  {"obstacle_precision", NumberOrNull(Median(precision))},
+                  {"obstacle_recall", NumberOrNull(Median(recall))},
+                  {"obstacle_precision_every_pixel", NumberOrNull(Median(precision_every_pixel))},
+                  {"obstacle_recall_every_pixel", NumberOrNull(Median(recall_every_pixel))},
+                  {"final_ground_truth_W", Pose2Json(final_truth)}});
   WriteJson(out, "metrics.json", metrics);
   WriteText(out, "report.html", ReportHtml(metrics));
   return metrics;

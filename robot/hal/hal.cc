@@ -16,6 +16,8 @@ const char* ToString(HalError error) {
       return "protocol error";
     case HalError::kDevice:
       return "device fault";
+    case HalError::kInterrupted:
+      return "interrupted";
   }
   return "?";
 }
@@ -47,8 +49,7 @@ const char* ToString(HalClock clock) {
 }
 
 double SystemClockNow_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace fbn::robot

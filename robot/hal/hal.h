@@ -32,6 +32,7 @@ enum class HalError {
   kDisconnected,  ///< the link is down (closed, unplugged)
   kProtocol,      ///< the device answered something that does not parse
   kDevice,        ///< the device reported a fault
+  kInterrupted,   ///< Robot::Interrupt() cut a wait short; the axes were halted
 };
 
 const char* ToString(HalError error);
@@ -132,6 +133,10 @@ class Robot {
   virtual RobotHealth health() const = 0;
   /// The clock of MotionResult::end_time_s and BumpReport::time_s.
   virtual HalClock clock() const = 0;
+  /// Asks a blocking WaitUntilIdle or Wait, now or the next one, to halt the axes and return
+  /// kFault with HalError::kInterrupted at its next chance (within a backend's polling slice). Safe
+  /// to call from a signal handler or another thread: it only sets a flag.
+  virtual void Interrupt() noexcept = 0;
 };
 
 /// The system clock (CLOCK_REALTIME) in seconds since the Unix epoch: HalClock::kSystem.

@@ -1,9 +1,11 @@
 #include "robot/navigator/navigator.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -185,8 +187,17 @@ const char* ToString(NavigationOutcome outcome) {
       return "cycle_budget";
     case NavigationOutcome::kFault:
       return "fault";
+    case NavigationOutcome::kStopped:
+      return "stopped";
   }
   return "?";
+}
+
+FrameFreshness JudgeFrame(double timestamp_s, std::optional<double> motion_end_s,
+                          std::optional<double> first_view_s) {
+  if (motion_end_s && !(timestamp_s >= *motion_end_s)) return FrameFreshness::kBeforeMotionEnd;
+  if (first_view_s && !(timestamp_s > *first_view_s)) return FrameFreshness::kNotAfterFirstView;
+  return FrameFreshness::kFresh;
 }
 
 NavigatorOptions NavigatorOptions::ForBasicObstacleMap() {
@@ -232,6 +243,9 @@ std::string NavigatorOptions::Problems() const {
   }
   if (!(retreat_m >= 0.0)) p << "retreat_m must be >= 0, is " << retreat_m << "\n";
   if (max_cycles < 1) p << "max_cycles must be >= 1, is " << max_cycles << "\n";
+  if (fresh_frame_grabs < 1) {
+    p << "fresh_frame_grabs must be >= 1, is " << fresh_frame_grabs << "\n";
+  }
   if (plan_downsample < 1) p << "plan_downsample must be >= 1, is " << plan_downsample << "\n";
   if (!(source_band > 0.0 && source_band <= 1.0)) {
     p << "source_band must lie in (0, 1], is " << source_band << "\n";
@@ -460,6 +474,10 @@ struct Navigator::Impl {
   int enclosed_streak = 0;    ///< of which the last ones showed the goal enclosed
   int enclosed_seen_at = -1;  ///< enclosure_updates at the last enclosed verdict
   HalStatus record_status;    ///< the fault of the last failed motion
+  /// When the last motion ended, on the robot's clock (nullopt before the first).
+  std::optional<double> last_motion_end_s;
+  const std::atomic<bool>* stop = nullptr;  ///< Run's stop flag (may be null)
+  bool stopped() const { return stop != nullptr && stop->load(); }
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
   // (left when the record has no grid). False when the HAL failed (record_status says why).
@@ -501,12 +519,15 @@ struct Navigator::Impl {
 
   // Starts a motion and waits for it; counts bumps; backs off after one.
   MotionResult Drive(const nav::MotionCommand& command, CycleRecord& record) {
+    if (stopped())
+      return {MotionOutcome::kFault, std::nullopt, {HalError::kInterrupted, "stopped"}};
     const HalStatus started = command.kind == nav::MotionCommand::Kind::kRotate
                                   ? robot.RotateRelative(command.value)
                                   : robot.TranslateRelative(command.value);
     if (!started.ok()) return {MotionOutcome::kFault, std::nullopt, started};
     const nav::Pose2 before = robot.odometry_pose();
     MotionResult result = robot.WaitUntilIdle(options.motion_timeout_s);
+    last_motion_end_s = result.end_time_s;
     if (result.outcome == MotionOutcome::kDone) {
       const nav::Pose2 after = robot.odometry_pose();
       Forget({before.x_m, before.y_m}, {after.x_m, after.y_m});
@@ -521,7 +542,9 @@ struct Navigator::Impl {
       if (result.bump) RememberBump(*result.bump);
       if (command.kind == nav::MotionCommand::Kind::kTranslate && options.retreat_m > 0.0) {
         const double back = command.value > 0.0 ? -options.retreat_m : options.retreat_m;
-        if (robot.TranslateRelative(back).ok()) robot.WaitUntilIdle(options.motion_timeout_s);
+        if (robot.TranslateRelative(back).ok()) {
+          last_motion_end_s = robot.WaitUntilIdle(options.motion_timeout_s).end_time_s;
+        }
       }
     }
     return result;
@@ -909,6 +932,33 @@ struct Navigator::Impl {
     return {{x, y}, inside};
   }
 
+  // A frame fit to be a view (JudgeFrame): captured after the last motion ended, when the
+  // camera's and the robot's clocks compare, and for the second view after the first. Stale
+  // frames are grabbed past, up to fresh_frame_grabs in all; then a kTimeout naming the times.
+  GrabResult GrabView(std::optional<double> first_view_s) {
+    const std::optional<double> motion_end_s =
+        camera.clock() == robot.clock() ? last_motion_end_s : std::nullopt;
+    GrabResult g;
+    FrameFreshness freshness = FrameFreshness::kFresh;
+    for (int attempt = 0; attempt < options.fresh_frame_grabs; ++attempt) {
+      g = camera.Grab();
+      if (!g.status.ok()) return g;
+      freshness = JudgeFrame(g.frame.timestamp_s, motion_end_s, first_view_s);
+      if (freshness == FrameFreshness::kFresh) return g;
+    }
+    char text[240];
+    std::snprintf(text, sizeof text,
+                  "no fresh frame: %d frames in a row were stale, the newest captured at t = %.3f "
+                  "s %s (t = %.3f s, %s clock)",
+                  options.fresh_frame_grabs, g.frame.timestamp_s,
+                  freshness == FrameFreshness::kBeforeMotionEnd ? "before the last motion ended"
+                                                                : "not after the first view",
+                  freshness == FrameFreshness::kBeforeMotionEnd ? motion_end_s.value_or(0.0)
+                                                                : first_view_s.value_or(0.0),
+                  ToString(camera.clock()));
+    return {{HalError::kTimeout, text}, {}};
+  }
+
   NavigationResult Run(const Eigen::Vector2d& goal_W,
                        const std::function<void(const CycleRecord&)>& on_cycle) {
     NavigationResult result;
@@ -916,12 +966,22 @@ struct Navigator::Impl {
     double best_goal_distance_m = std::numeric_limits<double>::infinity();
     int last_progress_cycle = 0;
     auto finish = [&](NavigationOutcome outcome, int cycles) {
+      if (stopped() && outcome != NavigationOutcome::kGoalReached) {
+        outcome = NavigationOutcome::kStopped;
+      }
+      // A fault or a stop leaves the robot halted, whatever the HAL said.
+      if (outcome == NavigationOutcome::kFault || outcome == NavigationOutcome::kStopped) {
+        const Clock::time_point noticed = Clock::now();
+        result.halt_status = robot.Halt();
+        result.halt_latency_s = std::chrono::duration<double>(Clock::now() - noticed).count();
+      }
       result.outcome = outcome;
       result.cycles = cycles;
       result.bumps = bumps;
       return result;
     };
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
+      if (stopped()) return finish(NavigationOutcome::kStopped, cycle);
       CycleRecord record;
       record.index = cycle;
       record.odometry_start_W = robot.odometry_pose();
@@ -986,7 +1046,7 @@ struct Navigator::Impl {
       // Image one, the baseline move, image two.
       Clock::time_point t = Clock::now();
       const double baseline_m = ChooseBaseline(record);
-      GrabResult g1 = camera.Grab();
+      GrabResult g1 = GrabView(std::nullopt);
       if (!g1.status.ok()) {
         result.status = g1.status;
         emit();
@@ -1011,7 +1071,7 @@ struct Navigator::Impl {
         break;
       }
       if (record.kind == CycleKind::kMotionFailed) continue;
-      GrabResult g2 = camera.Grab();
+      GrabResult g2 = GrabView(g1.frame.timestamp_s);
       if (!g2.status.ok()) {
         result.status = g2.status;
         emit();
@@ -1223,10 +1283,13 @@ Navigator::Navigator(Camera& camera, Robot& robot, const NavigatorSetup& setup,
 Navigator::~Navigator() = default;
 
 NavigationResult Navigator::Run(const Eigen::Vector2d& goal_W,
-                                const std::function<void(const CycleRecord&)>& on_cycle) {
+                                const std::function<void(const CycleRecord&)>& on_cycle,
+                                const std::atomic<bool>* stop) {
+  impl_->stop = stop;
   return impl_->Run(goal_W, on_cycle);
 }
 
+const NavigatorOptions& Navigator::options() const { return impl_->options; }
 const FloorMemory& Navigator::floor_memory() const { return impl_->floor_map; }
 
 const FloorMemory& Navigator::enclosure_memory() const { return impl_->enclosure_map; }

@@ -24,6 +24,7 @@
 /// shows no way to the goal, even through unknown floor, the run reports no path. docs/run.md
 /// describes the whole policy (sources, search turns, obstacle and floor memory).
 
+#include <atomic>
 #include <functional>
 #include <map>
 #include <memory>
@@ -113,6 +114,9 @@ struct NavigatorOptions {
   double retreat_m = 0.15;
   /// Longest a single motion may take, seconds.
   double motion_timeout_s = 60.0;
+  /// Frames grabbed in a row for a view before a stale run of them (JudgeFrame) fails the cycle
+  /// (NavigationOutcome::kFault, the robot halted).
+  int fresh_frame_grabs = 10;
   /// "df", "potential", "harmonic" or "astar".
   std::string planner = "df";
   /// Plan on the floor memory too (below); false: the paper's per-view cycle alone.
@@ -252,7 +256,8 @@ enum class NavigationOutcome {
   kNoPath,  ///< the goal was seen and could not be reached (no_path_cycles in a row), or the floor
             ///< memory shows it enclosed
   kCycleBudget,  ///< max_cycles spent
-  kFault,        ///< the HAL failed (status says more)
+  kFault,        ///< the HAL failed, or no fresh frame came (status says more); robot halted
+  kStopped,      ///< Run's stop flag was raised (Ctrl-C, SIGTERM); the robot halted
 };
 const char* ToString(NavigationOutcome outcome);
 
@@ -261,7 +266,24 @@ struct NavigationResult {
   int cycles = 0;
   int bumps = 0;
   HalStatus status;  ///< for kFault
+  /// For kFault and kStopped: from the moment the run noticed the fault (or the stop) to the
+  /// return of the Robot::Halt() it then sent, seconds; negative otherwise.
+  double halt_latency_s = -1.0;
+  HalStatus halt_status;  ///< what that Halt() returned
 };
+
+/// Whether a frame may be taken as a view.
+enum class FrameFreshness {
+  kFresh,
+  kBeforeMotionEnd,    ///< captured before the last motion ended: taken while moving
+  kNotAfterFirstView,  ///< the second view is not later than the first: the same frame again
+};
+
+/// A frame captured at timestamp_s is fresh when it is not before motion_end_s (when given: the
+/// camera's and the robot's clocks are of one kind, HalClock) and, for the second view, strictly
+/// after first_view_s (when given). NaN times are never fresh.
+FrameFreshness JudgeFrame(double timestamp_s, std::optional<double> motion_end_s,
+                          std::optional<double> first_view_s);
 
 /// The image width the pixel settings of NavigatorOptions are tuned at (the WAT-902A at 320×240).
 inline constexpr int kTunedImageWidth_px = 320;
@@ -289,10 +311,16 @@ class Navigator {
   Navigator& operator=(const Navigator&) = delete;
 
   /// Runs cycles until the goal (a floor point in the odometry frame W) is reached or an outcome
-  /// ends the run. on_cycle sees each cycle's record when the cycle ends.
+  /// ends the run. on_cycle sees each cycle's record when the cycle ends. `stop`, if given, is
+  /// read before every cycle and motion: once set, the run halts the robot and ends kStopped (to
+  /// cut a blocking motion short, also call Robot::Interrupt()). A kFault or kStopped run halts
+  /// the robot before it returns.
   NavigationResult Run(const Eigen::Vector2d& goal_W,
-                       const std::function<void(const CycleRecord&)>& on_cycle = {});
+                       const std::function<void(const CycleRecord&)>& on_cycle = {},
+                       const std::atomic<bool>* stop = nullptr);
 
+  /// The options in effect: those given, scaled to the camera's width (scale_to_image_width).
+  const NavigatorOptions& options() const;
   /// What the runs so far accumulated about the floor (odometry W).
   const FloorMemory& floor_memory() const;
   /// The floor memory's evidence and the obstacles' faces, which alone judges that the goal is

@@ -1,6 +1,7 @@
 #include "robot/sim_backend/sim_backend.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -45,6 +46,7 @@ class SimRobot final : public Robot {
     return {};
   }
   MotionResult WaitUntilIdle(double timeout_s) override {
+    if (interrupted_.exchange(false)) return Interrupted();
     const sim::RunResult run = world_.RunUntilIdle(timeout_s);
     MotionResult result;
     switch (run.outcome) {
@@ -66,6 +68,7 @@ class SimRobot final : public Robot {
     return result;
   }
   MotionResult Wait(double duration_s) override {
+    if (interrupted_.exchange(false)) return Interrupted();
     MotionResult result;
     if (!std::isfinite(duration_s)) {
       result.outcome = MotionOutcome::kFault;
@@ -88,9 +91,22 @@ class SimRobot final : public Robot {
   bool moving() const override { return !world_.idle(); }
   RobotHealth health() const override { return {true, "simulated B12"}; }
   HalClock clock() const override { return HalClock::kSimulated; }
+  // A simulated wait takes milliseconds of wall time: the flag is read as the next one starts.
+  void Interrupt() noexcept override { interrupted_.store(true); }
 
  private:
+  MotionResult Interrupted() {
+    world_.Halt();
+    world_.RunUntilIdle(kHaltSettle_s);
+    MotionResult result;
+    result.outcome = MotionOutcome::kFault;
+    result.status = {HalError::kInterrupted, "interrupted: the simulated base was halted"};
+    result.end_time_s = world_.time_s();
+    return result;
+  }
+
   sim::World& world_;
+  std::atomic<bool> interrupted_{false};
 };
 
 class SimCamera final : public Camera {

@@ -11,7 +11,6 @@
 namespace fbn::robot {
 namespace {
 
-
 constexpr std::string_view kFilePrefix = "video:";
 constexpr std::string_view kV4l2Prefix = "v4l2:";
 constexpr double kMsPerSecond = 1000.0;

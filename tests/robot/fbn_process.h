@@ -5,10 +5,13 @@
 /// memory of the process, and its combined output. A process can also be started, signalled and
 /// waited for, for the tests that interrupt a run.
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -173,6 +176,21 @@ class FbnProcess {
   std::string output_;
   std::chrono::steady_clock::time_point start_;
 };
+
+/// A loopback TCP port nobody listens on: bound by the kernel's choice, then closed.
+inline int UnusedPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t size = sizeof address;
+  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&address), size) != 0 ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size) != 0) {
+    throw std::runtime_error("no free loopback port");
+  }
+  close(fd);
+  return ntohs(address.sin_port);
+}
 
 /// Runs `fbn ARGS...` to its end or to `time_limit_s` (default: the promise's bound, with room
 /// to tell "slow" from "hung": twice it).

@@ -1,0 +1,29 @@
+#pragma once
+/// @file
+/// remote: sources: a camera or robot behind fbn camera-server / robot-server (robot/remote/).
+
+#include <memory>
+#include <string>
+
+#include "robot/hal/hal.h"
+
+namespace fbn::robot::remote {
+
+/// Why "tcp://HOST:PORT" is not a usable endpoint ("" when it is).
+std::string EndpointProblem(const std::string& endpoint);
+
+struct RemoteCameraSource {
+  HalStatus status;  ///< ok once connected and the protocol versions agree
+  std::unique_ptr<Camera> camera;
+};
+struct RemoteRobotSource {
+  HalStatus status;
+  std::unique_ptr<Robot> robot;
+};
+
+/// Connects to a camera (robot) server at `endpoint`; never throws for a server that does not
+/// answer or speaks another protocol version: status says so, naming the endpoint.
+RemoteCameraSource ConnectCamera(const std::string& endpoint);
+RemoteRobotSource ConnectRobot(const std::string& endpoint);
+
+}  // namespace fbn::robot::remote
