@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, builds with warnings as errors, runs every
 # test (unit tests, the promise tests, the dependency rule, one smoke run of each benchmark),
-# fuzzes the B12 parser and the scene parser (scripts/fuzz.sh), then builds again with
-# AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests there.
+# fuzzes the B12 parser, the scene parser and the link messages (scripts/fuzz.sh), then builds
+# again with AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests there.
 #   FBN_SKIP_SANITIZERS=1 scripts/test.sh   skips the sanitizer build (quicker local runs)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,7 +16,7 @@ FBN_BUILD_DIR="$root/build" scripts/build.sh
 echo "== tests =="
 ctest --test-dir "$root/build" --output-on-failure -j "$jobs" --timeout 600
 
-echo "== fuzz: the B12 reply/report parser and the scene parser and loader, 1 000 000 executions each (libFuzzer, clang) =="
+echo "== fuzz: the B12 reply/report parser, the scene parser and loader, the link messages, 1 000 000 executions each (libFuzzer, clang) =="
 mkdir -p "$root/build-fuzz"
 if ! scripts/fuzz.sh 1000000 > "$root/build-fuzz/fuzz.log" 2>&1; then
   tail -n 60 "$root/build-fuzz/fuzz.log"

@@ -12,6 +12,8 @@
 #include "robot/cli/stop_signals.h"
 #include "robot/navigator/navigator.h"
 #include "robot/output/output_dir.h"
+#include "robot/remote/endpoint.h"
+#include "robot/remote/status_link.h"
 #include "robot/session/files.h"
 #include "robot/session/navigation_log.h"
 #include "sim/camera_mount.h"
@@ -40,6 +42,7 @@ struct NavigateArgs {
   std::string obstacle_map = "checked";
   std::string b12_config;
   double robot_radius_m = 0.17;
+  std::string publish;
   bool no_panels = false;
   bool quiet = false;
 };
@@ -48,12 +51,13 @@ struct Checked {
   Source camera, robot;
   Eigen::Vector2d goal_0;  ///< in the frame the odometry starts in
   bool checked_map = true;
+  std::optional<remote::Endpoint> publish;
 };
 
 Checked CheckArgs(const NavigateArgs& args) {
   Checked c{ParseSource(args.camera, "--camera", SourceRole::kCamera),
             ParseSource(args.robot, "--robot", SourceRole::kRobot), ParseGoal(args.goal, "--goal"),
-            PlanOnCheckedObstacles(args.obstacle_map)};
+            PlanOnCheckedObstacles(args.obstacle_map), std::nullopt};
   if (!MakePlannerByName(args.planner)) {
     throw InputError("--planner: expected df, potential, harmonic or astar, found \"" +
                      args.planner + "\"");
@@ -65,6 +69,11 @@ Checked CheckArgs(const NavigateArgs& args) {
   if (!(args.goal_radius_m > 0.0) || !std::isfinite(args.goal_radius_m)) {
     throw InputError("--goal-radius: expected metres > 0, found " +
                      std::to_string(args.goal_radius_m));
+  }
+  if (!args.publish.empty()) {
+    const remote::EndpointParse parse = remote::ParseBindEndpoint(args.publish);
+    if (!parse.endpoint) throw InputError("--publish " + parse.problem);
+    c.publish = parse.endpoint;
   }
   if (!(args.robot_radius_m > 0.0 && args.robot_radius_m < 1.0)) {
     throw InputError("--robot-radius: expected metres in (0, 1), found " +
@@ -146,8 +155,39 @@ void WriteReport(OutputDir& out, const nlohmann::json& metrics, const Navigator&
                           {"odometry_path_length_m", "final_odometry_W", "wall_time_s"}, figures));
 }
 
+// A cycle's status for the stream (--publish): poses in the start frame, the eight panels as PNG.
+remote::CycleStatus StatusOf(const CycleRecord& record, const nav::Pose2& odometry_0,
+                             const Eigen::Vector2d& goal_0, const nav::PinholeCamera& camera,
+                             int plan_downsample) {
+  remote::CycleStatus status{
+      record.index, ToString(record.kind), odometry_0, "running", goal_0, {}};
+  if (!record.frame2.image.empty()) {
+    for (const auto& [caption, image] : CyclePanels(record, camera, plan_downsample)) {
+      status.panels.push_back({caption, EncodeImage(caption + ".png", image)});
+    }
+  }
+  return status;
+}
+
+// The publisher of --publish, bound before anything else so subscribers can join meanwhile;
+// exit 1 naming the endpoint when it cannot bind.
+std::unique_ptr<remote::StatusPublisher> BindPublisher(const std::optional<remote::Endpoint>& at,
+                                                       bool quiet) {
+  if (!at) return nullptr;
+  std::unique_ptr<remote::StatusPublisher> publisher;
+  try {
+    publisher = std::make_unique<remote::StatusPublisher>(*at);
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "fbn navigate: --publish: %s\n", e.what());
+    throw ExitStatus(kExitInternal);
+  }
+  if (!quiet) std::printf("navigate: publishing on %s\n", publisher->endpoint().ToString().c_str());
+  return publisher;
+}
+
 void Navigate(const NavigateArgs& args) {
   const Checked c = CheckArgs(args);
+  const std::unique_ptr<remote::StatusPublisher> publisher = BindPublisher(c.publish, args.quiet);
   std::optional<OutputDir> out;
   if (!args.out.empty()) out.emplace(args.out);
   BackendOptions backend_options{args.camera_model, args.b12_config, args.robot_radius_m};
@@ -187,6 +227,11 @@ void Navigate(const NavigateArgs& args) {
       goal_W,
       [&](const CycleRecord& record) {
         log.Add(record);
+        if (publisher) {
+          publisher->Publish(StatusOf(record, nav::PoseInFrame(start_W, robot.odometry_pose()),
+                                      c.goal_0, camera.model(),
+                                      navigator.options().plan_downsample));
+        }
         if (!args.quiet) {
           std::printf("  %s\n", CycleText(record, start_W, c.goal_0).c_str());
           std::fflush(stdout);
@@ -197,6 +242,9 @@ void Navigate(const NavigateArgs& args) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   nlohmann::json metrics = log.Metrics(result, robot, wall_s);
   const nav::Pose2 final_0 = nav::PoseInFrame(start_W, robot.odometry_pose());
+  if (publisher) {
+    publisher->Publish({result.cycles, "end", final_0, ToString(result.outcome), c.goal_0, {}});
+  }
   metrics.update({{"camera", c.camera.text},
                   {"robot", c.robot.text},
                   {"planner", args.planner},
@@ -266,7 +314,10 @@ void AddNavigateCommand(CLI::App& app) {
                   "The robot's radius in metres for b12: and remote: robots (sim: uses the "
                   "scene's)")
       ->capture_default_str();
-  cmd->add_flag("--no-panels", args->no_panels, "Skip the per-cycle panel pictures");
+  cmd->add_option("--publish", args->publish,
+                  "Publish each cycle's status and its eight panels on tcp://HOST:PORT (ZeroMQ "
+                  "PUB, docs/remote.md), and a last status with the outcome");
+  cmd->add_flag("--no-panels", args->no_panels, "Skip the per-cycle panel pictures in --out");
   cmd->add_flag("--quiet", args->quiet, "Print only the last line and errors");
   cmd->callback([args] { Navigate(*args); });
 }

@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "robot/remote/endpoint.h"
+#include "robot/remote/status_link.h"
 #include "tests/robot/fbn_process.h"
 #include "tests/robot/promise.h"
 
@@ -128,6 +130,31 @@ TEST(NavigateLinks, AnEndpointWithNobodyListeningFailsWithinFiveSecondsNamingIt)
     std::printf("nobody listening at %s: exit %d after %.2f s\n", named.c_str(), end.exit_code,
                 end.wall_time_s);
   }
+}
+
+TEST(Navigate, PublishesEachCyclesStatusAndPanelsAndTheOutcome) {
+  ScratchDir dir("navigate_publish");
+  const std::string sim = "sim:" + kScene;
+  const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(fbn::test::UnusedPort());
+  // Subscribed before the publisher binds: ZeroMQ connects once it is there.
+  fbn::robot::remote::StatusSubscriber subscriber(
+      fbn::robot::remote::ParseEndpoint(endpoint).endpoint.value());
+  fbn::test::FbnProcess navigate(
+      Navigate(sim, sim, "2,0", {"--max-cycles", "10", "--publish", endpoint}), dir.path());
+  constexpr int kPaperPanels = 8;
+  int statuses = 0, with_panels = 0;
+  std::string last_kind, outcome;
+  while (last_kind != "end") {
+    const fbn::robot::remote::StatusReceipt r = subscriber.Receive(kRunTimeLimit_s);
+    ASSERT_TRUE(r.status.ok()) << r.status.message << "\n" << navigate.output();
+    ++statuses;
+    last_kind = r.cycle->kind;
+    outcome = r.cycle->outcome;
+    if (static_cast<int>(r.cycle->panels.size()) == kPaperPanels) ++with_panels;
+  }
+  EXPECT_EQ(navigate.Wait(kRunTimeLimit_s).exit_code, kExitOk);
+  EXPECT_EQ(outcome, "goal_reached");
+  EXPECT_GE(with_panels, 1) << statuses << " statuses received";
 }
 
 TEST(Navigate, TheSimulatorBehindTheHalReachesAGoalGivenInTheStartFrame) {

@@ -130,6 +130,40 @@ TEST(LinkFaults, ANavigatorKilledMidMotionIsHaltedByTheRobotServerWithinItsHeart
   EXPECT_EQ(navigate.Wait(kRunLimit_s).signal, SIGKILL);
 }
 
+TEST(NavigateStops, SigtermOrSigintMidMotionHaltsTheRobotBeforeExit) {
+  constexpr int kExitSignalBase = 128;
+  /// The interrupt reaches a blocking wait within the driver's pump slice (20 ms); the halt is
+  /// then sent at once.
+  constexpr double kStopToHalt_s = 0.2;
+  for (const int sig : {SIGTERM, SIGINT}) {
+    ScratchDir dir("stop_" + std::to_string(sig));
+    const std::string link = (dir.path() / "b12").string();
+    FbnProcess emulator(
+        {"b12-emulator", "--link", link, "--scene", kScene, "--camera-bind", "tcp://127.0.0.1:0"},
+        dir.path());
+    const std::optional<std::string> camera = AwaitEndpoint(emulator, "b12-emulator: camera");
+    ASSERT_TRUE(camera) << emulator.output();
+    FbnProcess navigate({"navigate", "--robot", "b12:" + link, "--camera", "remote:" + *camera,
+                         "--camera-model", kScene, "--goal", "5,0", "--out", "out"},
+                        dir.path());
+    ASSERT_TRUE(AwaitOutput(navigate, "(cycle  0:)", kRunLimit_s)) << navigate.output();
+    std::this_thread::sleep_for(std::chrono::duration<double>(kIntoTheMotion_s));
+    navigate.Signal(sig);
+    const ProcessEnd end = navigate.Wait(kRunLimit_s);
+    EXPECT_EQ(end.exit_code, kExitSignalBase + sig) << end.Describe();
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(
+        end.output, m,
+        std::regex("halted ([0-9.]+) ms after the run noticed the stop \\(halt sent")))
+        << end.Describe();
+    std::printf("signal %d mid-motion: exit %d, the robot halted %s ms after the run noticed\n",
+                sig, end.exit_code, m[1].str().c_str());
+    EXPECT_LE(std::stod(m[1].str()) / 1000.0, kStopToHalt_s);
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / "out" / "metrics.json"))
+        << "a stopped run's record is written whole";
+  }
+}
+
 /// A server that answers every message with the same envelope under protocol version 2.
 class OtherVersionServer {
  public:
