@@ -141,10 +141,10 @@ void WriteReport(OutputDir& out, const nlohmann::json& metrics, const Navigator&
   const bool reached = metrics["outcome"] == "goal_reached";
   std::ostringstream headline;
   headline << "<p class=\"" << (reached ? "ok" : "bad") << "\">"
-           << HtmlEscape(metrics["outcome"].get<std::string>()) << " after "
+           << XmlEscape(metrics["outcome"].get<std::string>()) << " after "
            << metrics["cycles"].get<int>() << " cycles, " << metrics["bumps"].get<int>()
-           << " bumps. Camera " << HtmlEscape(metrics["camera"].get<std::string>()) << ", robot "
-           << HtmlEscape(metrics["robot"].get<std::string>()) << ".</p>";
+           << " bumps. Camera " << XmlEscape(metrics["camera"].get<std::string>()) << ", robot "
+           << XmlEscape(metrics["robot"].get<std::string>()) << ".</p>";
   const std::string figures =
       "<div class=\"maps\"><figure><h2>Floor memory</h2><img src=\"memory.png\" alt=\"floor "
       "memory\"><figcaption>The odometry frame from above: floor seen free green, obstacles red, "
@@ -152,7 +152,9 @@ void WriteReport(OutputDir& out, const nlohmann::json& metrics, const Navigator&
       "cross.</figcaption></figure></div>\n";
   WriteText(out, "report.html",
             RunReportHtml(metrics, "fbn navigate", headline.str(),
-                          {"odometry_path_length_m", "final_odometry_W", "wall_time_s"}, figures));
+                          {"goal_start_frame", "final_odometry_start_frame",
+                           "odometry_path_length_m", "wall_time_s"},
+                          figures));
 }
 
 // A cycle's status for the stream (--publish): poses in the start frame, the eight panels as PNG.
@@ -287,8 +289,9 @@ void AddNavigateCommand(CLI::App& app) {
       "B12 on a serial line), remote:tcp://HOST:PORT (fbn camera-server / robot-server).\n"
       "The goal is in metres in the frame the odometry starts in (x ahead, y left). Prints one "
       "line per cycle. With --out writes metrics.json, report.html, memory.png and cycles/NN/ "
-      "with the eight panels (docs/run.md). A bump, a robot fault or a cycle without a fresh "
-      "frame halts the robot; SIGINT (Ctrl-C) or SIGTERM halts it before exit.\n"
+      "with the eight panels (docs/cli.md). A bump halts the robot (the run backs off and goes "
+      "on); a robot fault or a cycle without a fresh frame halts it and ends the run; SIGINT "
+      "(Ctrl-C) or SIGTERM halts it before exit.\n"
       "Exit status: 0 goal reached; 3 no path; 4 cycle budget spent; 1 a camera, robot or link "
       "failure (named on stderr) or an internal failure; 2 bad input (nothing is moved or "
       "written); 128+N stopped by signal N (130 Ctrl-C, 143 SIGTERM).");

@@ -152,7 +152,7 @@ std::string ReportHtml(const nlohmann::json& metrics) {
   std::ostringstream headline, figures;
   headline << "<p class=\"" << (success ? "ok" : "bad") << "\">"
            << (success ? "Goal reached" : "Goal not reached") << ": "
-           << HtmlEscape(metrics["outcome"].get<std::string>()) << ", "
+           << XmlEscape(metrics["outcome"].get<std::string>()) << ", "
            << metrics["cycles"].get<int>() << " cycles, " << metrics["collisions"].get<int>()
            << " collisions, " << metrics["bumps"].get<int>() << " bumps.</p>";
   figures << "<div class=\"maps\"><figure><h2>Top-down</h2><img src=\"topdown.png\" "

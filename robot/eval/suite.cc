@@ -20,6 +20,7 @@
 
 #include "robot/common/input_error.h"
 #include "robot/common/whole_number.h"
+#include "robot/session/navigation_log.h"
 
 namespace fbn::robot {
 namespace fs = std::filesystem;
@@ -109,7 +110,8 @@ std::string MarkdownCell(std::string_view text) {
   return out;
 }
 
-std::optional<double> Median(std::vector<double> values) {
+// The median (the mean of the middle two for an even count); nullopt when empty.
+std::optional<double> MedianOrNone(std::vector<double> values) {
   if (values.empty()) return std::nullopt;
   std::sort(values.begin(), values.end());
   const std::size_t mid = values.size() / 2;
@@ -402,37 +404,6 @@ void CheckRun(const sim::Expectations& expect, const JobResult& result,
   run.unmet = UnmetExpectations(expect, *run.metrics);
 }
 
-std::string XmlEscape(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&apos;";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') {
-          out += '?';
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out;
-}
-
 std::string RunLabel(const SuiteRun& run) {
   return run.seed ? run.planner + " seed " + std::to_string(*run.seed) : run.planner;
 }
@@ -557,8 +528,8 @@ std::string ComparisonMarkdown(const std::vector<SuiteRun>& runs,
     }
     md += "| " + MarkdownCell(planner) + " | " + std::to_string(count) + " | " +
           std::to_string(success) + " | " + std::to_string(met) + " | " + std::to_string(reached) +
-          " | " + Format("%g", collisions) + " | " + Cell(Median(ratios), "%.3f") + " | " +
-          Cell(Median(times), "%.1f") + " |\n";
+          " | " + Format("%g", collisions) + " | " + Cell(MedianOrNone(ratios), "%.3f") + " | " +
+          Cell(MedianOrNone(times), "%.1f") + " |\n";
   }
   return md;
 }

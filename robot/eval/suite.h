@@ -96,10 +96,6 @@ struct SuiteRun {
 /// The planner, and the seed when the run has one: "df", "df seed 3".
 std::string RunLabel(const SuiteRun& run);
 
-/// `text` with &, <, >, " and ' replaced by XML entities, and control characters other than tab,
-/// newline and carriage return (not allowed in XML 1.0) replaced by '?'.
-std::string XmlEscape(std::string_view text);
-
 /// JUnit XML: one <testsuite name="suite_name"> with one <testcase classname="SCENE"
 /// name="RunLabel()" time="S"> per run; a run with unmet expectations holds one <failure
 /// message="first unmet expectation"> whose text lists all of them.

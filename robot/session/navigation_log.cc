@@ -70,14 +70,14 @@ std::string Cell(const nlohmann::json& v) {
     std::snprintf(buf, sizeof buf, "%.3f", v.get<double>());
     return buf;
   }
-  if (v.is_string()) return HtmlEscape(v.get<std::string>());
+  if (v.is_string()) return XmlEscape(v.get<std::string>());
   if (v.is_object() && v.contains("x_m") && v.contains("y_m") && v.contains("yaw_rad")) {
     char buf[80];
     std::snprintf(buf, sizeof buf, "(%.2f, %.2f) m, %.0f°", v["x_m"].get<double>(),
                   v["y_m"].get<double>(), v["yaw_rad"].get<double>() * 180.0 / M_PI);
     return buf;
   }
-  return HtmlEscape(v.dump());
+  return XmlEscape(v.dump());
 }
 
 void CycleSections(std::ostringstream& html, const nlohmann::json& cycles) {
@@ -85,7 +85,7 @@ void CycleSections(std::ostringstream& html, const nlohmann::json& cycles) {
     const int index = c["cycle"].get<int>();
     html << "<section><h2>Cycle " << index << ": " << Cell(c["kind"]) << "</h2>\n";
     if (c.contains("panels")) {
-      html << "<img src=\"" << HtmlEscape(c["panels"].get<std::string>()) << "\" alt=\"cycle "
+      html << "<img src=\"" << XmlEscape(c["panels"].get<std::string>()) << "\" alt=\"cycle "
            << index << " panels\">\n";
     }
     html << "<table><tr>";
@@ -294,24 +294,32 @@ cv::Mat MemoryMapPicture(const FloorMemory& memory, const std::vector<Eigen::Vec
   return out;
 }
 
-std::string HtmlEscape(const std::string& text) {
+std::string XmlEscape(std::string_view text) {
   std::string out;
-  for (char c : text) {
+  out.reserve(text.size());
+  for (const char c : text) {
     switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
       case '<':
         out += "&lt;";
         break;
       case '>':
         out += "&gt;";
         break;
-      case '&':
-        out += "&amp;";
-        break;
       case '"':
         out += "&quot;";
         break;
+      case '\'':
+        out += "&apos;";
+        break;
       default:
-        out += c;
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') {
+          out += '?';
+        } else {
+          out += c;
+        }
     }
   }
   return out;
@@ -322,7 +330,7 @@ std::string RunReportHtml(const nlohmann::json& metrics, const std::string& titl
                           const std::string& figures) {
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
-       << HtmlEscape(title) << "</title>\n<style>\n"
+       << XmlEscape(title) << "</title>\n<style>\n"
        << "body{font-family:sans-serif;margin:1.5em;background:#fafafa;color:#222}\n"
        << "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
           "padding:2px 8px;text-align:right}th{background:#eee}\n"
@@ -331,7 +339,7 @@ std::string RunReportHtml(const nlohmann::json& metrics, const std::string& titl
        << ".maps{display:flex;gap:1em}.maps figure{margin:0;flex:1}figcaption{font-size:90%}\n"
           "</style></head>"
           "<body>\n";
-  html << "<h1>" << HtmlEscape(title) << "</h1>\n" << headline << "\n<table>\n";
+  html << "<h1>" << XmlEscape(title) << "</h1>\n" << headline << "\n<table>\n";
   for (const std::string& key : summary_keys) {
     html << "<tr><th>" << key << "</th><td>"
          << Cell(metrics.contains(key) ? metrics[key] : nlohmann::json()) << "</td></tr>\n";

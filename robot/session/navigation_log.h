@@ -11,6 +11,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -115,8 +116,9 @@ cv::Mat MemoryMapPicture(const FloorMemory& memory, const std::vector<Eigen::Vec
                          const std::vector<Eigen::Vector2d>& aims_W, const Eigen::Vector2d& goal_W,
                          double pixels_per_m);
 
-/// `text` with <, >, & and " escaped for HTML.
-std::string HtmlEscape(const std::string& text);
+/// `text` for XML and HTML: &, <, >, " and ' replaced by entities, and control characters other
+/// than tab, newline and carriage return (not allowed in XML 1.0) replaced by '?'.
+std::string XmlEscape(std::string_view text);
 
 /// report.html of a run: `title`, the `headline` (HTML), a table of the metrics named by
 /// `summary_keys`, the `figures` (HTML, may be empty), stage times, and a section per cycle with

@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "robot/common/input_error.h"
+#include "robot/session/navigation_log.h"
 #include "tests/robot/run_fbn.h"
 
 namespace {
