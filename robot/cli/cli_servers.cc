@@ -62,6 +62,9 @@ void ServeCamera(const ServerArgs& args) {
     if (source.scheme != Source::Scheme::kSim) {
       throw InputError("--follow: only a sim: camera follows a robot server's simulated base");
     }
+    if (args.camera_model) {
+      throw InputError("--camera-model: a sim: camera renders with its scene's camera block");
+    }
     const remote::EndpointParse robot = remote::ParseEndpoint(args.follow);
     if (!robot.endpoint) throw InputError("--follow " + robot.problem);
     follower = std::make_unique<SimFollowCamera>(sim::LoadScene(source.target), *robot.endpoint);

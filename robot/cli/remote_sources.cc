@@ -1,5 +1,8 @@
 #include "robot/cli/remote_sources.h"
 
+#include <stdexcept>
+#include <utility>
+
 #include "robot/remote/endpoint.h"
 #include "robot/remote/remote_camera.h"
 #include "robot/remote/remote_robot.h"

@@ -109,6 +109,28 @@ TEST(NavigateBadInput, OutOfRangeOptionsAreNamed) {
   ExpectBadInput(Navigate(sim, sim, "1,0", {"--planner", "rrt"}), dir.path(), {"--planner", "rrt"});
 }
 
+TEST(ServersBadInput, ABadSourceBindOrFollowIsNamed) {
+  ScratchDir dir("servers_bad");
+  const std::string sim = "sim:" + kScene;
+  ExpectBadInput({"camera-server", "--camera", sim, "--bind", "tcp://127.0.0.1:x"}, dir.path(),
+                 {"--bind", "tcp://127.0.0.1:x"});
+  ExpectBadInput(
+      {"robot-server", "--robot", "b12:/dev/fbn-no-such-tty", "--bind", "tcp://127.0.0.1:0"},
+      dir.path(), {"--robot", "/dev/fbn-no-such-tty", "no such device"});
+  ExpectBadInput({"camera-server", "--camera", "kinect:0", "--bind", "tcp://127.0.0.1:0"},
+                 dir.path(), {"--camera", "kinect:0"});
+  // Any existing file passes the source check; the --follow check comes before it is opened.
+  ExpectBadInput({"camera-server", "--camera", "video:" + kScene, "--follow", "tcp://127.0.0.1:9",
+                  "--bind", "tcp://127.0.0.1:0"},
+                 dir.path(), {"--follow", "sim:"});
+  ExpectBadInput(
+      {"robot-server", "--robot", sim, "--bind", "tcp://127.0.0.1:0", "--heartbeat-timeout", "2"},
+      dir.path(), {"--heartbeat-timeout"});
+  ExpectBadInput(
+      {"robot-server", "--robot", "remote:tcp://127.0.0.1:9", "--bind", "tcp://127.0.0.1:0"},
+      dir.path(), {"--robot", "local robot"});
+}
+
 TEST(NavigateLinks, AnEndpointWithNobodyListeningFailsWithinFiveSecondsNamingIt) {
   ScratchDir dir("navigate_nobody");
   constexpr double kNobodyListening_s = 5.0;
