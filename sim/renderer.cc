@@ -19,6 +19,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "sim/camera_mount.h"
 #include "sim/floor_texture.h"
 #include "sim/scene_geometry.h"
 
@@ -942,5 +943,11 @@ RenderedFrame Renderer::Render(const Eigen::Isometry3d& X_WC,
 
 const nav::PinholeCamera& Renderer::camera() const { return impl_->camera; }
 const std::string& Renderer::gl_renderer() const { return impl_->gl_renderer; }
+
+RenderedFrame RenderFromRobot(Renderer& renderer, const Scene& scene, const Pose2& robot_W,
+                              std::span<const Eigen::Isometry3d> X_WO, std::uint64_t frame_index) {
+  return renderer.Render(CameraInWorld(robot_W, scene.camera), X_WO,
+                         FrameNoiseSeed(scene.noise.seed, frame_index));
+}
 
 }  // namespace fbn::sim

@@ -144,4 +144,11 @@ void AddSensorNoise(cv::Mat& image, double sigma, std::uint64_t seed);
 /// mix, so neighbouring frames get unrelated noise and the same run gets the same bytes.
 std::uint64_t FrameNoiseSeed(std::uint64_t scene_seed, std::uint64_t frame_index);
 
+/// Frame `frame_index` of a run of `scene` as its camera sees it riding on the robot at robot_W:
+/// rendered from CameraInWorld(robot_W, scene.camera) (sim/camera_mount.h) with the obstacles at
+/// X_WO and the sensor noise seeded FrameNoiseSeed(scene.noise.seed, frame_index). `renderer`
+/// must have been built for `scene`.
+RenderedFrame RenderFromRobot(Renderer& renderer, const Scene& scene, const Pose2& robot_W,
+                              std::span<const Eigen::Isometry3d> X_WO, std::uint64_t frame_index);
+
 }  // namespace fbn::sim

@@ -2,8 +2,6 @@
 
 #include <vector>
 
-#include "sim/camera_mount.h"
-
 namespace fbn::robot {
 
 EmulatedCamera::EmulatedCamera(B12Emulator& emulator, const sim::Scene& scene)
@@ -19,9 +17,8 @@ GrabResult EmulatedCamera::Grab() {
     pose_W = world.ground_truth_pose();
     obstacles_W = world.obstacle_poses_W();
   });
-  const std::uint64_t seed = sim::FrameNoiseSeed(scene_.noise.seed, frame_index_++);
   result.frame.image =
-      renderer_.Render(sim::CameraInWorld(pose_W, scene_.camera), obstacles_W, seed).image;
+      sim::RenderFromRobot(renderer_, scene_, pose_W, obstacles_W, frame_index_++).image;
   return result;
 }
 

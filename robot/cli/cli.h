@@ -48,6 +48,12 @@ void AddNavigateCommand(CLI::App& app);  ///< fbn navigate (robot/cli/cli_naviga
 void AddServerCommands(CLI::App& app);
 void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli/cli_suite.cc, docs/suite.md)
 
+/// "ground truth: pose (x, y) m, yaw deg in the scene's frame; d m from the scene's goal; N
+/// collisions; path L m; t s": what fbn b12-emulator and fbn robot-server print of a simulated
+/// base when they stop (the end-to-end tests read it).
+std::string GroundTruthText(const sim::Pose2& pose_W, const Eigen::Vector2d& goal_W, int collisions,
+                            double path_length_m, double time_s);
+
 /// The --help text of every --out output folder (docs/cli.md, "Output guarantees").
 inline constexpr const char* kOutFolderHelp =
     "Output folder, written whole or not at all; replaces an earlier fbn result whole, refuses a "

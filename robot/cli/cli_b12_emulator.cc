@@ -10,6 +10,7 @@
 #include "robot/b12_emulator/b12_emulator.h"
 #include "robot/b12_emulator/emulated_camera.h"
 #include "robot/cli/cli.h"
+#include "robot/cli/remote_sources.h"
 #include "robot/cli/stop_signals.h"
 #include "robot/remote/camera_server.h"
 #include "robot/remote/endpoint.h"
@@ -47,22 +48,16 @@ void ServeCamera(B12Emulator& emulator, const sim::Scene& scene, const remote::E
 
 // The emulated base's ground truth, for a test or a person to check the run against.
 void PrintGroundTruth(const B12GroundTruth& truth, const sim::Scene& scene) {
-  std::printf(
-      "b12-emulator: ground truth: pose (%.4f, %.4f) m, %.2f deg in the scene's frame; "
-      "%.4f m from the scene's goal; %d collisions; path %.4f m; %.2f s\n",
-      truth.pose_W.x_m, truth.pose_W.y_m, truth.pose_W.yaw_rad * 180.0 / M_PI,
-      std::hypot(truth.pose_W.x_m - scene.goal_W.x(), truth.pose_W.y_m - scene.goal_W.y()),
-      truth.collisions, truth.path_length_m, truth.time_s);
+  std::printf("b12-emulator: %s\n", GroundTruthText(truth.pose_W, scene.goal_W, truth.collisions,
+                                                    truth.path_length_m, truth.time_s)
+                                        .c_str());
 }
 
 void RunEmulator(const EmulatorArgs& args) {
   if (args.link.empty()) throw InputError("--link must name a path for the pty symlink");
   std::optional<remote::Endpoint> camera_bind;
-  if (!args.camera_bind.empty()) {
-    const remote::EndpointParse parse = remote::ParseBindEndpoint(args.camera_bind);
-    if (!parse.endpoint) throw InputError("--camera-bind " + parse.problem);
-    camera_bind = parse.endpoint;
-  }
+  if (!args.camera_bind.empty())
+    camera_bind = remote::BindOption(args.camera_bind, "--camera-bind");
   if (const std::string problems = ValidateB12FaultOptions(args.faults); !problems.empty()) {
     throw InputError("b12-emulator fault options: " + problems);
   }
@@ -111,6 +106,18 @@ void RunEmulator(const EmulatorArgs& args) {
 }
 
 }  // namespace
+
+std::string GroundTruthText(const sim::Pose2& pose_W, const Eigen::Vector2d& goal_W, int collisions,
+                            double path_length_m, double time_s) {
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "ground truth: pose (%.4f, %.4f) m, %.2f deg in the scene's frame; %.4f m from the "
+                "scene's goal; %d collisions; path %.4f m; %.2f s",
+                pose_W.x_m, pose_W.y_m, pose_W.yaw_rad * 180.0 / M_PI,
+                std::hypot(pose_W.x_m - goal_W.x(), pose_W.y_m - goal_W.y()), collisions,
+                path_length_m, time_s);
+  return text;
+}
 
 void AddB12EmulatorCommand(CLI::App& app) {
   auto args = std::make_shared<EmulatorArgs>();

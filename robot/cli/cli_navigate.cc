@@ -8,6 +8,7 @@
 #include <string>
 
 #include "robot/cli/cli.h"
+#include "robot/cli/remote_sources.h"
 #include "robot/cli/sources.h"
 #include "robot/cli/stop_signals.h"
 #include "robot/navigator/navigator.h"
@@ -70,11 +71,7 @@ Checked CheckArgs(const NavigateArgs& args) {
     throw InputError("--goal-radius: expected metres > 0, found " +
                      std::to_string(args.goal_radius_m));
   }
-  if (!args.publish.empty()) {
-    const remote::EndpointParse parse = remote::ParseBindEndpoint(args.publish);
-    if (!parse.endpoint) throw InputError("--publish " + parse.problem);
-    c.publish = parse.endpoint;
-  }
+  if (!args.publish.empty()) c.publish = remote::BindOption(args.publish, "--publish");
   if (!(args.robot_radius_m > 0.0 && args.robot_radius_m < 1.0)) {
     throw InputError("--robot-radius: expected metres in (0, 1), found " +
                      std::to_string(args.robot_radius_m));
@@ -157,13 +154,17 @@ void WriteReport(OutputDir& out, const nlohmann::json& metrics, const Navigator&
                           figures));
 }
 
-// A cycle's status for the stream (--publish): poses in the start frame, the eight panels as PNG.
+// A cycle's status for the stream (--publish): poses in the start frame, the eight panels as PNG
+// (those the log wrote, else encoded here).
 remote::CycleStatus StatusOf(const CycleRecord& record, const nav::Pose2& odometry_0,
-                             const Eigen::Vector2d& goal_0, const nav::PinholeCamera& camera,
-                             int plan_downsample) {
+                             const Eigen::Vector2d& goal_0, const NavigationLog& log,
+                             const nav::PinholeCamera& camera, int plan_downsample) {
   remote::CycleStatus status{
       record.index, ToString(record.kind), odometry_0, "running", goal_0, {}};
-  if (!record.frame2.image.empty()) {
+  if (!log.last_panels_png().empty()) {
+    for (const auto& [caption, png] : log.last_panels_png())
+      status.panels.push_back({caption, png});
+  } else if (!record.frame2.image.empty()) {
     for (const auto& [caption, image] : CyclePanels(record, camera, plan_downsample)) {
       status.panels.push_back({caption, EncodeImage(caption + ".png", image)});
     }
@@ -231,7 +232,7 @@ void Navigate(const NavigateArgs& args) {
         log.Add(record);
         if (publisher) {
           publisher->Publish(StatusOf(record, nav::PoseInFrame(start_W, robot.odometry_pose()),
-                                      c.goal_0, camera.model(),
+                                      c.goal_0, log, camera.model(),
                                       navigator.options().plan_downsample));
         }
         if (!args.quiet) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "robot/cli/cli.h"
+#include "robot/cli/remote_sources.h"
 #include "robot/cli/sim_follow_camera.h"
 #include "robot/cli/sources.h"
 #include "robot/cli/stop_signals.h"
@@ -28,12 +29,6 @@ struct ServerArgs {
   bool quiet = false;
 };
 
-remote::Endpoint BindEndpoint(const std::string& text) {
-  const remote::EndpointParse parse = remote::ParseBindEndpoint(text);
-  if (!parse.endpoint) throw InputError("--bind " + parse.problem);
-  return *parse.endpoint;
-}
-
 remote::LinkLog LogTo(const char* command, bool quiet) {
   if (quiet) return {};
   return [command](const std::string& line) {
@@ -51,7 +46,7 @@ void RequireOk(const HalStatus& status, const char* command) {
 
 void ServeCamera(const ServerArgs& args) {
   const Source source = ParseSource(args.source, "--camera", SourceRole::kCamera);
-  const remote::Endpoint bind = BindEndpoint(args.bind);
+  const remote::Endpoint bind = remote::BindOption(args.bind, "--bind");
   if (source.scheme == Source::Scheme::kRemote) {
     throw InputError("--camera " + args.source + ": a camera server serves a local camera");
   }
@@ -104,7 +99,7 @@ void ServeCamera(const ServerArgs& args) {
 
 void ServeRobot(const ServerArgs& args) {
   const Source source = ParseSource(args.source, "--robot", SourceRole::kRobot);
-  const remote::Endpoint bind = BindEndpoint(args.bind);
+  const remote::Endpoint bind = remote::BindOption(args.bind, "--bind");
   if (source.scheme == Source::Scheme::kRemote) {
     throw InputError("--robot " + args.source + ": a robot server serves a local robot");
   }
@@ -157,13 +152,10 @@ void ServeRobot(const ServerArgs& args) {
       c.commands, c.heartbeat_halts, c.malformed, c.wrong_version);
   if (sim != nullptr) {
     const sim::World& world = sim->world();
-    const nav::Pose2 p = world.ground_truth_pose();
-    const Eigen::Vector2d goal_W = backends.scene().goal_W;
-    std::printf(
-        "robot-server: ground truth: pose (%.4f, %.4f) m, %.2f deg in the scene's frame; "
-        "%.4f m from the scene's goal; %d collisions; path %.4f m; %.2f s\n",
-        p.x_m, p.y_m, p.yaw_rad * 180.0 / M_PI, std::hypot(p.x_m - goal_W.x(), p.y_m - goal_W.y()),
-        world.collision_count(), path_m, world.time_s());
+    std::printf("robot-server: %s\n",
+                GroundTruthText(world.ground_truth_pose(), backends.scene().goal_W,
+                                world.collision_count(), path_m, world.time_s())
+                    .c_str());
   }
 }
 

@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "robot/common/input_error.h"
 #include "robot/remote/endpoint.h"
 #include "robot/remote/remote_camera.h"
 #include "robot/remote/remote_robot.h"
@@ -19,6 +20,12 @@ Endpoint Parsed(const std::string& endpoint) {
 }  // namespace
 
 std::string EndpointProblem(const std::string& endpoint) { return ParseEndpoint(endpoint).problem; }
+
+Endpoint BindOption(const std::string& text, const std::string& option) {
+  const EndpointParse parse = ParseBindEndpoint(text);
+  if (!parse.endpoint) throw InputError(option + " " + parse.problem);
+  return *parse.endpoint;
+}
 
 RemoteCameraSource ConnectCamera(const std::string& endpoint) {
   auto camera = std::make_unique<RemoteCamera>(Parsed(endpoint));

@@ -6,11 +6,16 @@
 #include <string>
 
 #include "robot/hal/hal.h"
+#include "robot/remote/endpoint.h"
 
 namespace fbn::robot::remote {
 
 /// Why "tcp://HOST:PORT" is not a usable endpoint ("" when it is).
 std::string EndpointProblem(const std::string& endpoint);
+
+/// The endpoint to bind given to `option` (ParseBindEndpoint: HOST may be "*", PORT 0); throws
+/// InputError naming the option and the text otherwise.
+Endpoint BindOption(const std::string& text, const std::string& option);
 
 struct RemoteCameraSource {
   HalStatus status;  ///< ok once connected and the protocol versions agree

@@ -2,8 +2,6 @@
 
 #include <string>
 
-#include "sim/camera_mount.h"
-
 namespace fbn::robot {
 
 SimFollowCamera::SimFollowCamera(const sim::Scene& scene, const remote::Endpoint& robot_server)
@@ -22,9 +20,8 @@ GrabResult SimFollowCamera::Grab() {
   }
   GrabResult result;
   result.frame.timestamp_s = r.truth.time_s;
-  const std::uint64_t seed = sim::FrameNoiseSeed(scene_.noise.seed, frame_index_++);
   result.frame.image =
-      renderer_.Render(sim::CameraInWorld(r.truth.pose_W, scene_.camera), r.truth.obstacles_W, seed)
+      sim::RenderFromRobot(renderer_, scene_, r.truth.pose_W, r.truth.obstacles_W, frame_index_++)
           .image;
   return result;
 }

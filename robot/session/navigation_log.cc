@@ -14,6 +14,8 @@
 namespace fbn::robot {
 namespace {
 
+/// Panels are tiled this many to a row in panels.png.
+constexpr int kPanelColumns = 4;
 constexpr int kNeedleStep_px = 10;
 constexpr double kNeedleScale = 3.0;
 constexpr double kDepthPictureMax_m = 5.0;
@@ -204,6 +206,7 @@ NavigationLog::NavigationLog(OutputDir* out, const nav::PinholeCamera& camera, i
 
 nlohmann::json& NavigationLog::Add(const CycleRecord& record) {
   nlohmann::json c = CycleJson(record);
+  last_panels_png_.clear();
   if (!record.aim_is_goal) aims_W_.push_back(record.aim_W);
   if (!record.frame2.image.empty()) {
     for (const auto& [stage, ms] : record.stage_ms) stage_samples_[stage].push_back(ms);
@@ -215,7 +218,10 @@ nlohmann::json& NavigationLog::Add(const CycleRecord& record) {
       for (const auto& [caption, image] : CyclePanels(record, camera_, plan_downsample_)) {
         std::string file = caption;
         std::replace(file.begin(), file.end(), ' ', '_');
-        WriteImage(*out_, std::string(folder) + "/" + file + ".png", image);
+        const std::string relative = std::string(folder) + "/" + file + ".png";
+        std::string png = EncodeImage(relative, image);
+        out_->Write(relative, png);
+        last_panels_png_.emplace_back(caption, std::move(png));
         images.push_back(image);
         captions.push_back(caption);
       }

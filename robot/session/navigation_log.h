@@ -12,6 +12,7 @@
 #include <map>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -25,9 +26,6 @@
 #include "robot/output/output_dir.h"
 
 namespace fbn::robot {
-
-/// Panels are tiled this many to a row in panels.png.
-inline constexpr int kPanelColumns = 4;
 
 /// A cycle's facts from its record: cycle, kind, odometry_start_W, commands, commands_driven,
 /// bump (switch name or null), plan_status (when planned), goal_is_final, aim_W, aim_is_goal,
@@ -97,6 +95,11 @@ class NavigationLog {
 
   const std::vector<Eigen::Vector2d>& planned_W() const { return planned_W_; }
   const std::vector<Eigen::Vector2d>& aims_W() const { return aims_W_; }
+  /// The eight panels of the cycle Add took last as written (caption, PNG bytes); empty when it
+  /// wrote none (a turn, no output folder, panels off).
+  const std::vector<std::pair<std::string, std::string>>& last_panels_png() const {
+    return last_panels_png_;
+  }
 
  private:
   OutputDir* out_;
@@ -106,6 +109,7 @@ class NavigationLog {
   nlohmann::json cycles_ = nlohmann::json::array();
   std::map<std::string, std::vector<double>> stage_samples_;
   std::vector<Eigen::Vector2d> planned_W_, aims_W_;
+  std::vector<std::pair<std::string, std::string>> last_panels_png_;
 };
 
 /// The odometry frame from above (+x right, +y up, pixels_per_m): the floor memory's cells

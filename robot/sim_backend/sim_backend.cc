@@ -6,7 +6,6 @@
 #include <optional>
 #include <string>
 
-#include "sim/camera_mount.h"
 #include "sim/renderer.h"
 
 namespace fbn::robot {
@@ -115,10 +114,8 @@ class SimCamera final : public Camera {
       : world_(world), renderer_(renderer), last_(last) {}
 
   GrabResult Grab() override {
-    const sim::Scene& scene = world_.scene();
-    const std::uint64_t seed = sim::FrameNoiseSeed(scene.noise.seed, frame_index_++);
-    last_ = renderer_.Render(sim::CameraInWorld(world_.ground_truth_pose(), scene.camera),
-                             world_.obstacle_poses_W(), seed);
+    last_ = sim::RenderFromRobot(renderer_, world_.scene(), world_.ground_truth_pose(),
+                                 world_.obstacle_poses_W(), frame_index_++);
     GrabResult result;
     result.frame.image = last_.image;
     result.frame.timestamp_s = world_.time_s();

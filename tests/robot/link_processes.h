@@ -37,20 +37,21 @@ inline std::optional<std::string> AwaitEndpoint(FbnProcess& process, const std::
   return AwaitOutput(process, prefix + "[^\\n]* on (tcp://127\\.0\\.0\\.1:[0-9]+)");
 }
 
-/// The numbers of the ground-truth line fbn b12-emulator prints when it stops.
-struct EmulatorTruth {
+/// The numbers of the ground-truth line fbn b12-emulator and fbn robot-server (sim:) print when
+/// they stop (GroundTruthText, robot/cli/cli.h).
+struct PrintedGroundTruth {
   double goal_distance_m = -1.0;
   int collisions = -1;
   double path_length_m = -1.0;
 };
 
-inline std::optional<EmulatorTruth> ParseEmulatorTruth(const std::string& output) {
+inline std::optional<PrintedGroundTruth> ParsePrintedGroundTruth(const std::string& output) {
   const std::regex re(
       "ground truth: [^\\n]*; ([0-9.]+) m from the scene's goal; ([0-9]+) collisions; path "
       "([0-9.]+) m");
   std::smatch m;
   if (!std::regex_search(output, m, re)) return std::nullopt;
-  return EmulatorTruth{std::stod(m[1].str()), std::stoi(m[2].str()), std::stod(m[3].str())};
+  return PrintedGroundTruth{std::stod(m[1].str()), std::stoi(m[2].str()), std::stod(m[3].str())};
 }
 
 }  // namespace fbn::test

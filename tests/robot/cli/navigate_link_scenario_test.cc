@@ -27,7 +27,7 @@ using fbn::robot::remote::ParseEndpoint;
 using fbn::test::AwaitEndpoint;
 using fbn::test::AwaitOutput;
 using fbn::test::FbnProcess;
-using fbn::test::ParseEmulatorTruth;
+using fbn::test::ParsePrintedGroundTruth;
 using fbn::test::ProcessEnd;
 using fbn::test::ScratchDir;
 
@@ -56,11 +56,11 @@ struct Servers {
   }
   bool ready() const { return robot && camera; }
   /// Stops the robot server and reads the ground truth it prints.
-  std::optional<fbn::test::EmulatorTruth> Truth() {
+  std::optional<fbn::test::PrintedGroundTruth> Truth() {
     robot_server.Signal(SIGINT);
     const ProcessEnd end = robot_server.Wait(kRunLimit_s + fbn::test::kServerStart_s);
     EXPECT_EQ(end.exit_code, 0) << end.Describe();
-    return ParseEmulatorTruth(end.output);
+    return ParsePrintedGroundTruth(end.output);
   }
 
   FbnProcess robot_server;
@@ -87,7 +87,7 @@ std::vector<std::string> Navigate(const std::string& camera, const std::string& 
           "nav"};
 }
 
-void ExpectGoalWithoutCollision(const std::optional<fbn::test::EmulatorTruth>& truth) {
+void ExpectGoalWithoutCollision(const std::optional<fbn::test::PrintedGroundTruth>& truth) {
   ASSERT_TRUE(truth.has_value());
   EXPECT_LE(truth->goal_distance_m, kSceneGoalRadius_m);
   EXPECT_EQ(truth->collisions, 0);

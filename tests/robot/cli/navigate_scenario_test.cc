@@ -26,7 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using fbn::test::AwaitEndpoint;
 using fbn::test::FbnProcess;
-using fbn::test::ParseEmulatorTruth;
+using fbn::test::ParsePrintedGroundTruth;
 using fbn::test::ProcessEnd;
 using fbn::test::RunFbnLimited;
 using fbn::test::ScratchDir;
@@ -99,7 +99,8 @@ Outcome NavigateHardwareInTheLoop(const fs::path& dir) {
   // Wait's limit counts from the emulator's start.
   const ProcessEnd emulated = emulator.Wait(2.0 * fbn::test::kServerStart_s + kHilRun_s);
   EXPECT_EQ(emulated.exit_code, 0) << emulated.Describe();
-  const std::optional<fbn::test::EmulatorTruth> truth = ParseEmulatorTruth(emulated.output);
+  const std::optional<fbn::test::PrintedGroundTruth> truth =
+      ParsePrintedGroundTruth(emulated.output);
   if (!truth) {
     ADD_FAILURE() << "no ground truth from the emulator:\n" << emulated.output;
     return {};
