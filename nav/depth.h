@@ -38,6 +38,18 @@ struct DepthOptions {
   /// Depths beyond this are not reported, metres.
   double max_depth_m = 20.0;
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("min_parallax_px", self.min_parallax_px);
+    visit("min_texture_eigenvalue", self.min_texture_eigenvalue);
+    visit("texture_window_sigma_px", self.texture_window_sigma_px);
+    visit("texture_presmoothing_sigma_px", self.texture_presmoothing_sigma_px);
+    visit("max_depth_m", self.max_depth_m);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

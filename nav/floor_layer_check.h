@@ -94,6 +94,23 @@ struct FloorLayerCheckOptions {
   /// and without it the face's lowest rows — its contact with the floor — stay unknown.
   int uniform_edge_reach_px = 4;
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("search_half_width_px", self.search_half_width_px);
+    visit("ramp_tolerance_px", self.ramp_tolerance_px);
+    visit("window_half_width_px", self.window_half_width_px);
+    visit("window_half_height_px", self.window_half_height_px);
+    visit("max_floor_residual", self.max_floor_residual);
+    visit("max_own_parallax_fraction", self.max_own_parallax_fraction);
+    visit("min_nearest_parallax_fraction", self.min_nearest_parallax_fraction);
+    visit("uniform_max_eigenvalue", self.uniform_max_eigenvalue);
+    visit("uniform_min_area_px", self.uniform_min_area_px);
+    visit("uniform_edge_reach_px", self.uniform_edge_reach_px);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

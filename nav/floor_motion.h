@@ -47,6 +47,21 @@ struct FloorMotionOptions {
   double min_inlier_fraction = 0.3;
   int min_inliers = 200;
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("sample_stride_px", self.sample_stride_px);
+    visit("max_floor_depth_m", self.max_floor_depth_m);
+    visit("cauchy_scale_px", self.cauchy_scale_px);
+    visit("iterations", self.iterations);
+    visit("convergence_tolerance", self.convergence_tolerance);
+    visit("inlier_threshold_px", self.inlier_threshold_px);
+    visit("min_inlier_fraction", self.min_inlier_fraction);
+    visit("min_inliers", self.min_inliers);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

@@ -90,6 +90,10 @@ class InputFile {
 /// The whole of a regular file of at most `max_bytes` (InputFile's checks and errors).
 std::string ReadInputFile(const std::filesystem::path& path, std::uintmax_t max_bytes);
 
+/// The Levenshtein distance between a and b (insertions, deletions and substitutions of one
+/// byte each): what "did you mean" hints for a misspelt key in an input file are ranked by.
+std::size_t EditDistance(std::string_view a, std::string_view b);
+
 enum class ImageFormat { kPng, kJpeg, kTiff, kBmp, kNetpbm };
 
 /// "PNG", "JPEG", "TIFF", "BMP" or "PBM/PGM/PPM".

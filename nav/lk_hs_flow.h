@@ -109,6 +109,30 @@ struct LkHsFlowOptions {
   /// the closed loop met 8 rather than 10 of the suite's 14 scenes (docs/flow.md).
   static LkHsFlowOptions ForNavigation();
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("pyramid_levels", self.pyramid_levels);
+    visit("guided_min_level_width_px", self.guided_min_level_width_px);
+    visit("finest_level", self.finest_level);
+    visit("scale_factor", self.scale_factor);
+    visit("window_sigma_px", self.window_sigma_px);
+    visit("smoothness", self.smoothness);
+    visit("smoothness_epsilon", self.smoothness_epsilon);
+    visit("image_edge_contrast", self.image_edge_contrast);
+    visit("image_edge_min_weight", self.image_edge_min_weight);
+    visit("warps_per_level", self.warps_per_level);
+    visit("cg_tolerance", self.cg_tolerance);
+    visit("cg_max_iterations", self.cg_max_iterations);
+    visit("cg_max_iterations_finest", self.cg_max_iterations_finest);
+    visit("cg_preconditioner", self.cg_preconditioner);
+    visit("presmoothing_sigma_px", self.presmoothing_sigma_px);
+    visit("median_filter_px", self.median_filter_px);
+    visit("median_on_finest_level", self.median_on_finest_level);
+  }
+
   /// Every invalid field with its value, one per line; empty when the options are usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

@@ -63,6 +63,19 @@ struct EnlargementOptions {
   /// False keeps six bytes, what larger cameras get. The same bytes either way.
   bool pack_runs = true;
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("half_disc_moves", self.half_disc_moves);
+    visit("grow_far_side", self.grow_far_side);
+    visit("sweep_step_px", self.sweep_step_px);
+    visit("obstacle_threshold", self.obstacle_threshold);
+    visit("max_floor_depth_m", self.max_floor_depth_m);
+    visit("pack_runs", self.pack_runs);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

@@ -83,6 +83,23 @@ struct ObstacleMapOptions {
   /// docs/obstacles.md) such tight tolerances would call obstacles everywhere.
   static ObstacleMapOptions ForExactDepth();
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("depth_median_px", self.depth_median_px);
+    visit("derivative_step_px", self.derivative_step_px);
+    visit("slope_free_rad", self.slope_free_rad);
+    visit("slope_obstacle_rad", self.slope_obstacle_rad);
+    visit("height_free_m", self.height_free_m);
+    visit("height_obstacle_m", self.height_obstacle_m);
+    visit("height_tolerance_per_m", self.height_tolerance_per_m);
+    visit("fill_unknown_min_obstacle_fraction", self.fill_unknown_min_obstacle_fraction);
+    visit("max_depth_m", self.max_depth_m);
+    visit("unknown_bottom_rows", self.unknown_bottom_rows);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

@@ -46,6 +46,19 @@ struct RcmOptions {
   /// Conductivity of unknown (NaN) pixels, in (0, 1].
   double unknown_conductivity = 0.6;
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("min_threshold", self.min_threshold);
+    visit("max_threshold", self.max_threshold);
+    visit("histogram_bins", self.histogram_bins);
+    visit("transition_width", self.transition_width);
+    visit("min_conductivity", self.min_conductivity);
+    visit("unknown_conductivity", self.unknown_conductivity);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
   /// Throws std::invalid_argument with Problems() unless it is empty.

@@ -42,7 +42,7 @@ target_link_libraries(fbn_remote PUBLIC fbn_hal protobuf::libprotobuf cppzmq PRI
                       Threads::Threads)
 
 fbn_robot_library(fbn_navigator navigator)  # the FBN cycle over the HAL
-target_link_libraries(fbn_navigator PUBLIC fbn_hal fbn_nav)
+target_link_libraries(fbn_navigator PUBLIC fbn_hal fbn_nav nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 
 fbn_robot_library(fbn_session session)  # what a navigation run records without ground truth
 target_link_libraries(fbn_session PUBLIC fbn_navigator fbn_output nlohmann_json::nlohmann_json)

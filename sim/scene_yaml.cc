@@ -22,6 +22,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "nav/calibration.h"
+#include "nav/input_file.h"
 #include "sim/scene.h"
 #include "sim/scene_geometry.h"
 
@@ -71,21 +72,6 @@ std::string JoinWords(const std::vector<std::string_view>& words) {
   std::string out;
   for (const auto& w : words) out += (out.empty() ? "" : ", ") + std::string(w);
   return out;
-}
-
-std::size_t EditDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t substitution = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
-      diagonal = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitution});
-    }
-  }
-  return row[b.size()];
 }
 
 /// A tag as a file spells it: "tag:yaml.org,2002:seq" is "!!seq".
@@ -504,7 +490,7 @@ class MapView {
       }
     }
     for (const auto& k : known_) {
-      const std::size_t edits = EditDistance(name, k);
+      const std::size_t edits = nav::EditDistance(name, k);
       if (edits < best_edits && edits < k.size()) {
         best_edits = edits;
         best = k;

@@ -47,6 +47,8 @@ void AddNavigateCommand(CLI::App& app);  ///< fbn navigate (robot/cli/cli_naviga
 /// fbn camera-server, fbn robot-server (robot/cli/cli_servers.cc)
 void AddServerCommands(CLI::App& app);
 void AddSuiteCommand(CLI::App& app);  ///< fbn suite (robot/cli/cli_suite.cc, docs/suite.md)
+/// fbn navigator defaults, fbn navigator check (robot/cli/cli_navigator.cc)
+void AddNavigatorCommand(CLI::App& app);
 
 /// "ground truth: pose (x, y) m, yaw deg in the scene's frame; d m from the scene's goal; N
 /// collisions; path L m; t s": what fbn b12-emulator and fbn robot-server print of a simulated
@@ -65,14 +67,21 @@ std::pair<int, int> ParseSize(const std::string& text, const std::string& what);
 /// Command-line overrides of a scene's camera and noise, shared by the commands that render.
 /// LoadSceneWithOverrides() checks them as a scene file's values are checked: the resolution one
 /// of sim::kSupportedResolutions, the seed a whole number in [0, 2^64 − 1] (as text, so "-1"
-/// cannot wrap), the noise in [0, sim::kMaxImageSigma].
+/// cannot wrap), the noise in [0, sim::kMaxImageSigma], each odometry sigma in
+/// [0, sim::kMaxOdometrySigma].
 struct SceneOverrides {
   std::optional<std::string> resolution;  ///< "WxH"; absent keeps the scene's
   std::optional<std::string> seed;        ///< absent keeps the scene's noise.seed
   std::optional<double> image_sigma;
-  /// Registers --resolution, --seed and --noise on `command`.
+  /// "T,R": noise.odometry's translation_sigma_m and rotation_sigma_rad.
+  std::optional<std::string> odometry_noise;
+  /// Registers --resolution, --seed, --noise and --odometry-noise on `command`.
   void AddOptions(CLI::App& command);
 };
+
+/// "T,R" of --odometry-noise: noise.odometry's translation_sigma_m and rotation_sigma_rad, each in
+/// [0, sim::kMaxOdometrySigma]; throws InputError naming the option otherwise.
+sim::OdometryNoiseSpec ParseOdometryNoise(const std::string& text);
 
 /// Loads a scene file (SceneError on bad input) and applies the overrides (InputError on bad
 /// values).

@@ -8,10 +8,12 @@
 #include <string>
 
 #include "robot/cli/cli.h"
+#include "robot/cli/navigator_choice.h"
 #include "robot/cli/remote_sources.h"
 #include "robot/cli/sources.h"
 #include "robot/cli/stop_signals.h"
 #include "robot/navigator/navigator.h"
+#include "robot/navigator/navigator_settings.h"
 #include "robot/output/output_dir.h"
 #include "robot/remote/endpoint.h"
 #include "robot/remote/status_link.h"
@@ -37,10 +39,9 @@ struct NavigateArgs {
   std::string goal;
   std::optional<std::string> camera_model;
   std::string out;
-  int max_cycles = 20;
-  std::string planner = "df";
-  double goal_radius_m = 0.25;
-  std::string obstacle_map = "checked";
+  std::optional<int> max_cycles;  ///< absent: the settings' max_cycles (20 by default)
+  std::optional<double> goal_radius_m;
+  NavigatorChoice navigator;
   std::string b12_config;
   double robot_radius_m = 0.17;
   std::string publish;
@@ -51,25 +52,27 @@ struct NavigateArgs {
 struct Checked {
   Source camera, robot;
   Eigen::Vector2d goal_0;  ///< in the frame the odometry starts in
-  bool checked_map = true;
+  NavigatorOptions options;
   std::optional<remote::Endpoint> publish;
 };
 
 Checked CheckArgs(const NavigateArgs& args) {
   Checked c{ParseSource(args.camera, "--camera", SourceRole::kCamera),
             ParseSource(args.robot, "--robot", SourceRole::kRobot), ParseGoal(args.goal, "--goal"),
-            PlanOnCheckedObstacles(args.obstacle_map), std::nullopt};
-  if (!MakePlannerByName(args.planner)) {
-    throw InputError("--planner: expected df, potential, harmonic or astar, found \"" +
-                     args.planner + "\"");
+            args.navigator.Resolve(), std::nullopt};
+  if (args.max_cycles) {
+    if (*args.max_cycles < 1 || *args.max_cycles > kMaxCycles) {
+      throw InputError("--max-cycles: expected 1 to " + std::to_string(kMaxCycles) + ", found " +
+                       std::to_string(*args.max_cycles));
+    }
+    c.options.max_cycles = *args.max_cycles;
   }
-  if (args.max_cycles < 1 || args.max_cycles > kMaxCycles) {
-    throw InputError("--max-cycles: expected 1 to " + std::to_string(kMaxCycles) + ", found " +
-                     std::to_string(args.max_cycles));
-  }
-  if (!(args.goal_radius_m > 0.0) || !std::isfinite(args.goal_radius_m)) {
-    throw InputError("--goal-radius: expected metres > 0, found " +
-                     std::to_string(args.goal_radius_m));
+  if (args.goal_radius_m) {
+    if (!(*args.goal_radius_m > 0.0) || !std::isfinite(*args.goal_radius_m)) {
+      throw InputError("--goal-radius: expected metres > 0, found " +
+                       std::to_string(*args.goal_radius_m));
+    }
+    c.options.goal_radius_m = *args.goal_radius_m;
   }
   if (!args.publish.empty()) c.publish = remote::BindOption(args.publish, "--publish");
   if (!(args.robot_radius_m > 0.0 && args.robot_radius_m < 1.0)) {
@@ -77,15 +80,6 @@ Checked CheckArgs(const NavigateArgs& args) {
                      std::to_string(args.robot_radius_m));
   }
   return c;
-}
-
-NavigatorOptions OptionsFor(const NavigateArgs& args, bool checked_map) {
-  NavigatorOptions options =
-      checked_map ? NavigatorOptions{} : NavigatorOptions::ForBasicObstacleMap();
-  options.planner = args.planner;
-  options.max_cycles = args.max_cycles;
-  options.goal_radius_m = args.goal_radius_m;
-  return options;
 }
 
 int ExitStatusOf(const NavigationResult& result) {
@@ -211,17 +205,17 @@ void Navigate(const NavigateArgs& args) {
   });
   const StopSignals signals(&robot);
   Camera& camera = backends.camera();
-  const NavigatorOptions options = OptionsFor(args, c.checked_map);
   Navigator navigator(camera, robot,
                       {sim::CameraInRobot(backends.camera_mount()), backends.robot_radius_m()},
-                      options);
+                      c.options);
   const nav::Pose2 start_W = robot.odometry_pose();
   const Eigen::Vector2d goal_W = nav::PointToWorld(start_W, c.goal_0);
   if (!args.quiet) {
     std::printf(
         "navigate: camera %s, robot %s, goal (%.2f, %.2f) m from the start, at most %d "
         "cycles; Ctrl-C halts the robot\n",
-        c.camera.text.c_str(), c.robot.text.c_str(), c.goal_0.x(), c.goal_0.y(), args.max_cycles);
+        c.camera.text.c_str(), c.robot.text.c_str(), c.goal_0.x(), c.goal_0.y(),
+        c.options.max_cycles);
     std::fflush(stdout);
   }
   NavigationLog log(out ? &*out : nullptr, camera.model(), navigator.options().plan_downsample,
@@ -250,7 +244,8 @@ void Navigate(const NavigateArgs& args) {
   }
   metrics.update({{"camera", c.camera.text},
                   {"robot", c.robot.text},
-                  {"planner", args.planner},
+                  {"planner", c.options.planner},
+                  {"navigator_settings", NavigatorSettingsJson(c.options)},
                   {"goal_start_frame", {c.goal_0.x(), c.goal_0.y()}},
                   {"start_odometry_W", Pose2Json(start_W)},
                   {"final_odometry_start_frame", Pose2Json(final_0)}});
@@ -304,14 +299,12 @@ void AddNavigateCommand(CLI::App& app) {
                   "File with a camera block as scene files write it (model, resolution, mount); "
                   "for video:, v4l2: and remote: cameras (default: the WAT-902A block)");
   cmd->add_option("--out", args->out, kOutFolderHelp);
-  cmd->add_option("--max-cycles", args->max_cycles, "Cycles before giving up")
-      ->capture_default_str();
-  cmd->add_option("--planner", args->planner, "df (default), potential, harmonic or astar");
+  cmd->add_option("--max-cycles", args->max_cycles,
+                  "Cycles before giving up (default: the settings' max_cycles, 20)");
   cmd->add_option("--goal-radius", args->goal_radius_m,
-                  "The goal counts as reached within this many metres of the odometry")
-      ->capture_default_str();
-  cmd->add_option("--obstacle-map", args->obstacle_map,
-                  "checked (default) or basic, as fbn run (docs/run.md)");
+                  "The goal counts as reached within this many metres of the odometry (default: "
+                  "the settings' goal_radius_m, 0.25)");
+  args->navigator.AddOptions(*cmd);
   cmd->add_option("--b12-config", args->b12_config,
                   "B12 calibration file for b12: (robot/b12/b12.yaml; default: built-in values)");
   cmd->add_option("--robot-radius", args->robot_radius_m,

@@ -145,6 +145,35 @@ void SceneOverrides::AddOptions(CLI::App& command) {
   command.add_option("--noise", image_sigma,
                      "Image noise sigma in grey levels, 0 to 255 (default: the scene's; 0 = "
                      "noise-free)");
+  command.add_option("--odometry-noise", odometry_noise,
+                     "T,R: the odometry's random-walk noise, T metres per sqrt(m) driven and R "
+                     "radians per sqrt(rad) turned, each 0 to 1 (default: the scene's "
+                     "noise.odometry)");
+}
+
+sim::OdometryNoiseSpec ParseOdometryNoise(const std::string& text) {
+  const std::size_t comma = text.find(',');
+  auto sigma = [&](const std::string& part) -> std::optional<double> {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(part, &used);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+    if (used != part.size() || !(v >= 0.0 && v <= sim::kMaxOdometrySigma)) return std::nullopt;
+    return v;
+  };
+  const std::optional<double> t =
+      comma == std::string::npos ? std::nullopt : sigma(text.substr(0, comma));
+  const std::optional<double> r =
+      comma == std::string::npos ? std::nullopt : sigma(text.substr(comma + 1));
+  if (!t || !r) {
+    throw InputError("--odometry-noise: expected T,R, two sigmas in [0, " +
+                     std::to_string(static_cast<int>(sim::kMaxOdometrySigma)) +
+                     "] such as 0.02,0.02, found '" + text + "'");
+  }
+  return {*t, *r};
 }
 
 sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides& overrides) {
@@ -170,6 +199,8 @@ sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides&
                      std::to_string(static_cast<int>(sim::kMaxImageSigma)) + "], found " +
                      std::to_string(*overrides.image_sigma));
   }
+  std::optional<sim::OdometryNoiseSpec> odometry;
+  if (overrides.odometry_noise) odometry = ParseOdometryNoise(*overrides.odometry_noise);
   sim::Scene scene = sim::LoadScene(file);
   if (size) {
     scene.camera.width_px = size->first;
@@ -177,6 +208,7 @@ sim::Scene LoadSceneWithOverrides(const std::string& file, const SceneOverrides&
   }
   if (seed) scene.noise.seed = *seed;
   if (overrides.image_sigma) scene.noise.image_sigma = *overrides.image_sigma;
+  if (odometry) scene.noise.odometry = *odometry;
   return scene;
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "robot/cli/cli.h"
+#include "robot/cli/navigator_choice.h"
 #include "robot/eval/scene_run.h"
 #include "robot/navigator/navigator.h"
 #include "robot/output/output_dir.h"
@@ -20,29 +21,24 @@ namespace {
 
 struct RunArgs {
   std::string scene;
-  std::string planner = "df";
   std::string out;
   bool quiet = false;
   bool no_panels = false;
-  std::string obstacle_map = "checked";
+  NavigatorChoice navigator;
   SceneOverrides overrides;
 };
 
 void Run(const RunArgs& args) {
-  if (!MakePlannerByName(args.planner)) {
-    throw InputError("--planner: expected df, potential, harmonic or astar, found \"" +
-                     args.planner + "\"");
-  }
-  const bool checked = PlanOnCheckedObstacles(args.obstacle_map);
+  SceneRunOptions options;
+  options.navigator = args.navigator.Resolve();
   const sim::Scene scene = LoadSceneWithOverrides(args.scene, args.overrides);
   OutputDir out(args.out);
-  SceneRunOptions options;
-  options.planner = args.planner;
   options.panels = !args.no_panels;
-  options.plan_on_checked_obstacles = checked;
   if (!args.quiet) {
-    std::printf("%s: planner %s on the %s map, goal (%.2f, %.2f) m, at most %d cycles\n",
-                scene.name.c_str(), args.planner.c_str(), args.obstacle_map.c_str(),
+    std::printf("%s: planner %s on the %s map%s, goal (%.2f, %.2f) m, at most %d cycles\n",
+                scene.name.c_str(), options.navigator.planner.c_str(),
+                options.navigator.plan_on_checked_obstacles ? "checked" : "basic",
+                args.navigator.file.empty() ? "" : (", settings " + args.navigator.file).c_str(),
                 scene.goal_W.x(), scene.goal_W.y(), scene.expect.max_cycles);
     std::fflush(stdout);
     options.progress = [](const std::string& line) {
@@ -75,17 +71,16 @@ void AddRunCommand(CLI::App& app) {
       "depth, obstacle map, enlargement, RCM, field and path search, then drives (part of) the "
       "path. Writes metrics.json (outcome, success, collisions, bumps, cycles, path and optimal "
       "length, per-stage times, flow EPE, depth error, obstacle precision/recall per cycle), "
-      "report.html, topdown.png and cycles/NN/ with the paper's eight panels (docs/run.md).\n"
+      "report.html, topdown.png and cycles/NN/ with the paper's eight panels (docs/run.md). The "
+      "scene's expect block sets the navigator's goal radius and cycle budget; metrics.json "
+      "records every setting the navigator used.\n"
       "Exit status: 0 the run finished (whether or not it reached the goal), 2 bad input "
       "(nothing is written), 1 internal failure.");
   cmd->add_option("scene", args->scene, "Scene file (.yaml)")->required();
-  cmd->add_option("--planner", args->planner, "df (default), potential, harmonic or astar");
   cmd->add_option("--out", args->out, kOutFolderHelp)->required();
   cmd->add_flag("--quiet", args->quiet, "Print nothing but errors");
   cmd->add_flag("--no-panels", args->no_panels, "Skip the per-cycle panel pictures");
-  cmd->add_option("--obstacle-map", args->obstacle_map,
-                  "checked (default): plan on the obstacle map checked against the images; basic: "
-                  "on the basic map, with the margins it was tuned with (docs/run.md)");
+  args->navigator.AddOptions(*cmd);
   args->overrides.AddOptions(*cmd);
   cmd->callback([args] { Run(*args); });
 }

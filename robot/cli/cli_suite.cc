@@ -24,6 +24,7 @@
 #include "robot/cli/cli.h"
 #include "robot/eval/artifacts.h"
 #include "robot/eval/suite.h"
+#include "robot/navigator/navigator_settings.h"
 #include "robot/output/output_dir.h"
 #include "sim/scene.h"
 
@@ -54,6 +55,8 @@ struct SuiteArgs {
   std::vector<std::string> seeds;
   double timeout_s = 0.0;
   std::string obstacle_map = "checked";
+  std::string navigator;  ///< --navigator FILE; empty: none
+  std::optional<std::string> odometry_noise;
   std::string out;
 };
 
@@ -229,7 +232,19 @@ void Suite(const SuiteArgs& args) {
     throw InputError("--timeout: expected seconds >= 0 (0: no limit), found " +
                      std::to_string(args.timeout_s));
   }
-  const std::vector<std::string> planners = ParsePlanners(args.planners);
+  std::optional<NavigatorOptions> settings;
+  if (!args.navigator.empty()) {
+    try {
+      settings = LoadNavigatorSettings(args.navigator);
+    } catch (const NavigatorSettingsError& e) {
+      throw InputError(std::string("--navigator: ") + e.what());
+    }
+  }
+  if (args.odometry_noise) ParseOdometryNoise(*args.odometry_noise);  // throws on a bad value
+  // Without --planner the settings file's planner (ParsePlanners: df).
+  const std::vector<std::string> planners =
+      ParsePlanners(args.planners.empty() && settings ? std::vector<std::string>{settings->planner}
+                                                      : args.planners);
   const std::vector<std::uint64_t> seed_list = ParseSeeds(args.seeds);
   // No --seed: one run per scene and planner, with the scene's own seed.
   std::vector<std::optional<std::uint64_t>> seeds(seed_list.begin(), seed_list.end());
@@ -292,8 +307,17 @@ void Suite(const SuiteArgs& args) {
       argv.push_back("--seed");
       argv.push_back(std::to_string(*run.seed));
     }
-    argv.push_back("--obstacle-map");
-    argv.push_back(args.obstacle_map);
+    if (settings) {
+      argv.push_back("--navigator");
+      argv.push_back(fs::absolute(args.navigator).string());
+    } else {
+      argv.push_back("--obstacle-map");
+      argv.push_back(args.obstacle_map);
+    }
+    if (args.odometry_noise) {
+      argv.push_back("--odometry-noise");
+      argv.push_back(*args.odometry_noise);
+    }
     jobs.push_back({argv, logs / (std::to_string(i) + ".stdout.log"),
                     logs / (std::to_string(i) + ".stderr.log"), args.timeout_s});
   }
@@ -350,7 +374,12 @@ void Suite(const SuiteArgs& args) {
             {{"shard", args.shard.empty() ? "1/1" : args.shard},
              {"planners", planners},
              {"seeds", seed_list},
-             {"obstacle_map", args.obstacle_map},
+             {"obstacle_map", settings ? (settings->plan_on_checked_obstacles ? "checked" : "basic")
+                                       : args.obstacle_map},
+             {"navigator", settings ? nlohmann::json(fs::absolute(args.navigator).string())
+                                    : nlohmann::json(nullptr)},
+             {"odometry_noise",
+              args.odometry_noise ? nlohmann::json(*args.odometry_noise) : nlohmann::json(nullptr)},
              {"jobs", args.jobs},
              {"wall_time_s", total_time_s},
              {"runs_failed", failed},
@@ -406,9 +435,17 @@ void AddSuiteCommand(CLI::App& app) {
                   "scene's noise.seed)")
       ->allow_extra_args(false);
   cmd->add_option("--out", args->out, std::string(kOutFolderHelp) + "; required unless --list");
+  CLI::Option* navigator = cmd->add_option(
+      "--navigator", args->navigator,
+      "Navigator settings file every run uses (fbn run --navigator; its planner unless --planner "
+      "is given)");
   cmd->add_option("--obstacle-map", args->obstacle_map,
                   "checked (default) or basic: the map every run plans on (fbn run "
-                  "--obstacle-map)");
+                  "--obstacle-map)")
+      ->excludes(navigator);
+  cmd->add_option("--odometry-noise", args->odometry_noise,
+                  "T,R: the odometry noise of every scene (fbn run --odometry-noise; default: "
+                  "each scene's noise.odometry)");
   cmd->add_flag("--list", args->list,
                 "Print the runs the other options select (scene file, planner), run nothing");
   cmd->callback([args] { Suite(*args); });

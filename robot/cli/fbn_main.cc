@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   AddNavigateCommand(app);
   AddServerCommands(app);
   AddSuiteCommand(app);
+  AddNavigatorCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

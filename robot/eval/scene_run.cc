@@ -15,6 +15,7 @@
 #include "nav/flow.h"
 #include "robot/eval/artifacts.h"
 #include "robot/eval/pictures.h"
+#include "robot/navigator/navigator_settings.h"
 #include "robot/session/navigation_log.h"
 #include "robot/sim_backend/sim_backend.h"
 #include "sim/camera_mount.h"
@@ -202,10 +203,7 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
     const sim::Pose2 gt = backend.world().ground_truth_pose();
     truth_W.emplace_back(gt.x_m, gt.y_m);
   });
-  NavigatorOptions nav_options = options.plan_on_checked_obstacles
-                                     ? NavigatorOptions{}
-                                     : NavigatorOptions::ForBasicObstacleMap();
-  nav_options.planner = options.planner;
+  NavigatorOptions nav_options = options.navigator;
   nav_options.goal_radius_m = kNavigatorGoalRadiusFraction * scene.expect.goal_radius_m;
   nav_options.max_cycles = scene.expect.max_cycles;
   Navigator navigator(camera, robot, {sim::CameraInRobot(scene.camera), scene.robot.radius_m},
@@ -286,8 +284,9 @@ nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options,
 
   nlohmann::json metrics = log.Metrics(result, robot, wall_s);
   metrics.update({{"scene", scene.name},
-                  {"planner", options.planner},
-                  {"obstacle_map", options.plan_on_checked_obstacles ? "checked" : "basic"},
+                  {"planner", nav_options.planner},
+                  {"obstacle_map", nav_options.plan_on_checked_obstacles ? "checked" : "basic"},
+                  {"navigator_settings", NavigatorSettingsJson(nav_options)},
                   {"success", goal_reached && collisions == 0},
                   {"goal_reached", goal_reached},
                   {"no_path_reported", result.outcome == NavigationOutcome::kNoPath},

@@ -19,11 +19,11 @@
 namespace fbn::robot {
 
 struct SceneRunOptions {
-  std::string planner = "df";
-  /// Plan on the obstacle map checked against the images
-  /// (NavigatorOptions::plan_on_checked_obstacles, the default) rather than the basic map (false:
-  /// NavigatorOptions::ForBasicObstacleMap()).
-  bool plan_on_checked_obstacles = true;
+  /// The navigator's settings: the defaults, NavigatorOptions::ForBasicObstacleMap() or a
+  /// settings file's (robot/navigator/navigator_settings.h). The run replaces goal_radius_m and
+  /// max_cycles by the scene's expect block's (kNavigatorGoalRadiusFraction of its radius) and
+  /// records the settings it used in metrics.json ("navigator_settings").
+  NavigatorOptions navigator;
   /// Write the eight panels of every imaging cycle (cycles/NN/*.png).
   bool panels = true;
   /// Told one line per cycle as it ends (for progress); may be empty.

@@ -48,6 +48,19 @@ struct FloorMemoryOptions {
   /// Scores are clamped to [−max_score, max_score].
   int max_score = 6;
 
+  /// Calls visit(key, field) for every field of `self` (an options object, const or not) in
+  /// declaration order, the key being the field's name: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("cell_m", self.cell_m);
+    visit("extent_m", self.extent_m);
+    visit("obstacle_gain", self.obstacle_gain);
+    visit("free_gain", self.free_gain);
+    visit("obstacle_score", self.obstacle_score);
+    visit("max_score", self.max_score);
+  }
+
   /// Every invalid field with its value, one per line; empty when usable.
   std::string Problems() const;
 };

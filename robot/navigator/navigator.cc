@@ -28,27 +28,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-/// Cell of the obstacle memory's de-duplication grid, metres.
-constexpr double kMemoryCell_m = 0.02;
-/// An obstacle's contact is the lowest pixel of a vertical run of this many obstacle pixels.
-constexpr int kMemoryMinRun_px = 8;
 /// Squared distance a leg may come nearer a contact already within reach before it counts as
 /// approaching it, m².
 constexpr double kLegApproachTol_m2 = 1e-6;
-/// A bump's contact is remembered this far outside the robot's edge, metres.
-constexpr double kBumpContactOffset_m = 0.01;
-/// A swept disc clears remembered contacts this far inside its edge, metres.
-constexpr double kSweptMargin_m = 0.02;
-/// Rows at the image's bottom edge not searched (the derivatives' border).
-constexpr int kMemoryBorder_px = 3;
-/// A low obstacle's contact in the last view: the lowest pixel of a run of this many obstacle
-/// pixels (a 2 cm marker 0.5 m away is a blob shorter than kMemoryMinRun_px).
-constexpr int kLowContactRun_px = 4;
-/// A baseline move without room for baseline_m is shortened in steps of this, metres.
-constexpr double kBaselineStep_m = 0.01;
-/// An obstacle base point enters the floor memory when the next searched column on either side
-/// has one within this distance, metres.
-constexpr double kMemoryNeighbour_m = 0.08;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -209,12 +191,32 @@ NavigatorOptions NavigatorOptions::ForBasicObstacleMap() {
   return o;
 }
 
+std::string ContactOptions::Problems() const {
+  std::ostringstream p;
+  auto at_least = [&](double v, double least, const char* name) {
+    if (!(v >= least) || !std::isfinite(v)) {
+      p << name << " must be finite and >= " << least << ", is " << v << "\n";
+    }
+  };
+  if (!(cell_m > 0.0) || !std::isfinite(cell_m)) {
+    p << "cell_m must be finite and > 0, is " << cell_m << "\n";
+  }
+  at_least(min_run_px, 1, "min_run_px");
+  at_least(low_run_px, 1, "low_run_px");
+  at_least(border_rows_px, 0, "border_rows_px");
+  at_least(neighbour_m, 0.0, "neighbour_m");
+  at_least(bump_offset_m, 0.0, "bump_offset_m");
+  at_least(swept_margin_m, 0.0, "swept_margin_m");
+  return p.str();
+}
+
 std::string NavigatorOptions::Problems() const {
   std::ostringstream p;
   auto positive = [&](double v, const char* name) {
     if (!(v > 0.0) || !std::isfinite(v)) p << name << " must be finite and > 0, is " << v << "\n";
   };
   positive(baseline_m, "baseline_m");
+  positive(baseline_step_m, "baseline_step_m");
   if (!(min_baseline_m > 0.0 && min_baseline_m <= baseline_m)) {
     p << "min_baseline_m must lie in (0, baseline_m], is " << min_baseline_m << "\n";
   }
@@ -309,6 +311,7 @@ std::string NavigatorOptions::Problems() const {
   AppendProblems(p, "enlargement.", enlargement);
   AppendProblems(p, "rcm.", rcm);
   AppendProblems(p, "floor_memory.", floor_memory);
+  AppendProblems(p, "contacts.", contacts);
   return p.str();
 }
 
@@ -457,7 +460,7 @@ struct Navigator::Impl {
   bool search_pending = false;  ///< this cycle turned to search
   int search_sign = 1;          ///< the way the current search turns
   int search_turns = 0;         ///< turns of the current search
-  /// Floor contacts of the obstacles seen so far, odometry W (one per kMemoryCell_m cell).
+  /// Floor contacts of the obstacles seen so far, odometry W (one per contacts.cell_m cell).
   std::vector<Eigen::Vector2d> memory_W;
   std::unordered_set<std::int64_t> memory_cells;
   /// Where bump switches closed, odometry W.
@@ -533,7 +536,7 @@ struct Navigator::Impl {
       Forget({before.x_m, before.y_m}, {after.x_m, after.y_m});
       for (FloorMemory* map : {&floor_map, &enclosure_map}) {
         map->MarkSwept({before.x_m, before.y_m}, {after.x_m, after.y_m},
-                       setup.robot_radius_m - kSweptMargin_m);
+                       setup.robot_radius_m - options.contacts.swept_margin_m);
       }
     }
     if (result.outcome == MotionOutcome::kBumped) {
@@ -590,11 +593,11 @@ struct Navigator::Impl {
   }
 
   // Adds the floor contacts of this cycle's obstacles to the contact memory: in every second
-  // column, the lowest pixel of the lowest run of kMemoryMinRun_px obstacle pixels (specks of
-  // noise are not obstacles), above a border of kMemoryBorder_px, mapped to the floor (eq. 2.3)
-  // and W. The floor memory takes the same columns within memory_range_m: the free pixels below
-  // that contact (every second row) are free floor at their floor point, and the contact an
-  // obstacle if a neighbouring column has one within kMemoryNeighbour_m (an obstacle's edge is
+  // column, the lowest pixel of the lowest run of contacts.min_run_px obstacle pixels (specks of
+  // noise are not obstacles), above a border of contacts.border_rows_px, mapped to the floor
+  // (eq. 2.3) and W. The floor memory takes the same columns within memory_range_m: the free pixels
+  // below that contact (every second row) are free floor at their floor point, and the contact an
+  // obstacle if a neighbouring column has one within contacts.neighbour_m (an obstacle's edge is
   // a line, a speck of noise a point). Above the contact the column shows the obstacle's face,
   // whose pixels the obstacle map may call free: their floor points lie behind it, unseen.
   // Without a refined motion (`refined` false: a view mostly of obstacles, whose depth has the
@@ -606,15 +609,15 @@ struct Navigator::Impl {
     std::vector<std::vector<Eigen::Vector2d>> base_W((o.cols + 1) / 2);  // per searched column
     for (int k = 0; k < o.cols; k += 2) {
       int run = 0;
-      for (int l = o.rows - 1 - kMemoryBorder_px; l >= 0; --l) {
+      for (int l = o.rows - 1 - options.contacts.border_rows_px; l >= 0; --l) {
         const float v = o.at<float>(l, k);
         const bool obstacle = IsObstacle(v);
         run = obstacle ? run + 1 : 0;
         if (std::isfinite(v) && !obstacle && l % 2 == 0) {
           if (const auto p = FloorPoint_W(X_WC, k, l, options.memory_range_m)) free_W.push_back(*p);
         }
-        if (run < kMemoryMinRun_px) continue;
-        const int contact_l = l + kMemoryMinRun_px - 1;  // the run's lowest pixel
+        if (run < options.contacts.min_run_px) continue;
+        const int contact_l = l + options.contacts.min_run_px - 1;  // the run's lowest pixel
         if (const auto p = FloorPoint_W(X_WC, k, contact_l, options.plan_range_m); p && refined) {
           AddContact(*p);
         }
@@ -626,14 +629,14 @@ struct Navigator::Impl {
     }
     if (!options.use_floor_memory) return;
     std::vector<Eigen::Vector2d> obstacle_W;
-    constexpr double kNeighbour2_m2 = kMemoryNeighbour_m * kMemoryNeighbour_m;
+    const double neighbour2_m2 = options.contacts.neighbour_m * options.contacts.neighbour_m;
     for (std::size_t i = 0; i < base_W.size(); ++i) {
       for (const Eigen::Vector2d& p : base_W[i]) {
         bool supported = false;
         for (std::size_t j = i == 0 ? 1 : i - 1; j <= i + 1 && j < base_W.size() && !supported;
              j += 2) {
           for (const Eigen::Vector2d& q : base_W[j]) {
-            if ((q - p).squaredNorm() <= kNeighbour2_m2) {
+            if ((q - p).squaredNorm() <= neighbour2_m2) {
               supported = true;
               break;
             }
@@ -767,7 +770,7 @@ struct Navigator::Impl {
   // The side and length of the next baseline move: the preferred side (alternating) if its
   // sideways leg keeps clear of the remembered contacts, else the other; where neither side has
   // room for baseline_m (a passage barely wider than the robot), the longest leg, in steps of
-  // kBaselineStep_m down to min_baseline_m, that one side has room for (the depth is computed
+  // baseline_step_m down to min_baseline_m, that one side has room for (the depth is computed
   // from the motion measured, whatever its length). With no room at all the robot first backs
   // off retreat_m along its heading (the way it came) and moves baseline_m.
   double ChooseBaseline(CycleRecord& record) {
@@ -778,7 +781,7 @@ struct Navigator::Impl {
       return LegClear(here, here + length_m * Eigen::Vector2d(std::cos(a), std::sin(a)));
     };
     for (double length_m = options.baseline_m; length_m >= options.min_baseline_m - 1e-9;
-         length_m -= kBaselineStep_m) {
+         length_m -= options.baseline_step_m) {
       if (clear(side, length_m)) return length_m;
       if (clear(-side, length_m)) {
         side = -side;
@@ -793,7 +796,7 @@ struct Navigator::Impl {
   void RememberBump(const BumpReport& bump) {
     const nav::Pose2 at = robot.odometry_pose();
     const double angle = at.yaw_rad + bump.switch_index * nav::kBumpSwitchSpacing_rad;
-    const double reach = setup.robot_radius_m + kBumpContactOffset_m;
+    const double reach = setup.robot_radius_m + options.contacts.bump_offset_m;
     const Eigen::Vector2d contact(at.x_m + reach * std::cos(angle),
                                   at.y_m + reach * std::sin(angle));
     AddContact(contact);
@@ -804,8 +807,8 @@ struct Navigator::Impl {
 
   void AddContact(const Eigen::Vector2d& p_W) {
     const std::int64_t key =
-        (static_cast<std::int64_t>(std::lround(p_W.x() / kMemoryCell_m)) << 32) ^
-        (std::lround(p_W.y() / kMemoryCell_m) & 0xffffffff);
+        (static_cast<std::int64_t>(std::lround(p_W.x() / options.contacts.cell_m)) << 32) ^
+        (std::lround(p_W.y() / options.contacts.cell_m) & 0xffffffff);
     if (memory_cells.insert(key).second) memory_W.push_back(p_W);
   }
 
@@ -834,9 +837,9 @@ struct Navigator::Impl {
   }
 
   // Drops the remembered contacts the robot's disc has just swept from a to b without a bump:
-  // nothing stands there (a contact within kSweptMargin_m of the disc's edge is kept).
+  // nothing stands there (a contact within contacts.swept_margin_m of the disc's edge is kept).
   void Forget(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    const double r = setup.robot_radius_m - kSweptMargin_m;
+    const double r = setup.robot_radius_m - options.contacts.swept_margin_m;
     std::erase_if(memory_W,
                   [&](const Eigen::Vector2d& q) { return SegmentDistance2(a, b, q) < r * r; });
   }
@@ -860,7 +863,7 @@ struct Navigator::Impl {
   }
 
   // Sets last_view_W to this view's obstacle contacts: in every second column, the lowest pixel
-  // of the lowest run of kLowContactRun_px obstacle pixels whose base is in view (a run that
+  // of the lowest run of contacts.low_run_px obstacle pixels whose base is in view (a run that
   // starts at the searched rows' bottom edge is the image border cutting an obstacle, or the
   // map's border band: the search goes on above it), mapped to the floor (eq. 2.3) within
   // plan_range_m. The next cycle's first leg crosses floor below its image, which this view
@@ -871,13 +874,13 @@ struct Navigator::Impl {
     if (o.empty()) return;
     const Eigen::Isometry3d X_WC = nav::RobotInWorld(pose1) * setup.X_BC;
     const auto obstacle = [&](int l, int k) { return IsObstacle(o.at<float>(l, k)); };
-    const int first_row = o.rows - 1 - kMemoryBorder_px;
+    const int first_row = o.rows - 1 - options.contacts.border_rows_px;
     for (int k = 0; k < o.cols; k += 2) {
       int run = 0;
       for (int l = first_row; l >= 0; --l) {
         run = obstacle(l, k) ? run + 1 : 0;
-        if (run < kLowContactRun_px) continue;
-        const int bottom = l + kLowContactRun_px - 1;
+        if (run < options.contacts.low_run_px) continue;
+        const int bottom = l + options.contacts.low_run_px - 1;
         if (bottom == first_row) {
           while (l > 0 && obstacle(l - 1, k)) --l;
           run = 0;

@@ -51,11 +51,50 @@
 
 namespace fbn::robot {
 
+/// How the navigator turns a view's obstacle pixels and its bumps into remembered floor contacts
+/// (odometry W). The pixel counts are not scaled to the camera's width (ScaledToImageWidth).
+struct ContactOptions {
+  /// Contacts are remembered once per cell of this side (a de-duplication grid), metres.
+  double cell_m = 0.02;
+  /// An obstacle's contact is the lowest pixel of a vertical run of this many obstacle pixels.
+  int min_run_px = 8;
+  /// A low obstacle's contact in the last view: the lowest pixel of a run of this many obstacle
+  /// pixels (a 2 cm marker 0.5 m away is a blob shorter than min_run_px).
+  int low_run_px = 4;
+  /// Rows at the image's bottom edge not searched (the derivatives' border).
+  int border_rows_px = 3;
+  /// An obstacle base point enters the floor memory when the next searched column on either side
+  /// has one within this distance, metres.
+  double neighbour_m = 0.08;
+  /// A bump's contact is remembered this far outside the robot's edge, metres.
+  double bump_offset_m = 0.01;
+  /// A swept disc clears remembered contacts this far inside its edge, metres.
+  double swept_margin_m = 0.02;
+
+  /// Calls visit(key, field) for every field of `self` in declaration order (VisitFields of the
+  /// stages' options).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("cell_m", self.cell_m);
+    visit("min_run_px", self.min_run_px);
+    visit("low_run_px", self.low_run_px);
+    visit("border_rows_px", self.border_rows_px);
+    visit("neighbour_m", self.neighbour_m);
+    visit("bump_offset_m", self.bump_offset_m);
+    visit("swept_margin_m", self.swept_margin_m);
+  }
+
+  /// Every invalid field with its value, one per line; empty when usable.
+  std::string Problems() const;
+};
+
 struct NavigatorOptions {
   /// The sideways move between image one and image two (the paper's baseline), metres.
   double baseline_m = 0.05;
-  /// Where neither side has room for baseline_m, the move is shortened down to this, metres.
+  /// Where neither side has room for baseline_m, the move is shortened down to this, metres ...
   double min_baseline_m = 0.02;
+  /// ... in steps of this, metres.
+  double baseline_step_m = 0.01;
   /// The goal counts as reached within this distance of the odometry's position, metres.
   double goal_radius_m = 0.25;
   /// Cycles before giving up (a turn toward the goal counts as one).
@@ -161,6 +200,7 @@ struct NavigatorOptions {
   int face_min_points = 10;
 
   FloorMemoryOptions floor_memory;
+  ContactOptions contacts;
 
   /// The flow the closed loop was tuned with (LkHsFlowOptions::ForNavigation), not the flow's
   /// own defaults.
@@ -185,6 +225,63 @@ struct NavigatorOptions {
   /// scales them to its camera's width (ScaledToImageWidth), so a VGA camera sees the same
   /// angles and floor areas.
   bool scale_to_image_width = true;
+
+  /// Calls visit(key, field) for every field of `self` (const or not) in declaration order, the
+  /// stages' options as nested objects with their own VisitFields: the settings file's keys
+  /// (robot/navigator/navigator_settings.h).
+  template <typename Self, typename Visitor>
+  static void VisitFields(Self& self, Visitor&& visit) {
+    visit("baseline_m", self.baseline_m);
+    visit("min_baseline_m", self.min_baseline_m);
+    visit("baseline_step_m", self.baseline_step_m);
+    visit("goal_radius_m", self.goal_radius_m);
+    visit("max_cycles", self.max_cycles);
+    visit("clearance_margin_m", self.clearance_margin_m);
+    visit("tight_clearance_margin_m", self.tight_clearance_margin_m);
+    visit("max_drive_per_cycle_m", self.max_drive_per_cycle_m);
+    visit("finish_drive_m", self.finish_drive_m);
+    visit("look_ahead_m", self.look_ahead_m);
+    visit("plan_range_m", self.plan_range_m);
+    visit("max_goal_bearing_rad", self.max_goal_bearing_rad);
+    visit("plan_downsample", self.plan_downsample);
+    visit("source_band", self.source_band);
+    visit("source_width", self.source_width);
+    visit("source_min_conductivity", self.source_min_conductivity);
+    visit("no_path_cycles", self.no_path_cycles);
+    visit("search_turn_rad", self.search_turn_rad);
+    visit("leg_clearance_m", self.leg_clearance_m);
+    visit("stand_in_backoff_m", self.stand_in_backoff_m);
+    visit("occlusion_depth_fraction", self.occlusion_depth_fraction);
+    visit("retreat_m", self.retreat_m);
+    visit("motion_timeout_s", self.motion_timeout_s);
+    visit("fresh_frame_grabs", self.fresh_frame_grabs);
+    visit("planner", self.planner);
+    visit("use_floor_memory", self.use_floor_memory);
+    visit("memory_unknown_conductivity", self.memory_unknown_conductivity);
+    visit("memory_margin_m", self.memory_margin_m);
+    visit("memory_planner", self.memory_planner);
+    visit("memory_stall_cycles", self.memory_stall_cycles);
+    visit("memory_progress_m", self.memory_progress_m);
+    visit("memory_min_aim_m", self.memory_min_aim_m);
+    visit("memory_range_m", self.memory_range_m);
+    visit("memory_no_path_cycles", self.memory_no_path_cycles);
+    visit("face_min_height_m", self.face_min_height_m);
+    visit("face_max_height_m", self.face_max_height_m);
+    visit("face_range_m", self.face_range_m);
+    visit("face_stride_px", self.face_stride_px);
+    visit("face_min_points", self.face_min_points);
+    visit("floor_memory", self.floor_memory);
+    visit("contacts", self.contacts);
+    visit("flow", self.flow);
+    visit("floor_motion", self.floor_motion);
+    visit("depth", self.depth);
+    visit("obstacles", self.obstacles);
+    visit("plan_on_checked_obstacles", self.plan_on_checked_obstacles);
+    visit("floor_layer", self.floor_layer);
+    visit("enlargement", self.enlargement);
+    visit("rcm", self.rcm);
+    visit("scale_to_image_width", self.scale_to_image_width);
+  }
 
   /// The defaults with plan_on_checked_obstacles off and the margins the basic map was tuned
   /// with (clearance_margin_m 0.06, tight_clearance_margin_m and leg_clearance_m 0.02): its

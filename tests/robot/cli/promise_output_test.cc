@@ -149,12 +149,22 @@ bool HasEntryStartingWith(const fs::path& dir, const std::string& prefix) {
 }
 
 /// Processes whose command line mentions `needle` (the runs of one suite).
+/// A process's command line from /proc, or "" when the process is gone: a process that ends
+/// between the listing and the read makes the read fail (ESRCH), and that is no error here.
+std::string ProcCmdline(const fs::path& path) {
+  try {
+    return ReadText(path);
+  } catch (const std::ios_base::failure&) {
+    return {};
+  }
+}
+
 std::vector<pid_t> ProcessesMentioning(const std::string& needle) {
   std::vector<pid_t> pids;
   for (const fs::directory_entry& e : fs::directory_iterator("/proc")) {
     const std::string name = e.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = ReadText(e.path() / "cmdline");
+    std::string cmdline = ProcCmdline(e.path() / "cmdline");
     for (char& c : cmdline) c = c == '\0' ? ' ' : c;
     if (cmdline.find(needle) != std::string::npos) pids.push_back(std::stoi(name));
   }
