@@ -36,11 +36,6 @@ double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-double WrapAngle(double a) {
-  a = std::remainder(a, 2.0 * M_PI);
-  return a <= -M_PI ? a + 2.0 * M_PI : a;
-}
-
 // Whether an obstacle-map value counts as an obstacle (unknown does not).
 bool IsObstacle(float v) { return std::isfinite(v) && v >= nav::kDefaultObstacleThreshold; }
 
@@ -312,6 +307,7 @@ std::string NavigatorOptions::Problems() const {
   AppendProblems(p, "rcm.", rcm);
   AppendProblems(p, "floor_memory.", floor_memory);
   AppendProblems(p, "contacts.", contacts);
+  AppendProblems(p, "pose_correction.", pose_correction);
   return p.str();
 }
 
@@ -364,7 +360,7 @@ std::vector<nav::MotionCommand> WaypointCommands(const nav::Pose2& pose_W,
     const Eigen::Vector2d leg = w - at;
     const double length = leg.norm();
     if (length < 1e-6) continue;
-    const double turn = WrapAngle(std::atan2(leg.y(), leg.x()) - heading);
+    const double turn = nav::WrapAngle(std::atan2(leg.y(), leg.x()) - heading);
     if (std::abs(turn) > 1e-9) commands.push_back({nav::MotionCommand::Kind::kRotate, turn});
     commands.push_back({nav::MotionCommand::Kind::kTranslate, length});
     heading += turn;
@@ -469,6 +465,8 @@ struct Navigator::Impl {
   /// odometry W.
   std::vector<Eigen::Vector2d> last_view_W;
   /// What the views, the bumps and the drives said about the floor, odometry W.
+  /// The pose: the odometry corrected by the views' measured motion.
+  PoseEstimate estimate;
   FloorMemory floor_map;
   /// The floor memory's evidence and the obstacles' faces, from every imaging cycle
   /// (NavigatorOptions::face_min_points): it alone judges that the goal is enclosed.
@@ -515,10 +513,14 @@ struct Navigator::Impl {
         floor_C(nav::FloorPlane::FromCameraPose(s.X_BC)),
         enlarger(c.model(), floor_C, s.robot_radius_m + options.clearance_margin_m,
                  options.enlargement),
+        estimate(o.pose_correction),
         floor_map(o.floor_memory),
         enclosure_map(o.floor_memory) {
     TabulateCellFloor();
   }
+
+  // Where the robot is, odometry W: the odometry corrected by the views (PoseEstimate).
+  nav::Pose2 Pose() const { return estimate.Corrected(robot.odometry_pose()); }
 
   // Starts a motion and waits for it; counts bumps; backs off after one.
   MotionResult Drive(const nav::MotionCommand& command, CycleRecord& record) {
@@ -528,11 +530,13 @@ struct Navigator::Impl {
                                   ? robot.RotateRelative(command.value)
                                   : robot.TranslateRelative(command.value);
     if (!started.ok()) return {MotionOutcome::kFault, std::nullopt, started};
-    const nav::Pose2 before = robot.odometry_pose();
+    const nav::Pose2 odometry_before = robot.odometry_pose();
+    const nav::Pose2 before = estimate.Corrected(odometry_before);
     MotionResult result = robot.WaitUntilIdle(options.motion_timeout_s);
     last_motion_end_s = result.end_time_s;
+    estimate.Travelled(odometry_before, robot.odometry_pose());
     if (result.outcome == MotionOutcome::kDone) {
-      const nav::Pose2 after = robot.odometry_pose();
+      const nav::Pose2 after = Pose();
       Forget({before.x_m, before.y_m}, {after.x_m, after.y_m});
       for (FloorMemory* map : {&floor_map, &enclosure_map}) {
         map->MarkSwept({before.x_m, before.y_m}, {after.x_m, after.y_m},
@@ -545,9 +549,11 @@ struct Navigator::Impl {
       if (result.bump) RememberBump(*result.bump);
       if (command.kind == nav::MotionCommand::Kind::kTranslate && options.retreat_m > 0.0) {
         const double back = command.value > 0.0 ? -options.retreat_m : options.retreat_m;
+        const nav::Pose2 odometry_bumped = robot.odometry_pose();
         if (robot.TranslateRelative(back).ok()) {
           last_motion_end_s = robot.WaitUntilIdle(options.motion_timeout_s).end_time_s;
         }
+        estimate.Travelled(odometry_bumped, robot.odometry_pose());
       }
     }
     return result;
@@ -774,7 +780,7 @@ struct Navigator::Impl {
   // from the motion measured, whatever its length). With no room at all the robot first backs
   // off retreat_m along its heading (the way it came) and moves baseline_m.
   double ChooseBaseline(CycleRecord& record) {
-    const nav::Pose2 at = robot.odometry_pose();
+    const nav::Pose2 at = Pose();
     const Eigen::Vector2d here(at.x_m, at.y_m);
     auto clear = [&](int s, double length_m) {
       const double a = at.yaw_rad + s * M_PI / 2.0;
@@ -794,7 +800,7 @@ struct Navigator::Impl {
 
   // A closed bump switch is an obstacle touching the robot's edge in that switch's direction.
   void RememberBump(const BumpReport& bump) {
-    const nav::Pose2 at = robot.odometry_pose();
+    const nav::Pose2 at = Pose();
     const double angle = at.yaw_rad + bump.switch_index * nav::kBumpSwitchSpacing_rad;
     const double reach = setup.robot_radius_m + options.contacts.bump_offset_m;
     const Eigen::Vector2d contact(at.x_m + reach * std::cos(angle),
@@ -981,6 +987,7 @@ struct Navigator::Impl {
       result.outcome = outcome;
       result.cycles = cycles;
       result.bumps = bumps;
+      result.final_pose_W = Pose();
       return result;
     };
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
@@ -988,7 +995,8 @@ struct Navigator::Impl {
       CycleRecord record;
       record.index = cycle;
       record.odometry_start_W = robot.odometry_pose();
-      if (WorldToBase(record.odometry_start_W, goal_W).norm() <= options.goal_radius_m) {
+      record.pose_start_W = Pose();
+      if (WorldToBase(record.pose_start_W, goal_W).norm() <= options.goal_radius_m) {
         return finish(NavigationOutcome::kGoalReached, cycle);
       }
       auto emit = [&] {
@@ -996,21 +1004,21 @@ struct Navigator::Impl {
       };
       // Progress: the run is stalled after memory_stall_cycles cycles that came no
       // memory_progress_m nearer the goal than it has ever been.
-      const double goal_distance_m = WorldToBase(record.odometry_start_W, goal_W).norm();
+      const double goal_distance_m = WorldToBase(record.pose_start_W, goal_W).norm();
       if (goal_distance_m < best_goal_distance_m - options.memory_progress_m) {
         best_goal_distance_m = goal_distance_m;
         last_progress_cycle = cycle;
       }
       const bool stalled = cycle - last_progress_cycle >= options.memory_stall_cycles;
       // The floor memory: where to aim when stalled, and whether the goal is enclosed.
-      const MemoryVerdict memory = AimFromMemory(record.odometry_start_W, goal_W, stalled, record);
+      const MemoryVerdict memory = AimFromMemory(record.pose_start_W, goal_W, stalled, record);
       if (EnclosedLongEnough(memory)) {
         record.kind = CycleKind::kNoPath;
         emit();
         return finish(NavigationOutcome::kNoPath, cycle + 1);
       }
       const Eigen::Vector2d aim_W = record.aim_W;
-      const Eigen::Vector2d goal_B = WorldToBase(record.odometry_start_W, aim_W);
+      const Eigen::Vector2d goal_B = WorldToBase(record.pose_start_W, aim_W);
       auto fail = [&](const MotionResult& m) {
         record.kind = CycleKind::kMotionFailed;
         emit();
@@ -1056,7 +1064,8 @@ struct Navigator::Impl {
         return finish(NavigationOutcome::kFault, cycle + 1);
       }
       record.frame1 = g1.frame;
-      const nav::Pose2 pose1 = robot.odometry_pose();
+      const nav::Pose2 pose1 = Pose();
+      estimate.Begin(robot.odometry_pose());
       const nav::MotionCommand baseline[] = {
           {nav::MotionCommand::Kind::kRotate, side * M_PI / 2.0},
           {nav::MotionCommand::Kind::kTranslate, baseline_m},
@@ -1081,7 +1090,7 @@ struct Navigator::Impl {
         return finish(NavigationOutcome::kFault, cycle + 1);
       }
       record.frame2 = g2.frame;
-      const nav::Pose2 pose2 = robot.odometry_pose();
+      const nav::Pose2 pose2 = Pose();
       record.stage_ms["capture"] = MillisecondsSince(t);
 
       const nav::PinholeCamera& model = camera.model();
@@ -1090,13 +1099,19 @@ struct Navigator::Impl {
       record.X_C2C1_odometry = X_WC2.inverse() * X_WC1;
 
       PerceivePair(model, floor_C, options, flow, enlarger, record);
+      if (record.motion.refined) {
+        record.pose_fusion = estimate.FuseIncrement(
+            robot.odometry_pose(), RobotMotionOfCamera(record.motion.X_C2C1, setup.X_BC),
+            options.pose_correction.visual_translation_sigma_m,
+            options.pose_correction.visual_rotation_sigma_rad);
+      }
 
       // Source and goal cells. Plans are made in view one's robot frame B1.
       t = Clock::now();
       const cv::Size grid = record.plan_grid.size();
       Remember(record, pose1, record.motion.refined);
       BlockBumps(record.plan_grid, pose1);
-      const nav::Pose2 here = robot.odometry_pose();
+      const nav::Pose2 here = Pose();
       const Eigen::Vector2d here_W(here.x_m, here.y_m);
       // The new view may complete the enclosure: say so now rather than drive this cycle's plan.
       if (EnclosedLongEnough(EnclosureVerdict(enclosure_map, here_W, goal_W))) {
@@ -1235,7 +1250,7 @@ struct Navigator::Impl {
             nav::RobotInWorld(pose1) * Eigen::Vector3d(p_B1->x(), p_B1->y(), 0);
         record.waypoints_W.emplace_back(p_W.x(), p_W.y());
       }
-      record.commands = WaypointCommands(robot.odometry_pose(), record.waypoints_W);
+      record.commands = WaypointCommands(Pose(), record.waypoints_W);
       double total_m = 0.0;
       for (const nav::MotionCommand& c : record.commands) {
         if (c.kind == nav::MotionCommand::Kind::kTranslate) total_m += c.value;
@@ -1268,7 +1283,7 @@ struct Navigator::Impl {
       }
       emit();
     }
-    const bool reached = WorldToBase(robot.odometry_pose(), goal_W).norm() <= options.goal_radius_m;
+    const bool reached = WorldToBase(Pose(), goal_W).norm() <= options.goal_radius_m;
     return finish(reached ? NavigationOutcome::kGoalReached : NavigationOutcome::kCycleBudget,
                   options.max_cycles);
   }

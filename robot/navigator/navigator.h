@@ -48,6 +48,7 @@
 #include "nav/rcm.h"
 #include "robot/hal/hal.h"
 #include "robot/navigator/floor_memory.h"
+#include "robot/navigator/pose_estimate.h"
 
 namespace fbn::robot {
 
@@ -201,6 +202,9 @@ struct NavigatorOptions {
 
   FloorMemoryOptions floor_memory;
   ContactOptions contacts;
+  /// How the views' measured motion corrects the odometry (robot/navigator/pose_estimate.h):
+  /// every pose the navigator uses — the memories, the plans, "arrived" — is the corrected one.
+  PoseCorrectionOptions pose_correction;
 
   /// The flow the closed loop was tuned with (LkHsFlowOptions::ForNavigation), not the flow's
   /// own defaults.
@@ -272,6 +276,7 @@ struct NavigatorOptions {
     visit("face_min_points", self.face_min_points);
     visit("floor_memory", self.floor_memory);
     visit("contacts", self.contacts);
+    visit("pose_correction", self.pose_correction);
     visit("flow", self.flow);
     visit("floor_motion", self.floor_motion);
     visit("depth", self.depth);
@@ -316,8 +321,11 @@ const char* ToString(CycleKind kind);
 struct CycleRecord {
   int index = 0;
   CycleKind kind = CycleKind::kPlanned;
-  nav::Pose2 odometry_start_W;  ///< where the cycle began
-  CameraFrame frame1, frame2;   ///< empty for turns
+  nav::Pose2 odometry_start_W;  ///< where the cycle began, by the odometry
+  nav::Pose2 pose_start_W;      ///< where the cycle began, by the corrected pose (PoseEstimate)
+  /// What the pose estimate did with the refined motion of the views (unset: none measured).
+  std::optional<FusionResult> pose_fusion;
+  CameraFrame frame1, frame2;  ///< empty for turns
   Eigen::Isometry3d X_C2C1_odometry = Eigen::Isometry3d::Identity();
   nav::FloorMotion motion;  ///< the refined motion the depth used
   cv::Mat prior_flow, flow;
@@ -367,6 +375,8 @@ struct NavigationResult {
   /// return of the Robot::Halt() it then sent, seconds; negative otherwise.
   double halt_latency_s = -1.0;
   HalStatus halt_status;  ///< what that Halt() returned
+  /// Where the run ended by the corrected pose (PoseEstimate), odometry W.
+  nav::Pose2 final_pose_W;
 };
 
 /// Whether a frame may be taken as a view.

@@ -44,6 +44,7 @@ const std::map<std::string, std::string>& StageDocs() {
   static const std::map<std::string, std::string> docs = {
       {"floor_memory", "FloorMemoryOptions, robot/navigator/floor_memory.h"},
       {"contacts", "ContactOptions, robot/navigator/navigator.h"},
+      {"pose_correction", "PoseCorrectionOptions, robot/navigator/pose_estimate.h"},
       {"flow", "nav::LkHsFlowOptions, nav/lk_hs_flow.h"},
       {"floor_motion", "nav::FloorMotionOptions, nav/floor_motion.h"},
       {"depth", "nav::DepthOptions, nav/depth.h"},

@@ -108,6 +108,7 @@ nlohmann::json CycleJson(const CycleRecord& record) {
   nlohmann::json c = {{"cycle", record.index},
                       {"kind", ToString(record.kind)},
                       {"odometry_start_W", Pose2Json(record.odometry_start_W)},
+                      {"pose_start_W", Pose2Json(record.pose_start_W)},
                       {"commands", record.commands.size()},
                       {"commands_driven", record.commands_driven},
                       {"bump", record.bump ? nlohmann::json(record.bump->switch_name) : nullptr}};
@@ -116,6 +117,7 @@ nlohmann::json CycleJson(const CycleRecord& record) {
   c["aim_W"] = {record.aim_W.x(), record.aim_W.y()};
   c["aim_is_goal"] = record.aim_is_goal;
   c["tight_clearance"] = record.tight_clearance;
+  if (record.pose_fusion) c["pose_fusion"] = ToString(*record.pose_fusion);
   if (!record.frame2.image.empty()) {
     c["stage_ms"] = record.stage_ms;
     c["frame_timestamps_s"] = {record.frame1.timestamp_s, record.frame2.timestamp_s};
@@ -244,6 +246,7 @@ nlohmann::json NavigationLog::Metrics(const NavigationResult& result, const Trac
                             {"bumps", result.bumps},
                             {"odometry_path_length_m", PolylineLength_m(robot.odometry_W())},
                             {"final_odometry_W", Pose2Json(robot.odometry_pose())},
+                            {"final_pose_W", Pose2Json(result.final_pose_W)},
                             {"wall_time_s", wall_time_s},
                             {"stage_time_ms", stage_time_ms},
                             {"cycle_metrics", cycles_}};
