@@ -202,6 +202,10 @@ std::string ContactOptions::Problems() const {
   at_least(neighbour_m, 0.0, "neighbour_m");
   at_least(bump_offset_m, 0.0, "bump_offset_m");
   at_least(swept_margin_m, 0.0, "swept_margin_m");
+  at_least(bump_arc_points, 1, "bump_arc_points");
+  if (!(bump_arc_fraction >= 0.0 && bump_arc_fraction <= 1.0)) {
+    p << "bump_arc_fraction must lie in [0, 1], is " << bump_arc_fraction << "\n";
+  }
   return p.str();
 }
 
@@ -798,17 +802,24 @@ struct Navigator::Impl {
     return options.baseline_m;
   }
 
-  // A closed bump switch is an obstacle touching the robot's edge in that switch's direction.
+  // A closed bump switch is an obstacle touching the robot's edge somewhere in that switch's
+  // sector (the switches are kBumpSwitchSpacing_rad apart): contacts.bump_arc_points contacts
+  // spread evenly over the sector's middle bump_arc_fraction, just outside the edge.
   void RememberBump(const BumpReport& bump) {
     const nav::Pose2 at = Pose();
-    const double angle = at.yaw_rad + bump.switch_index * nav::kBumpSwitchSpacing_rad;
+    const double centre = at.yaw_rad + bump.switch_index * nav::kBumpSwitchSpacing_rad;
     const double reach = setup.robot_radius_m + options.contacts.bump_offset_m;
-    const Eigen::Vector2d contact(at.x_m + reach * std::cos(angle),
-                                  at.y_m + reach * std::sin(angle));
-    AddContact(contact);
-    bumps_W.push_back(contact);
-    floor_map.MarkBump(contact);
-    enclosure_map.MarkBump(contact);
+    const int n = options.contacts.bump_arc_points;
+    const double span = options.contacts.bump_arc_fraction * nav::kBumpSwitchSpacing_rad;
+    for (int i = 0; i < n; ++i) {
+      const double angle = centre + (n == 1 ? 0.0 : span * (double(i) / (n - 1) - 0.5));
+      const Eigen::Vector2d contact(at.x_m + reach * std::cos(angle),
+                                    at.y_m + reach * std::sin(angle));
+      AddContact(contact);
+      bumps_W.push_back(contact);
+      floor_map.MarkBump(contact);
+      enclosure_map.MarkBump(contact);
+    }
   }
 
   void AddContact(const Eigen::Vector2d& p_W) {

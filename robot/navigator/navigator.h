@@ -67,8 +67,13 @@ struct ContactOptions {
   /// An obstacle base point enters the floor memory when the next searched column on either side
   /// has one within this distance, metres.
   double neighbour_m = 0.08;
-  /// A bump's contact is remembered this far outside the robot's edge, metres.
+  /// A bump's contacts are remembered this far outside the robot's edge, metres ...
   double bump_offset_m = 0.01;
+  /// ... this many of them, spread evenly over this fraction of the closed switch's sector
+  /// (nav::kBumpSwitchSpacing_rad wide, centred on the switch): the switch says only that
+  /// something touches the edge somewhere in its sector. 1: one contact, at the switch's centre.
+  int bump_arc_points = 5;
+  double bump_arc_fraction = 1.0;
   /// A swept disc clears remembered contacts this far inside its edge, metres.
   double swept_margin_m = 0.02;
 
@@ -82,6 +87,8 @@ struct ContactOptions {
     visit("border_rows_px", self.border_rows_px);
     visit("neighbour_m", self.neighbour_m);
     visit("bump_offset_m", self.bump_offset_m);
+    visit("bump_arc_points", self.bump_arc_points);
+    visit("bump_arc_fraction", self.bump_arc_fraction);
     visit("swept_margin_m", self.swept_margin_m);
   }
 

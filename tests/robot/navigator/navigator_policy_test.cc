@@ -19,9 +19,6 @@ using test::FloorCamera;
 using test::InvisiblePost;
 
 constexpr double kRobotRadius_m = 0.17;
-/// Bumps the run on an invisible post takes to get round it (the policy's figure today: a bump
-/// gives one point of the obstacle, not its extent).
-constexpr int kBumpsTheRunTakesToday = 3;
 
 /// The floor textures the policy is tested on.
 class NavigatorPolicy : public ::testing::TestWithParam<std::uint64_t> {};
@@ -55,13 +52,10 @@ TEST_P(NavigatorPolicy, OnAnOpenFloorItDrivesToTheGoal) {
   EXPECT_LE(result.cycles, 4);
 }
 
-// Each bump is followed by a back-off of retreat_m and a plan that does not push into the
-// contact; the run goes on to the goal. (The contact is a point on the post's surface, so the
-// next plan may pass the post too close and bump it again: today it takes three bumps.)
-TEST_P(NavigatorPolicy, ABumpMidLegBacksOffAndTheRunGoesOnToTheGoal) {
-  // A glass post on the straight line to the goal: the camera sees open floor all the way.
-  const InvisiblePost post{{1.2, 0.0}, 0.05};
-  Rig rig(GetParam(), {post});
+/// One bump on `post`, each bump followed by a back-off of retreat_m, no push into the post, and
+/// the goal beyond it reached.
+void ExpectOneBumpAndTheGoal(std::uint64_t texture_seed, const InvisiblePost& post) {
+  Rig rig(texture_seed, {post});
   const Eigen::Vector2d goal_W(2.6, 0.0);
   const NavigatorOptions options;
   const NavigationResult result = rig.Run(goal_W, options);
@@ -75,9 +69,20 @@ TEST_P(NavigatorPolicy, ABumpMidLegBacksOffAndTheRunGoesOnToTheGoal) {
     EXPECT_DOUBLE_EQ(motions[i + 1].amount, -options.retreat_m);
   }
   EXPECT_EQ(rig.robot.pushes(), 0) << "it pushed into the post it had bumped";
-  EXPECT_LE(rig.robot.bumps(), kBumpsTheRunTakesToday);
+  EXPECT_EQ(rig.robot.bumps(), 1) << "it met the remembered contact again";
   EXPECT_EQ(result.outcome, NavigationOutcome::kGoalReached) << ToString(result.outcome);
   EXPECT_LE(rig.DistanceTo(goal_W), options.goal_radius_m);
+}
+
+// A bump mid-leg: the robot backs off retreat_m, remembers the contact over the closed switch's
+// sector, and the next plans go round it: one bump, no push into the post, the goal reached.
+TEST_P(NavigatorPolicy, ABumpMidLegBacksOffAndThePlanGoesRoundTheContact) {
+  // A glass post on the straight line to the goal, or beside it so that the contact lies off
+  // the switch's centre: the camera sees open floor all the way.
+  for (const double offset_m : {0.0, 0.12}) {
+    SCOPED_TRACE("post offset " + std::to_string(offset_m) + " m");
+    ExpectOneBumpAndTheGoal(GetParam(), {{1.2, offset_m}, 0.05});
+  }
 }
 
 TEST_P(NavigatorPolicy, AStaleSecondViewEndsTheRunWithAFaultAndTheRobotHalted) {
