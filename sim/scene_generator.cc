@@ -105,15 +105,6 @@ double CentreClearance_m(const Scene& scene) {
   return scene.robot.radius_m + kGeneratedClearance_m;
 }
 
-/// The smallest distance from p to a footprint or the walls, metres.
-double Clearance_m(const Scene& scene, const Eigen::Vector2d& p) {
-  const AlignedBox2 interior = RoomInterior_W(scene.room);
-  double d = std::min({p.x() - interior.min_W.x(), interior.max_W.x() - p.x(),
-                       p.y() - interior.min_W.y(), interior.max_W.y() - p.y()});
-  for (const ObstacleSpec& o : scene.obstacles) d = std::min(d, FootprintSignedDistance_m(o, p));
-  return d;
-}
-
 void NewRoom(Rng& rng, Draft& d, double size_x_m, double size_y_m) {
   RoomSpec& room = d.scene.room;
   room.size_x_m = Cm(size_x_m);

@@ -1,5 +1,6 @@
 #include "sim/scene_geometry.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -65,6 +66,14 @@ AlignedBox2 RoomInterior_W(const RoomSpec& room) {
   const double t = room.walls ? room.walls->thickness_m : 0.0;
   const Eigen::Vector2d half(0.5 * room.size_x_m - t, 0.5 * room.size_y_m - t);
   return {-half, half};
+}
+
+double Clearance_m(const Scene& scene, const Eigen::Vector2d& p_W) {
+  const AlignedBox2 interior = RoomInterior_W(scene.room);
+  double d = std::min({p_W.x() - interior.min_W.x(), interior.max_W.x() - p_W.x(),
+                       p_W.y() - interior.min_W.y(), interior.max_W.y() - p_W.y()});
+  for (const ObstacleSpec& o : scene.obstacles) d = std::min(d, FootprintSignedDistance_m(o, p_W));
+  return d;
 }
 
 }  // namespace fbn::sim

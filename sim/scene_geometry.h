@@ -51,4 +51,8 @@ AlignedBox2 RoomBounds_W(const RoomSpec& room);
 /// the walls are thicker than half the room.
 AlignedBox2 RoomInterior_W(const RoomSpec& room);
 
+/// The distance from p_W to the nearest obstacle footprint or the room's walls (the edges of
+/// RoomInterior_W), metres; negative inside a footprint or beyond the walls.
+double Clearance_m(const Scene& scene, const Eigen::Vector2d& p_W);
+
 }  // namespace fbn::sim

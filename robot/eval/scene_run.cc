@@ -11,7 +11,6 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "nav/astar_planner.h"
 #include "nav/flow.h"
 #include "robot/eval/artifacts.h"
 #include "robot/eval/pictures.h"
@@ -22,6 +21,7 @@
 #include "sim/ground_truth.h"
 #include "sim/obstacle_score.h"
 #include "sim/occupancy_grid.h"
+#include "sim/reachability.h"
 #include "sim/renderer.h"
 
 namespace fbn::robot {
@@ -180,18 +180,7 @@ std::string ReportHtml(const nlohmann::json& metrics) {
 }  // namespace
 
 double OptimalPathLength_m(const sim::Scene& scene, double resolution_m) {
-  const sim::OccupancyGrid grid = sim::MakeOccupancyGrid(scene, resolution_m, scene.robot.radius_m);
-  cv::Mat rho(grid.occupied.size(), CV_64FC1);
-  for (int y = 0; y < rho.rows; ++y) {
-    for (int x = 0; x < rho.cols; ++x) {
-      rho.at<double>(y, x) = grid.occupied.at<std::uint8_t>(y, x) == grid.kFree ? 1.0 : 0.0;
-    }
-  }
-  const Eigen::Vector2i s = grid.CellOf({scene.robot.start.x_m, scene.robot.start.y_m});
-  const Eigen::Vector2i g = grid.CellOf(scene.goal_W);
-  if (!grid.Contains(s) || !grid.Contains(g)) return -1.0;
-  const nav::PlanResult r = nav::AStarPlanner().Plan(rho, {s.x(), s.y()}, {g.x(), g.y()});
-  return r.status == nav::PlanStatus::kOk ? r.length_cells * resolution_m : -1.0;
+  return sim::FindGroundTruthPath(scene, {.resolution_m = resolution_m}).length_m;
 }
 
 nlohmann::json RunScene(const sim::Scene& scene, const SceneRunOptions& options, OutputDir& out) {

@@ -23,14 +23,6 @@ constexpr double kTightTol = 1e-9;
 
 Eigen::Vector2d StartOf(const Scene& s) { return {s.robot.start.x_m, s.robot.start.y_m}; }
 
-double Clearance_m(const Scene& scene, const Eigen::Vector2d& p) {
-  const AlignedBox2 interior = RoomInterior_W(scene.room);
-  double d = std::min({p.x() - interior.min_W.x(), interior.max_W.x() - p.x(),
-                       p.y() - interior.min_W.y(), interior.max_W.y() - p.y()});
-  for (const ObstacleSpec& o : scene.obstacles) d = std::min(d, FootprintSignedDistance_m(o, p));
-  return d;
-}
-
 TEST(SceneGenerator, KindNamesRoundTrip) {
   for (const SceneKind kind : kAllSceneKinds) {
     EXPECT_EQ(SceneKindFromName(SceneKindName(kind)), kind);
