@@ -593,6 +593,11 @@ MotionResult B12Robot::Wait(double duration_s) {
   result.end_time_s = SystemClockNow_s();
   return result;
 }
+HalStatus B12Robot::Service() {
+  if (!impl_->connected) return {};
+  if (HalStatus s = impl_->KeepAlive(); !s.ok()) return s;
+  return impl_->Pump(Clock::duration::zero());
+}
 HalClock B12Robot::clock() const { return HalClock::kSystem; }
 void B12Robot::Interrupt() noexcept { impl_->interrupted.store(true); }
 nav::Pose2 B12Robot::odometry_pose() const { return impl_->pose; }

@@ -96,6 +96,9 @@ class B12Robot final : public Robot {
   HalStatus Halt() override;
   MotionResult WaitUntilIdle(double timeout_s) override;
   MotionResult Wait(double duration_s) override;
+  /// Re-arms WD when due and digests what the line holds, without waiting on it; nothing while
+  /// the line is down (the next Wait reconnects).
+  HalStatus Service() override;
   nav::Pose2 odometry_pose() const override;
   std::uint8_t bump_mask() const override;
   bool moving() const override;

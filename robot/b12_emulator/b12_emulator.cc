@@ -695,6 +695,9 @@ struct B12Emulator::Impl {
         }
       }
       TrackPath();
+      // What the host sent while this loop was late is read before the watchdog is judged: a
+      // base reads its line as the bytes come, so a WD in the buffer was in time.
+      Receive();
       if (watchdog_armed && now_s > last_watchdog_s + watchdog_period_s) {
         world.Halt();
         watchdog_armed = false;

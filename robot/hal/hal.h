@@ -125,6 +125,12 @@ class Robot {
   /// Lets duration_s pass with the axes doing whatever they were told (simulated time in the
   /// simulator); kBumped if a switch closes meanwhile (the robot is then halted).
   virtual MotionResult Wait(double duration_s) = 0;
+  /// Keeps the device's link alive between calls, returning at once and letting no simulated
+  /// time pass: a base with a host watchdog has it re-armed when due, and what the device sent
+  /// meanwhile is read (a bump or a fault found so is what the next Wait or WaitUntilIdle
+  /// returns). For a caller whose waits have gaps, e.g. a server between a client's requests.
+  /// The default does nothing.
+  virtual HalStatus Service() { return {}; }
   /// Dead-reckoned pose from the wheel encoders.
   virtual nav::Pose2 odometry_pose() const = 0;
   /// Closed bump switches, bit i for switch i.

@@ -18,6 +18,8 @@ namespace {
 /// How long the destructor waits for the server to acknowledge the bye.
 constexpr double kByeTimeout_s = 0.25;
 constexpr double kHaltTimeout_s = 0.25;
+/// A heartbeat the socket refused is tried again this soon.
+constexpr auto kBeatRetry = std::chrono::milliseconds(5);
 /// Wait slices in a row that may end with neither rest nor the duration over and no time passed
 /// before the server counts as broken (a slice normally passes time or ends the wait).
 constexpr int kMaxStalledSlices = 10;
@@ -201,8 +203,11 @@ void RemoteRobot::Impl::StartHeartbeat() {
     ClientChannel beat(context, channel.endpoint(), Role::kRobot, session, /*one_way=*/true);
     std::unique_lock<std::mutex> lock(heartbeat_mutex);
     while (!heartbeat_stop) {
-      if (beat.SendOneWay(Heartbeat{})) ++heartbeats;
-      heartbeat_wake.wait_for(lock, Seconds(options.heartbeat_period_s),
+      // A beat the socket refused (its connection not yet up, or being re-made) is tried again
+      // soon rather than a period later: the server counts silence from the hello.
+      const bool sent = beat.SendOneWay(Heartbeat{});
+      if (sent) ++heartbeats;
+      heartbeat_wake.wait_for(lock, sent ? Seconds(options.heartbeat_period_s) : kBeatRetry,
                               [this] { return heartbeat_stop; });
     }
   });
@@ -219,8 +224,10 @@ void RemoteRobot::Impl::StopHeartbeat() {
 
 RemoteRobot::RemoteRobot(const Endpoint& server, const LinkOptions& options)
     : impl_(std::make_unique<Impl>(server, options)) {
-  impl_->Attach(options.connect_timeout_s, true);
+  // The heartbeat's socket connects while the hello is on its way, so the first beat follows
+  // the hello closely (beats before it are ignored by the server).
   impl_->StartHeartbeat();
+  impl_->Attach(options.connect_timeout_s, true);
 }
 
 RemoteRobot::~RemoteRobot() {

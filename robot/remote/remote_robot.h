@@ -22,9 +22,10 @@
 /// between slices: the robot is halted and the wait returns kFault with kInterrupted.
 ///
 /// A thread of the client sends a heartbeat every heartbeat_period_s (0.1 s) on a socket of its
-/// own, so a navigator that computes for seconds between commands still counts as alive; when
-/// the process dies the heartbeat stops and the server halts the robot. The destructor says bye
-/// (the server halts the robot and detaches).
+/// own (started before the hello; a beat the socket refuses is retried within 5 ms), so a
+/// navigator that computes for seconds between commands still counts as alive; when the process
+/// dies the heartbeat stops and the server halts the robot. The destructor says bye (the server
+/// halts the robot and detaches).
 ///
 /// Not thread-safe: one caller at a time (Interrupt() excepted).
 

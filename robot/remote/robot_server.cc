@@ -365,6 +365,9 @@ void RobotServer::Impl::HandleAll() {
     }
   }
   CheckHeartbeat();
+  // Between requests (the gaps of a sliced wait, a client thinking) the robot's link is kept
+  // alive here: the base's own watchdog stops it only when this server stalls.
+  if (HalStatus s = robot.Service(); !s.ok()) Log(who + ": robot link: " + s.message);
 }
 
 RobotServer::RobotServer(Robot& robot, const Endpoint& bind, const RobotServerOptions& options)

@@ -17,7 +17,9 @@
 /// steps of wait_step_s (the simulator's physics step, so a sliced wait ends on the same step
 /// as the backend's own WaitUntilIdle) until the duration is over, the axes rest (WaitSlice), a
 /// bump or fault, or max_slice_wall_s of wall time has passed; the client asks again for the
-/// rest (RemoteRobot::WaitUntilIdle).
+/// rest (RemoteRobot::WaitUntilIdle). Between requests, every poll period, the server calls
+/// Robot::Service(), so a base's host watchdog is fed while the client's next request is on its
+/// way; the watchdog then guards against a stalled server, the heartbeat against a lost client.
 ///
 /// Ground truth (simulation only, robot/remote/sim_truth.h): a SimTruthQuery is answered from
 /// any session, attached or not, with what RobotServerOptions::sim_truth returns. It never

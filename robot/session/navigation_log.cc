@@ -190,6 +190,7 @@ MotionResult TrackingRobot::Wait(double duration_s) {
   Record();
   return r;
 }
+HalStatus TrackingRobot::Service() { return robot_.Service(); }
 nav::Pose2 TrackingRobot::odometry_pose() const { return robot_.odometry_pose(); }
 std::uint8_t TrackingRobot::bump_mask() const { return robot_.bump_mask(); }
 bool TrackingRobot::moving() const { return robot_.moving(); }

@@ -60,6 +60,7 @@ class TrackingRobot final : public Robot {
   HalStatus Halt() override;
   MotionResult WaitUntilIdle(double timeout_s) override;
   MotionResult Wait(double duration_s) override;
+  HalStatus Service() override;
   nav::Pose2 odometry_pose() const override;
   std::uint8_t bump_mask() const override;
   bool moving() const override;

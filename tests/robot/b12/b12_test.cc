@@ -181,6 +181,36 @@ TEST(B12, SilentHostIsHaltedByTheBaseWatchdogWithinItsPeriod) {
   EXPECT_EQ(robot.watchdog_messages(), 1) << "%WDT motors stopped reaches the driver";
 }
 
+// A host that waits in gaps (a server between its client's requests) keeps the motion alive by
+// Service() alone: WD is re-armed, the base never halts on its own, and the motion ends as
+// commanded. The same silence without Service() is the test above.
+TEST(B12, ServiceBetweenWaitsKeepsTheWatchdogFedMidMotion) {
+  constexpr double kService_s = 0.02;  // the robot server's poll period, with margin
+  constexpr double kSilence_s = 1.0;   // over six watchdog periods, all mid-motion
+  constexpr double kStep_m = 1.0;      // 2.5 s at 0.4 m/s: still moving when the silence ends
+  sim::Scene scene = OpenFloor();
+  scene.robot.start = {-3.0, 0.0, 0.0};
+  const B12Config config;
+  const std::unique_ptr<B12Emulator> emulator = StartedEmulator(scene, config);
+  B12Robot robot(emulator->slave_path(), {config, scene.robot.start});
+  ASSERT_TRUE(robot.health().connected) << robot.health().detail;
+  ASSERT_TRUE(robot.TranslateRelative(kStep_m).ok());
+  const auto until = Clock::now() + std::chrono::duration<double>(kSilence_s);
+  while (Clock::now() < until) {
+    ASSERT_TRUE(robot.Service().ok());
+    std::this_thread::sleep_for(std::chrono::duration<double>(kService_s));
+  }
+  EXPECT_TRUE(emulator->watchdog_firings_s().empty()) << "the base halted on its own watchdog";
+  bool moving = false;
+  emulator->WithWorld([&](sim::World& w) { moving = !w.idle(); });
+  EXPECT_TRUE(moving) << "the base is still driving the commanded step";
+  const MotionResult done = robot.WaitUntilIdle(kStepTimeout_s);
+  ASSERT_EQ(done.outcome, MotionOutcome::kDone)
+      << ToString(done.outcome) << ": " << done.status.message;
+  EXPECT_NEAR(TruthOf(*emulator).x_m, scene.robot.start.x_m + kStep_m, kSamePose_m);
+  EXPECT_EQ(robot.watchdog_messages(), 0);
+}
+
 // The navigation loop thinks between moves (perception, planning) for longer than the watchdog
 // period: the base, at rest, lets its watchdog fire, which stops nothing. The next motion re-arms
 // it, runs to the end and is no fault; the idle firing is counted as such.

@@ -116,7 +116,8 @@ TEST(OverZeroMq, EveryMessageDelayedBy100MsStillReachesTheGoal) {
   LinkDelayProxy camera(ParseEndpoint(*servers.camera).endpoint.value(), kLinkDelay);
   const ProcessEnd end = fbn::test::RunFbnLimited(
       Navigate(camera.endpoint().ToString(), robot.endpoint().ToString()), kRunLimit_s, dir.path());
-  EXPECT_EQ(end.exit_code, 0) << end.Describe();
+  EXPECT_EQ(end.exit_code, 0) << end.Describe() << "\nrobot server:\n"
+                              << servers.robot_server.output();
   const auto truth = servers.Truth();
   if (truth) {
     std::printf(
