@@ -2,6 +2,7 @@
 // camera that sees a flat textured floor, invisible posts that only a bump finds. No scene is
 // rendered and no physics runs.
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -97,6 +98,72 @@ TEST_P(NavigatorPolicy, AStaleSecondViewEndsTheRunWithAFaultAndTheRobotHalted) {
   EXPECT_EQ(rig.camera.grabs(), 1 + options.fresh_frame_grabs);
   EXPECT_GE(rig.robot.halts(), 1);
   EXPECT_GE(result.halt_latency_s, 0.0);
+}
+
+/// Where each bump met `post`: the point of its surface toward the robot's centre.
+std::vector<Eigen::Vector2d> TouchPoints(const std::vector<FakeMotion>& motions,
+                                         const InvisiblePost& post) {
+  std::vector<Eigen::Vector2d> points;
+  for (const FakeMotion& m : motions) {
+    if (!m.bumped) continue;
+    const Eigen::Vector2d centre(m.after_W.x_m, m.after_W.y_m);
+    points.push_back(post.centre_W + post.radius_m * (centre - post.centre_W).normalized());
+  }
+  return points;
+}
+
+/// Two bumps on one post touch it this far apart at least: a contact, once met, is kept clear of.
+constexpr double kNewTouch_m = 0.05;
+
+// The aim inside an obstacle: the goal is the centre of a glass post, so no pose within the goal
+// radius exists. The robot meets the post, backs off, keeps the contact and never drives into it
+// again; it never claims the goal.
+TEST_P(NavigatorPolicy, AGoalInsideAnObstacleIsNeverClaimedNorPushedInto) {
+  const InvisiblePost post{{2.0, 0.0}, 0.15};
+  Rig rig(GetParam(), {post});
+  NavigatorOptions options;
+  options.max_cycles = 12;
+  const NavigationResult result = rig.Run(post.centre_W, options);
+  std::printf("goal in a post: %s after %d cycles, %d bumps, %d pushes, %.3f m from the post\n",
+              ToString(result.outcome), result.cycles, rig.robot.bumps(), rig.robot.pushes(),
+              rig.DistanceTo(post.centre_W));
+  EXPECT_NE(result.outcome, NavigationOutcome::kGoalReached);
+  EXPECT_NE(result.outcome, NavigationOutcome::kFault) << result.status.message;
+  EXPECT_GE(rig.robot.bumps(), 1) << "the way to the goal must meet the post";
+  EXPECT_EQ(rig.robot.pushes(), 0) << "it pushed into the post it had bumped";
+  const std::vector<Eigen::Vector2d> touched = TouchPoints(rig.robot.motions(), post);
+  for (std::size_t i = 0; i < touched.size(); ++i) {
+    std::printf("  touch %zu at (%.3f, %.3f)\n", i, touched[i].x(), touched[i].y());
+    for (std::size_t j = 0; j < i; ++j) {
+      EXPECT_GE((touched[i] - touched[j]).norm(), kNewTouch_m)
+          << "bump " << i << " touched the post where bump " << j << " did";
+    }
+  }
+}
+
+// An enclosed goal: a pen of glass posts round it, the gaps narrower than the robot. The robot
+// meets the pen, never pushes into a post it has met, and never claims the goal.
+TEST_P(NavigatorPolicy, AGoalInAPenOfGlassPostsIsNeverClaimedNorPushedInto) {
+  const Eigen::Vector2d goal_W(2.2, 0.0);
+  std::vector<InvisiblePost> pen;
+  constexpr double kPenRadius_m = 0.6, kPostRadius_m = 0.08;
+  for (int i = 0; i < 12; ++i) {  // 0.31 m between centres: 0.15 m gaps for a 0.34 m robot
+    const double a = 2.0 * M_PI * i / 12;
+    pen.push_back(
+        {goal_W + kPenRadius_m * Eigen::Vector2d(std::cos(a), std::sin(a)), kPostRadius_m});
+  }
+  Rig rig(GetParam(), pen);
+  NavigatorOptions options;
+  options.max_cycles = 16;
+  const NavigationResult result = rig.Run(goal_W, options);
+  std::printf("goal in a pen: %s after %d cycles, %d bumps, %d pushes, %.3f m from the goal\n",
+              ToString(result.outcome), result.cycles, rig.robot.bumps(), rig.robot.pushes(),
+              rig.DistanceTo(goal_W));
+  EXPECT_NE(result.outcome, NavigationOutcome::kGoalReached);
+  EXPECT_NE(result.outcome, NavigationOutcome::kFault) << result.status.message;
+  EXPECT_GE(rig.robot.bumps(), 1) << "the way to the goal must meet the pen";
+  EXPECT_EQ(rig.robot.pushes(), 0) << "it pushed into a post it had bumped";
+  EXPECT_GT(rig.DistanceTo(goal_W), kPenRadius_m - kPostRadius_m) << "it got into the pen";
 }
 
 INSTANTIATE_TEST_SUITE_P(TextureSeeds, NavigatorPolicy, ::testing::Values(1u, 7u, 19u, 42u));
