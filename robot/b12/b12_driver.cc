@@ -166,6 +166,13 @@ struct B12Robot::Impl {
         Seconds(kWatchdogLapseFraction * options.config.watchdog_period_s)) {
       return KeepAlive();
     }
+    return RearmBehindFence();
+  }
+
+  /// Re-arms WD, then waits for a fence: the base handles the line in order, so a `%WDT` read
+  /// before the fence's echo fired before the WD arrived; counted as idle when no relative move
+  /// was outstanding.
+  HalStatus RearmBehindFence() {
     const bool was_at_rest = !motion_pending;
     last_watchdog = Clock::now();
     if (HalStatus s = Command("WD", Ticks(options.config.watchdog_period_s)); !s.ok()) return s;
@@ -476,6 +483,12 @@ struct B12Robot::Impl {
 
   HalStatus Motion(std::string_view positive, std::string_view negative, double counts) {
     if (HalStatus s = EnsureConnected(); !s.ok()) return s;
+    // A move from rest starts behind a fence, however short the silence before it: a host late
+    // by a few tens of milliseconds lets the resting base's watchdog fire with the WD on its
+    // way, and that `%WDT` stopped nothing.
+    if (!motion_pending) {
+      if (HalStatus s = RearmBehindFence(); !s.ok()) return s;
+    }
     const double magnitude = std::round(std::abs(counts));
     if (magnitude > 4294967295.0) return {HalError::kDevice, "relative move too long"};
     if (HalStatus s =

@@ -27,6 +27,7 @@ namespace {
 /// Exit statuses of fbn navigate beyond the common ones (robot/common/input_error.h).
 constexpr int kExitNoPath = 3;
 constexpr int kExitCycleBudget = 4;
+constexpr int kExitViewsUnusable = 5;
 constexpr int kExitSignalBase = 128;
 /// The most cycles a run may be given.
 constexpr int kMaxCycles = 10000;
@@ -94,6 +95,8 @@ int ExitStatusOf(const NavigationResult& result) {
       return kExitInternal;
     case NavigationOutcome::kStopped:
       return kExitSignalBase + StopSignals::signal_number();
+    case NavigationOutcome::kViewsUnusable:
+      return kExitViewsUnusable;
   }
   return kExitInternal;
 }
@@ -288,7 +291,8 @@ void AddNavigateCommand(CLI::App& app) {
       "with the eight panels (docs/cli.md). A bump halts the robot (the run backs off and goes "
       "on); a robot fault or a cycle without a fresh frame halts it and ends the run; SIGINT "
       "(Ctrl-C) or SIGTERM halts it before exit.\n"
-      "Exit status: 0 goal reached; 3 no path; 4 cycle budget spent; 1 a camera, robot or link "
+      "Exit status: 0 goal reached; 3 no path; 4 cycle budget spent; 5 the views were unusable "
+      "(too dark or too plain to see); 1 a camera, robot or link "
       "failure (named on stderr) or an internal failure; 2 bad input (nothing is moved or "
       "written); 128+N stopped by signal N (130 Ctrl-C, 143 SIGTERM).");
   cmd->add_option("--camera", args->camera, "Camera SRC")->required();

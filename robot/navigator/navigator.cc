@@ -53,6 +53,8 @@ const char* ToString(CycleKind kind) {
       return "no_path";
     case CycleKind::kMotionFailed:
       return "motion_failed";
+    case CycleKind::kViewsUnusable:
+      return "views_unusable";
   }
   return "?";
 }
@@ -69,6 +71,8 @@ const char* ToString(NavigationOutcome outcome) {
       return "fault";
     case NavigationOutcome::kStopped:
       return "stopped";
+    case NavigationOutcome::kViewsUnusable:
+      return "views_unusable";
   }
   return "?";
 }
@@ -147,6 +151,9 @@ std::string NavigatorOptions::Problems() const {
   }
   if (!(retreat_m >= 0.0)) p << "retreat_m must be >= 0, is " << retreat_m << "\n";
   if (max_cycles < 1) p << "max_cycles must be >= 1, is " << max_cycles << "\n";
+  if (!(min_view_contrast_ratio >= 0.0) || !std::isfinite(min_view_contrast_ratio)) {
+    p << "min_view_contrast_ratio must be finite and >= 0, is " << min_view_contrast_ratio << "\n";
+  }
   if (fresh_frame_grabs < 1) {
     p << "fresh_frame_grabs must be >= 1, is " << fresh_frame_grabs << "\n";
   }
@@ -215,6 +222,7 @@ std::string NavigatorOptions::Problems() const {
   AppendProblems(p, "floor_memory.", floor_memory);
   AppendProblems(p, "contacts.", contacts);
   AppendProblems(p, "pose_correction.", pose_correction);
+  AppendProblems(p, "view_quality.", view_quality);
   return p.str();
 }
 
@@ -305,7 +313,8 @@ Navigator::Impl::Step Navigator::Impl::Cycle(const Eigen::Vector2d& goal_W, Cycl
   nav::Pose2 pose1_W;
   if (const Step s = PerceiveCycle(record, pose1_W); Ends(s)) return s;
   Clock::time_point t = Clock::now();
-  Remember(record, pose1_W, record.motion.refined);
+  // A view of noise is no evidence: it adds nothing to the memories.
+  if (ViewUsable(record)) Remember(record, pose1_W, record.motion.refined);
   BlockBumps(record.plan_grid, pose1_W);
   // The new view may complete the enclosure: say so now rather than drive this cycle's plan.
   const nav::Pose2 here = Pose();
@@ -332,6 +341,11 @@ NavigationResult Navigator::Impl::Finish(NavigationOutcome outcome, int cycles) 
   run_result.bumps = bumps;
   run_result.final_pose_W = Pose();
   return run_result;
+}
+
+bool Navigator::Impl::ViewUsable(const CycleRecord& record) const {
+  return record.view_quality &&
+         record.view_quality->contrast_ratio >= options.min_view_contrast_ratio;
 }
 
 bool Navigator::Impl::Arrived(const nav::Pose2& pose, const Eigen::Vector2d& goal_W) const {

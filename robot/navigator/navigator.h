@@ -46,6 +46,7 @@
 #include "nav/path_search.h"
 #include "nav/planner.h"
 #include "nav/rcm.h"
+#include "nav/view_quality.h"
 #include "robot/hal/hal.h"
 #include "robot/navigator/floor_memory.h"
 #include "robot/navigator/pose_estimate.h"
@@ -164,6 +165,10 @@ struct NavigatorOptions {
   /// Frames grabbed in a row for a view before a stale run of them (JudgeFrame) fails the cycle
   /// (NavigationOutcome::kFault, the robot halted).
   int fresh_frame_grabs = 10;
+  /// A view is usable when its fine texture stands at least this far above its noise
+  /// (nav::ViewQuality::contrast_ratio of image one, measured with `view_quality`). A search that
+  /// turns a full circle without one usable view ends kViewsUnusable, not kNoPath.
+  double min_view_contrast_ratio = 7.0;
   /// "df", "potential", "harmonic" or "astar".
   std::string planner = "df";
   /// Plan on the floor memory too (below); false: the paper's per-view cycle alone.
@@ -212,6 +217,7 @@ struct NavigatorOptions {
   /// How the views' measured motion corrects the odometry (robot/navigator/pose_estimate.h):
   /// every pose the navigator uses — the memories, the plans, "arrived" — is the corrected one.
   PoseCorrectionOptions pose_correction;
+  nav::ViewQualityOptions view_quality;  ///< how min_view_contrast_ratio's ratio is measured
 
   /// The flow the closed loop was tuned with (LkHsFlowOptions::ForNavigation), not the flow's
   /// own defaults.
@@ -266,6 +272,7 @@ struct NavigatorOptions {
     visit("retreat_m", self.retreat_m);
     visit("motion_timeout_s", self.motion_timeout_s);
     visit("fresh_frame_grabs", self.fresh_frame_grabs);
+    visit("min_view_contrast_ratio", self.min_view_contrast_ratio);
     visit("planner", self.planner);
     visit("use_floor_memory", self.use_floor_memory);
     visit("memory_unknown_conductivity", self.memory_unknown_conductivity);
@@ -284,6 +291,7 @@ struct NavigatorOptions {
     visit("floor_memory", self.floor_memory);
     visit("contacts", self.contacts);
     visit("pose_correction", self.pose_correction);
+    visit("view_quality", self.view_quality);
     visit("flow", self.flow);
     visit("floor_motion", self.floor_motion);
     visit("depth", self.depth);
@@ -315,12 +323,13 @@ struct NavigatorSetup {
 
 /// What a cycle did.
 enum class CycleKind {
-  kPlanned,       ///< imaged, planned and drove (part of) the path
-  kTurnToGoal,    ///< the goal was outside the view: turned toward it
-  kSearchTurn,    ///< nothing conducts at the source: turned to look elsewhere
-  kNoPath,        ///< the visible goal is not reachable in this view, or the floor memory shows it
-                  ///< enclosed
-  kMotionFailed,  ///< the baseline move or a path motion ended in a timeout or a fault
+  kPlanned,        ///< imaged, planned and drove (part of) the path
+  kTurnToGoal,     ///< the goal was outside the view: turned toward it
+  kSearchTurn,     ///< nothing conducts at the source: turned to look elsewhere
+  kNoPath,         ///< the visible goal is not reachable in this view, or the floor memory shows it
+                   ///< enclosed
+  kMotionFailed,   ///< the baseline move or a path motion ended in a timeout or a fault
+  kViewsUnusable,  ///< a search turned a full circle and no view in it was usable
 };
 const char* ToString(CycleKind kind);
 
@@ -332,6 +341,9 @@ struct CycleRecord {
   nav::Pose2 pose_start_W;      ///< where the cycle began, by the corrected pose (PoseEstimate)
   /// What the pose estimate did with the refined motion of the views (unset: none measured).
   std::optional<FusionResult> pose_fusion;
+  /// Image one's noise and texture (unset for turns): usable when contrast_ratio reaches
+  /// NavigatorOptions::min_view_contrast_ratio.
+  std::optional<nav::ViewQuality> view_quality;
   CameraFrame frame1, frame2;  ///< empty for turns
   Eigen::Isometry3d X_C2C1_odometry = Eigen::Isometry3d::Identity();
   nav::FloorMotion motion;  ///< the refined motion the depth used
@@ -370,6 +382,9 @@ enum class NavigationOutcome {
   kCycleBudget,  ///< max_cycles spent
   kFault,        ///< the HAL failed, or no fresh frame came (status says more); robot halted
   kStopped,      ///< Run's stop flag was raised (Ctrl-C, SIGTERM); the robot halted
+  /// A search turned a full circle without a way and without one usable view (too dark, too
+  /// little texture: NavigatorOptions::min_view_contrast_ratio): nothing is known of the way.
+  kViewsUnusable,
 };
 const char* ToString(NavigationOutcome outcome);
 

@@ -58,6 +58,7 @@ struct Navigator::Impl {
   bool search_pending = false;  ///< this cycle turned to search
   int search_sign = 1;          ///< the way the current search turns
   int search_turns = 0;         ///< turns of the current search
+  int usable_search_views = 0;  ///< of the current search's views, those usable
   /// Floor contacts of the obstacles seen so far, odometry W (one per contacts.cell_m cell).
   std::vector<Eigen::Vector2d> memory_W;
   std::unordered_set<std::int64_t> memory_cells;
@@ -237,6 +238,9 @@ struct Navigator::Impl {
   NavigationResult Finish(NavigationOutcome outcome, int cycles);
   /// Whether `pose` (W) is within goal_radius_m of goal_W.
   bool Arrived(const nav::Pose2& pose, const Eigen::Vector2d& goal_W) const;
+  /// Whether the record's image one is usable (NavigatorOptions::min_view_contrast_ratio): only
+  /// a usable view adds to the memories or counts toward no path.
+  bool ViewUsable(const CycleRecord& record) const;
   /// Hands the record to Run's on_cycle.
   void Emit(const CycleRecord& record) const;
   /// Ends the cycle as kNoPath, emitted; the run ends with kNoPath.
@@ -297,7 +301,8 @@ struct Navigator::Impl {
 
   // ---- Recover (recover.cc) ----
   /// Carries a search over from the last cycle; one that has turned a full circle without a way
-  /// out ends the run kNoPath (nothing conducts).
+  /// out ends the run kNoPath (nothing conducts), or kViewsUnusable when none of its views was
+  /// usable (NavigatorOptions::min_view_contrast_ratio: nothing was seen).
   Step ContinueSearch(CycleRecord& record);
   /// A search turn (SearchTurn) ends the cycle; a HAL fault in it ends the run.
   Step SearchOrFault(CycleRecord& record);

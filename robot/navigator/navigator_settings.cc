@@ -45,6 +45,7 @@ const std::map<std::string, std::string>& StageDocs() {
       {"floor_memory", "FloorMemoryOptions, robot/navigator/floor_memory.h"},
       {"contacts", "ContactOptions, robot/navigator/navigator.h"},
       {"pose_correction", "PoseCorrectionOptions, robot/navigator/pose_estimate.h"},
+      {"view_quality", "ViewQualityOptions, nav/view_quality.h"},
       {"flow", "nav::LkHsFlowOptions, nav/lk_hs_flow.h"},
       {"floor_motion", "nav::FloorMotionOptions, nav/floor_motion.h"},
       {"depth", "nav::DepthOptions, nav/depth.h"},

@@ -115,6 +115,7 @@ Navigator::Impl::Step Navigator::Impl::PerceiveCycle(CycleRecord& record, nav::P
   GrabResult g1 = GrabView(std::nullopt);
   if (!g1.status.ok()) return Faulted(record, g1.status);
   record.frame1 = g1.frame;
+  record.view_quality = nav::MeasureViewQuality(record.frame1.image, options.view_quality);
   pose1_W = Pose();
   estimate.Begin(robot.odometry_pose());
   if (const Step s = DriveBaseline(baseline_m, record); Ends(s)) return s;

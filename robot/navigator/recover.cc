@@ -8,6 +8,7 @@ namespace fbn::robot {
 
 bool Navigator::Impl::SearchTurn(CycleRecord& record) {
   record.kind = CycleKind::kSearchTurn;
+  if (ViewUsable(record)) ++usable_search_views;
   double left = 0.0, right = 0.0;
   const cv::Mat& g = record.plan_grid;
   for (int y = g.rows - 1 - static_cast<int>(options.source_band * g.rows); y >= 0 && y < g.rows;
@@ -29,9 +30,15 @@ bool Navigator::Impl::SearchTurn(CycleRecord& record) {
 Navigator::Impl::Step Navigator::Impl::ContinueSearch(CycleRecord& record) {
   searching = search_pending;
   search_pending = false;
-  if (!searching) search_turns = 0;
-  if (search_turns * options.search_turn_rad >= 2.0 * M_PI) return NoPath(record);
-  return GoOn();
+  if (!searching) {
+    search_turns = 0;
+    usable_search_views = 0;
+  }
+  if (search_turns * options.search_turn_rad < 2.0 * M_PI) return GoOn();
+  if (usable_search_views > 0) return NoPath(record);
+  record.kind = CycleKind::kViewsUnusable;
+  Emit(record);
+  return EndRun(NavigationOutcome::kViewsUnusable);
 }
 
 Navigator::Impl::Step Navigator::Impl::SearchOrFault(CycleRecord& record) {
@@ -54,7 +61,8 @@ Navigator::Impl::Step Navigator::Impl::JudgePlan(const ViewPlan& plan, MemoryVer
     // The visible goal cannot be reached from here: say so when it persists and the floor
     // memory, which has more than this view, shows no way either (a view's false alarms on the
     // far floor can wall a goal in); meanwhile go as near as this view allows.
-    if (++no_path_streak >= options.no_path_cycles && memory != MemoryVerdict::kWay) {
+    if (ViewUsable(record) && ++no_path_streak >= options.no_path_cycles &&
+        memory != MemoryVerdict::kWay) {
       record.plan = plan.first;
       record.goal = plan.target;
       record.stage_ms["plan"] += MillisecondsSince(t);

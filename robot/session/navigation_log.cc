@@ -118,6 +118,10 @@ nlohmann::json CycleJson(const CycleRecord& record) {
   c["aim_is_goal"] = record.aim_is_goal;
   c["tight_clearance"] = record.tight_clearance;
   if (record.pose_fusion) c["pose_fusion"] = ToString(*record.pose_fusion);
+  if (record.view_quality) {
+    c["view_noise_grey"] = record.view_quality->noise_grey;
+    c["view_contrast_ratio"] = record.view_quality->contrast_ratio;
+  }
   if (!record.frame2.image.empty()) {
     c["stage_ms"] = record.stage_ms;
     c["frame_timestamps_s"] = {record.frame1.timestamp_s, record.frame2.timestamp_s};

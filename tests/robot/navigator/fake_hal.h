@@ -189,19 +189,21 @@ class FakeRobot final : public Robot {
 };
 
 /// A camera on `robot` at X_BC that sees an endless flat floor with a seeded random texture
-/// (blobs of a few centimetres, grey 40…215), grey 128 above the horizon and beyond
+/// (blobs of a few centimetres, grey darkest_grey…brightest_grey, 40…215 unless told), grey 128
+/// above the horizon and beyond
 /// kFloorRange_m, and Gaussian noise of sigma grey levels. Each grab takes one frame period of
 /// the robot's time and is stamped with it. From the stale_from-th grab on (0: never) it hands
 /// out the last fresh frame again.
 class FloorCamera final : public Camera {
  public:
   FloorCamera(FakeRobot& robot, const nav::PinholeCamera& model, const Eigen::Isometry3d& X_BC,
-              std::uint64_t seed, double sigma = 2.0)
+              std::uint64_t seed, double sigma = 2.0, double darkest_grey = 40.0,
+              double brightest_grey = 215.0)
       : robot_(robot), model_(model), X_BC_(X_BC), rng_(seed), sigma_(sigma) {
     cv::Mat noise(kTexture_px, kTexture_px, CV_32FC1);
     rng_.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
     cv::GaussianBlur(noise, texture_, cv::Size(), kBlobSigma_px);
-    cv::normalize(texture_, texture_, 40.0, 215.0, cv::NORM_MINMAX);
+    cv::normalize(texture_, texture_, darkest_grey, brightest_grey, cv::NORM_MINMAX);
   }
 
   void StaleFrom(int grab) { stale_from_ = grab; }

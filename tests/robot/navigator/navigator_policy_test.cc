@@ -1,6 +1,7 @@
 // The navigator's policy on a fake HAL (tests/robot/navigator/fake_hal.h): an exact robot, a
 // camera that sees a flat textured floor, invisible posts that only a bump finds. No scene is
 // rendered and no physics runs.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -164,6 +165,41 @@ TEST_P(NavigatorPolicy, AGoalInAPenOfGlassPostsIsNeverClaimedNorPushedInto) {
   EXPECT_GE(rig.robot.bumps(), 1) << "the way to the goal must meet the pen";
   EXPECT_EQ(rig.robot.pushes(), 0) << "it pushed into a post it had bumped";
   EXPECT_GT(rig.DistanceTo(goal_W), kPenRadius_m - kPostRadius_m) << "it got into the pen";
+}
+
+// A dim floor (grey 28…36 under noise of σ = 2, the generated dim rooms' floor): no view is
+// usable, so the search's full circle ends kViewsUnusable, never kNoPath.
+TEST_P(NavigatorPolicy, ADimFloorEndsWithViewsUnusableNotNoPath) {
+  FakeRobot robot(kRobotRadius_m);
+  const Eigen::Isometry3d X_BC = sim::CameraInRobot(sim::CameraMountSpec{});
+  FloorCamera camera(robot, nav::PinholeCamera::Wat902a(), X_BC, GetParam(), 2.0, 28.0, 36.0);
+  const NavigatorOptions options;
+  Navigator navigator(camera, robot, {X_BC, kRobotRadius_m}, options);
+  std::vector<CycleRecord> records;
+  const NavigationResult result =
+      navigator.Run({2.0, 0.5}, [&](const CycleRecord& r) { records.push_back(r); });
+  ASSERT_FALSE(records.empty());
+  double most = 0.0;
+  for (const CycleRecord& r : records) {
+    if (r.view_quality) most = std::max(most, r.view_quality->contrast_ratio);
+  }
+  std::printf("dim floor: %s after %d cycles, contrast ratio at most %.2f\n",
+              ToString(result.outcome), result.cycles, most);
+  EXPECT_EQ(result.outcome, NavigationOutcome::kViewsUnusable) << ToString(result.outcome);
+  EXPECT_EQ(records.back().kind, CycleKind::kViewsUnusable);
+  EXPECT_LT(most, options.min_view_contrast_ratio);
+  EXPECT_EQ(robot.bumps(), 0);
+}
+
+// The same floor in full contrast: every view is usable (the measure's other side).
+TEST_P(NavigatorPolicy, EveryViewOfATexturedFloorIsUsable) {
+  Rig rig(GetParam());
+  const NavigatorOptions options;
+  rig.Run({2.0, 0.5}, options);
+  for (const CycleRecord& r : rig.records) {
+    if (!r.view_quality) continue;
+    EXPECT_GE(r.view_quality->contrast_ratio, options.min_view_contrast_ratio) << r.index;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(TextureSeeds, NavigatorPolicy, ::testing::Values(1u, 7u, 19u, 42u));
