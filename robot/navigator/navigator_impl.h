@@ -84,7 +84,8 @@ struct Navigator::Impl {
   bool stopped() const { return stop != nullptr && stop->load(); }
 
   // Turns search_turn_rad toward the half of the planning grid's bottom band that conducts more
-  // (left when the record has no grid). False when the HAL failed (record_status says why).
+  // (left when the record has no grid), counting the record's view if usable (ViewUsable). False
+  // when the HAL failed (record_status says why).
   bool SearchTurn(CycleRecord& record);
 
   Impl(Camera& c, Robot& r, const NavigatorSetup& s, const NavigatorOptions& o);
