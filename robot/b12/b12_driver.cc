@@ -482,13 +482,11 @@ struct B12Robot::Impl {
   }
 
   HalStatus Motion(std::string_view positive, std::string_view negative, double counts) {
-    if (HalStatus s = EnsureConnected(); !s.ok()) return s;
     // A move from rest starts behind a fence, however short the silence before it: a host late
     // by a few tens of milliseconds lets the resting base's watchdog fire with the WD on its
-    // way, and that `%WDT` stopped nothing.
-    if (!motion_pending) {
-      if (HalStatus s = RearmBehindFence(); !s.ok()) return s;
-    }
+    // way, and that `%WDT` stopped nothing. (Connecting fences too.)
+    const bool fence_first = connected && !motion_pending;
+    if (HalStatus s = fence_first ? RearmBehindFence() : EnsureConnected(); !s.ok()) return s;
     const double magnitude = std::round(std::abs(counts));
     if (magnitude > 4294967295.0) return {HalError::kDevice, "relative move too long"};
     if (HalStatus s =

@@ -100,12 +100,7 @@ Navigator::Impl::Step Navigator::Impl::DrivePlan(double budget_m, CycleRecord& r
     }
     const MotionResult m = Drive(c, record);
     ++record.commands_driven;
-    if (m.outcome == MotionOutcome::kFault) {
-      run_result.status = m.status;
-      record.kind = CycleKind::kMotionFailed;
-      Emit(record);
-      return EndRun(NavigationOutcome::kFault);
-    }
+    if (m.outcome == MotionOutcome::kFault) return Failed(record, m);
     if (m.outcome != MotionOutcome::kDone) break;
   }
   Emit(record);

@@ -42,11 +42,7 @@ Navigator::Impl::Step Navigator::Impl::ContinueSearch(CycleRecord& record) {
 }
 
 Navigator::Impl::Step Navigator::Impl::SearchOrFault(CycleRecord& record) {
-  if (!SearchTurn(record)) {
-    run_result.status = record_status;
-    Emit(record);
-    return EndRun(NavigationOutcome::kFault);
-  }
+  if (!SearchTurn(record)) return Faulted(record, record_status);
   Emit(record);
   return NextCycle();
 }
